@@ -1,0 +1,253 @@
+"""Tabletop scenes of cuboids: the JSON format, random sampling and point clouds.
+
+JSON format (version 1)::
+
+    {"version": 1,
+     "cuboids": [{"name": "box0", "size": [sx, sy, sz], "translation": [x, y, z], "rpy": [r, p, y]}]}
+
+``size`` holds full edge lengths (m, > 0), ``translation`` the centre in the world frame (m),
+``rpy`` roll-pitch-yaw (rad, extrinsic x-y-z as in URDF/Drake). Unknown keys are errors.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ConfigError, FormatError, InputError
+from .robot import TABLE_TOP_Z, WORKSPACE_LOWER, WORKSPACE_UPPER
+
+SCENE_FORMAT_VERSION = 1
+_CUBOID_KEYS = {"name", "size", "translation", "rpy"}
+_SCENE_KEYS = {"version", "cuboids"}
+
+
+def _vector3(value, field_name: str) -> tuple[float, float, float]:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{field_name}: expected 3 numbers, got {value!r}") from exc
+    if arr.shape != (3,):
+        raise InputError(f"{field_name}: expected 3 numbers, got {value!r}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{field_name}: NaN or inf in {value!r}")
+    return tuple(float(v) for v in arr)
+
+
+def rpy_to_matrix(rpy) -> np.ndarray:
+    r, p, y = rpy
+    Rx = np.array([[1, 0, 0], [0, math.cos(r), -math.sin(r)], [0, math.sin(r), math.cos(r)]])
+    Ry = np.array([[math.cos(p), 0, math.sin(p)], [0, 1, 0], [-math.sin(p), 0, math.cos(p)]])
+    Rz = np.array([[math.cos(y), -math.sin(y), 0], [math.sin(y), math.cos(y), 0], [0, 0, 1]])
+    return Rz @ Ry @ Rx
+
+
+@dataclass(frozen=True)
+class Cuboid:
+    """A box obstacle: full edge lengths ``size`` (m), centre ``translation`` and ``rpy`` in world."""
+
+    name: str
+    size: tuple[float, float, float]
+    translation: tuple[float, float, float]
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name:
+            raise InputError(f"cuboid.name: expected a non-empty string, got {self.name!r}")
+        object.__setattr__(self, "size", _vector3(self.size, f"cuboid {self.name!r}.size"))
+        object.__setattr__(self, "translation", _vector3(self.translation, f"cuboid {self.name!r}.translation"))
+        object.__setattr__(self, "rpy", _vector3(self.rpy, f"cuboid {self.name!r}.rpy"))
+        if min(self.size) <= 0:
+            raise InputError(f"cuboid {self.name!r}.size: edge lengths must be > 0, got {list(self.size)}")
+
+    def rotation(self) -> np.ndarray:
+        return rpy_to_matrix(self.rpy)
+
+    def pose(self):
+        """``X_WB`` as a pydrake ``RigidTransform``."""
+        from pydrake.math import RigidTransform, RollPitchYaw
+
+        return RigidTransform(RollPitchYaw(*self.rpy), np.array(self.translation))
+
+    def corners(self) -> np.ndarray:
+        """(8, 3) corner points in the world frame."""
+        half = np.array(self.size) / 2
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+        return (signs * half) @ self.rotation().T + np.array(self.translation)
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "size": list(self.size), "translation": list(self.translation),
+                "rpy": list(self.rpy)}
+
+    @classmethod
+    def from_dict(cls, d, index: int = 0) -> "Cuboid":
+        where = f"cuboids[{index}]"
+        if not isinstance(d, dict):
+            raise InputError(f"{where}: expected an object, got {type(d).__name__}")
+        unknown = set(d) - _CUBOID_KEYS
+        if unknown:
+            raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}; allowed {sorted(_CUBOID_KEYS)}")
+        missing = {"name", "size", "translation"} - set(d)
+        if missing:
+            raise InputError(f"{where}: missing key(s) {sorted(missing)}")
+        return cls(name=d["name"], size=d["size"], translation=d["translation"], rpy=d.get("rpy", (0, 0, 0)))
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A set of cuboids in NICOL's world frame."""
+
+    cuboids: tuple[Cuboid, ...] = ()
+
+    def __post_init__(self):
+        object.__setattr__(self, "cuboids", tuple(self.cuboids))
+        names = [c.name for c in self.cuboids]
+        if len(set(names)) != len(names):
+            raise InputError(f"cuboids: names must be unique, got {names}")
+
+    # --- serialisation -------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        return {"version": SCENE_FORMAT_VERSION, "cuboids": [c.to_dict() for c in self.cuboids]}
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=1)
+
+    @classmethod
+    def from_dict(cls, d) -> "Scene":
+        if not isinstance(d, dict):
+            raise InputError(f"scene: expected an object, got {type(d).__name__}")
+        unknown = set(d) - _SCENE_KEYS
+        if unknown:
+            raise ConfigError(f"scene: unknown key(s) {sorted(unknown)}; allowed {sorted(_SCENE_KEYS)}")
+        if d.get("version") != SCENE_FORMAT_VERSION:
+            raise FormatError(f"scene.version: expected {SCENE_FORMAT_VERSION}, got {d.get('version')!r}")
+        cuboids = d.get("cuboids")
+        if not isinstance(cuboids, list):
+            raise InputError(f"scene.cuboids: expected a list, got {cuboids!r}")
+        return cls(tuple(Cuboid.from_dict(c, i) for i, c in enumerate(cuboids)))
+
+    @classmethod
+    def from_json(cls, text: str) -> "Scene":
+        try:
+            d = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise FormatError(f"scene: not valid JSON ({exc})") from exc
+        return cls.from_dict(d)
+
+    @classmethod
+    def load(cls, path) -> "Scene":
+        return cls.from_json(Path(path).read_text())
+
+    def save(self, path) -> None:
+        """Write atomically (temp file + rename)."""
+        path = Path(path)
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(self.to_json())
+        os.replace(tmp, path)
+
+    # --- geometry ------------------------------------------------------------------------
+    def point_cloud(self, n: int = 4096, rng=None) -> np.ndarray:
+        """``n`` points (float32, (n, 3), world frame) uniform by area on the cuboids' faces."""
+        import trimesh
+
+        if not isinstance(n, (int, np.integer)) or n <= 0:
+            raise InputError(f"n: expected a positive integer, got {n!r}")
+        if not self.cuboids:
+            raise InputError("scene: a point cloud needs at least one cuboid")
+        rng = np.random.default_rng(rng)
+        meshes = []
+        for c in self.cuboids:
+            T = np.eye(4)
+            T[:3, :3] = c.rotation()
+            T[:3, 3] = c.translation
+            meshes.append(trimesh.creation.box(extents=c.size, transform=T))
+        mesh = trimesh.util.concatenate(meshes)
+        # Area-weighted face choice, then a uniform point in the triangle: exactly n points.
+        areas = mesh.area_faces
+        face = rng.choice(len(areas), size=n, p=areas / areas.sum())
+        tri = mesh.triangles[face]
+        u, v = rng.random(n), rng.random(n)
+        flip = u + v > 1
+        u[flip], v[flip] = 1 - u[flip], 1 - v[flip]
+        pts = tri[:, 0] + u[:, None] * (tri[:, 1] - tri[:, 0]) + v[:, None] * (tri[:, 2] - tri[:, 0])
+        return pts.astype(np.float32)
+
+
+@dataclass(frozen=True)
+class SceneSamplingConfig:
+    """How random scenes are drawn (the paper: 3 or 4 cuboids, centres >= 30 cm apart).
+
+    Centres are uniform in the right arm's workspace (x, y); a cuboid rests on the table or,
+    with probability ``float_probability``, is lifted by up to ``max_lift`` m. Yaw is uniform.
+    """
+
+    min_cuboids: int = 3
+    max_cuboids: int = 4
+    size_lower: tuple[float, float, float] = (0.05, 0.05, 0.05)
+    size_upper: tuple[float, float, float] = (0.25, 0.25, 0.35)
+    x_range: tuple[float, float] = (float(WORKSPACE_LOWER[0]), float(WORKSPACE_UPPER[0]))
+    y_range: tuple[float, float] = (float(WORKSPACE_LOWER[1]), float(WORKSPACE_UPPER[1]))
+    min_center_distance: float = 0.30
+    float_probability: float = 0.25
+    max_lift: float = 0.25
+    max_attempts: int = 1000
+
+    def __post_init__(self):
+        if not 1 <= self.min_cuboids <= self.max_cuboids:
+            raise ConfigError(f"min_cuboids/max_cuboids: need 1 <= min <= max, got "
+                              f"{self.min_cuboids}, {self.max_cuboids}")
+        for name in ("size_lower", "size_upper"):
+            if len(getattr(self, name)) != 3 or min(getattr(self, name)) <= 0:
+                raise ConfigError(f"{name}: expected 3 positive numbers, got {getattr(self, name)}")
+        if any(lo > hi for lo, hi in zip(self.size_lower, self.size_upper)):
+            raise ConfigError(f"size_lower: must not exceed size_upper, got {self.size_lower} > {self.size_upper}")
+        if not 0 <= self.float_probability <= 1:
+            raise ConfigError(f"float_probability: expected 0..1, got {self.float_probability}")
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "SceneSamplingConfig":
+        known = {f.name for f in fields(cls)}
+        unknown = set(d) - known
+        if unknown:
+            raise ConfigError(f"scene config: unknown key(s) {sorted(unknown)}")
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
+
+
+def sample_scene(rng, config: SceneSamplingConfig | None = None, *, home_checker=None) -> Scene:
+    """Draw a random scene; redraw until the robot at home is collision-free in it.
+
+    ``home_checker(scene) -> bool`` overrides the home-pose test (default: a Drake collision
+    check of :data:`nicol_drake.robot.HOME`).
+    """
+    config = config or SceneSamplingConfig()
+    rng = np.random.default_rng(rng)
+    if home_checker is None:
+        from .collision import home_is_free as home_checker
+    for _ in range(config.max_attempts):
+        n = int(rng.integers(config.min_cuboids, config.max_cuboids + 1))
+        centers_xy: list[np.ndarray] = []
+        cuboids = []
+        for k in range(n):
+            for _ in range(200):
+                xy = np.array([rng.uniform(*config.x_range), rng.uniform(*config.y_range)])
+                if all(np.linalg.norm(xy - c) >= config.min_center_distance for c in centers_xy):
+                    break
+            else:
+                break
+            size = rng.uniform(config.size_lower, config.size_upper)
+            lift = rng.uniform(0, config.max_lift) if rng.random() < config.float_probability else 0.0
+            z = TABLE_TOP_Z + size[2] / 2 + lift
+            yaw = rng.uniform(-math.pi, math.pi)
+            centers_xy.append(xy)
+            cuboids.append(Cuboid(f"box{k}", tuple(size), (xy[0], xy[1], z), (0.0, 0.0, yaw)))
+        if len(cuboids) != n:
+            continue
+        scene = Scene(tuple(cuboids))
+        if home_checker(scene):
+            return scene
+    raise RuntimeError(f"sample_scene: no valid scene in {config.max_attempts} attempts")
