@@ -2,8 +2,8 @@
 ``SceneGraphCollisionChecker``.
 
 A :class:`CollisionChecker` holds one NICOL diagram; a scene's cuboids are added to it as checker
-shapes on the world body, so switching scenes (:meth:`CollisionChecker.set_scene`) costs
-microseconds instead of a new diagram. A configuration is *valid* when it is inside the joint
+shapes on the world body, so switching scenes (:meth:`CollisionChecker.set_scene`) reuses the
+diagram (see ``tools/bench_collision.py`` for the cost of each). A configuration is *valid* when it is inside the joint
 limits and collision-free; paths are checked at a joint step (Euclidean norm in joint space,
 default 0.05 rad) by interpolating linearly and checking every sample in one batched call.
 """

@@ -1,0 +1,95 @@
+import numpy as np
+import pytest
+
+from nicol_drake.collision import CollisionChecker, interpolate_path, path_length
+from nicol_drake.errors import InputError
+from nicol_drake.robot import ARM_LOWER, ARM_UPPER, HOME, build_robot_diagram
+from nicol_drake.scene import Cuboid, Scene
+
+
+def test_home_is_free(checker):
+    checker.set_scene(None)
+    assert checker.check_config(HOME)
+    assert checker.clearance(HOME) > 0
+
+
+def test_palm_into_table_collides(checker):
+    checker.set_scene(None)
+    # joint 1 lowers the stretched arm: at 1.2 rad the palm is 16 cm above the table, at 0.8 in it
+    q = HOME.copy()
+    q[0] = 1.2
+    assert checker.check_config(q)
+    q[0] = 0.8
+    assert not checker.check_config(q)
+    assert ("plate_link", "r_palm") in checker.colliding_pairs(q)
+
+
+def test_palm_into_cuboid_collides(checker):
+    model = build_robot_diagram()
+    p = model.forward_kinematics(HOME, "r_palm").translation()
+    scene = Scene((Cuboid("target", (0.08, 0.08, 0.08), tuple(p)),))
+    checker.set_scene(scene)
+    try:
+        assert not checker.check_config(HOME)
+        assert checker.clearance(HOME) < 0
+    finally:
+        checker.set_scene(None)
+    assert checker.check_config(HOME)
+
+
+def test_batched_equals_single(checker, rng):
+    scene = Scene((Cuboid("a", (0.2, 0.3, 0.3), (0.5, -0.4, 0.95)), Cuboid("b", (0.1, 0.1, 0.4), (0.4, 0.1, 1.0))))
+    checker.set_scene(scene)
+    try:
+        Q = rng.uniform(ARM_LOWER, ARM_UPPER, size=(1000, 8))
+        batched = checker.check_configs(Q)
+        single = np.array([checker.check_config(q) for q in Q])
+        np.testing.assert_array_equal(batched, single)
+        assert 0 < batched.mean() < 1
+    finally:
+        checker.set_scene(None)
+
+
+def test_scene_built_into_diagram_agrees_with_added_shapes(rng):
+    scene = Scene((Cuboid("a", (0.3, 0.3, 0.3), (0.5, -0.4, 0.95), (0, 0, 0.4)),))
+    baked = CollisionChecker(scene)
+    from pydrake.planning import SceneGraphCollisionChecker
+
+    model = build_robot_diagram(scene)
+    reference = SceneGraphCollisionChecker(model=model.diagram, robot_model_instances=[model.instance],
+                                           edge_step_size=0.05)
+    Q = rng.uniform(ARM_LOWER, ARM_UPPER, size=(300, 8))
+    np.testing.assert_array_equal(baked.check_configs(Q),
+                                  np.array([bool(reference.CheckConfigCollisionFree(q)) for q in Q]))
+
+
+def test_out_of_limits_is_invalid(checker):
+    q = HOME.copy()
+    q[0] = ARM_UPPER[0] + 0.1
+    assert not checker.check_config(q)
+    assert not checker.check_configs(q[None])[0]
+
+
+def test_paths(checker):
+    checker.set_scene(None)
+    a, b = HOME.copy(), HOME.copy()
+    b[0] = 0.8  # into the table
+    assert checker.check_path([HOME, HOME + 0.05])
+    assert not checker.check_path([a, b])
+    res = checker.check_paths([[HOME, HOME + 0.05], [a, b]])
+    assert res.tolist() == [True, False]
+    assert checker.first_invalid([a, b]) > 0
+
+
+def test_interpolation_spacing():
+    path = np.array([np.zeros(8), np.full(8, 0.3), np.full(8, 0.3)])
+    dense = interpolate_path(path, 0.05)
+    steps = np.linalg.norm(np.diff(dense, axis=0), axis=1)
+    assert steps.max() <= 0.05 + 1e-12
+    np.testing.assert_allclose(dense[0], path[0])
+    np.testing.assert_allclose(dense[-1], path[-1])
+    assert path_length(dense) == pytest.approx(path_length(path))
+    with pytest.raises(InputError, match="step"):
+        interpolate_path(path, 0.0)
+    with pytest.raises(InputError, match="path"):
+        interpolate_path(np.zeros((3, 7)))
