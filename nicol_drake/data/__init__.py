@@ -1,0 +1,1 @@
+"""Plans as training data: representations, dataset generation, storage and loading."""

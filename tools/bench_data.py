@@ -1,0 +1,53 @@
+"""Data-generation throughput: plans per second per core with the default dataset config, and
+the projected time of the paper's 5,000 scenes x 20 plans on this machine.
+
+Runs ``--scenes`` scenes in this process (one core, no Ray) and, side by side, the same scenes
+with ``restarts=1`` (a single RRTConnect + simplify per query) as the baseline.
+Run: ``python tools/bench_data.py [--scenes 6] [--plans-per-scene 10] [--cores 2]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from nicol_drake.data.generate import DatasetConfig, generate_shard
+
+
+def measure(config: DatasetConfig) -> tuple[float, dict]:
+    generate_shard(DatasetConfig(**{**config.to_dict(), "scenes": 1, "scenes_per_shard": 1}), 0)  # warm-up
+    t = time.perf_counter()
+    plans = failures = 0
+    for shard in range(config.num_shards):
+        _, summary = generate_shard(config, shard)
+        plans += summary["plans"]
+        failures += summary["failures"]
+    return plans / (time.perf_counter() - t), {"plans": plans, "failures": failures}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--scenes", type=int, default=6)
+    ap.add_argument("--plans-per-scene", type=int, default=10)
+    ap.add_argument("--cores", type=int, default=2, help="cores for the projection")
+    ap.add_argument("--mix", default="mixed")
+    ap.add_argument("--seed", type=int, default=100)
+    args = ap.parse_args()
+    base = dict(scenes=args.scenes, plans_per_scene=args.plans_per_scene, scenes_per_shard=1,
+                seed=args.seed, mix=args.mix)
+    rows = []
+    for name, cfg in (("restarts=1 (baseline)", DatasetConfig(**base, restarts=1)),
+                      ("default config", DatasetConfig(**base))):
+        rate, info = measure(cfg)
+        rows.append((name, cfg.restarts, rate, info))
+    print(f"mix {args.mix}, {args.scenes} scenes x {args.plans_per_scene} plans, one core")
+    print("| config | restarts | plans/s/core | x baseline | paper scale (100,000 plans) on "
+          f"{args.cores} cores |")
+    print("| --- | ---: | ---: | ---: | ---: |")
+    for name, restarts, rate, info in rows:
+        hours = 100_000 / (rate * args.cores) / 3600
+        print(f"| {name} | {restarts} | {rate:.2f} | {rate / rows[0][2]:.2f} | {hours:.2f} h |")
+
+
+if __name__ == "__main__":
+    main()
