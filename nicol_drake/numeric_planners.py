@@ -1,0 +1,496 @@
+"""Sampling-based motion planning for NICOL's right arm: OMPL planners over the Drake checker.
+
+The planners run in OMPL's ``RealVectorStateSpace(8)`` bounded by the arm's joint limits. A state
+is valid when :meth:`CollisionChecker.check_config` says so, and an edge is valid when Drake's
+own edge check (:meth:`CollisionChecker.check_edge`, steps of ``checker.edge_step``) says so:
+OMPL's own discrete motion checks are replaced by a :class:`ompl.base.MotionValidator`, so every
+edge a planner or the path simplifier accepts is one Drake accepted.
+
+Every path that comes back is checked again, densely, with
+:meth:`CollisionChecker.check_path` at ``PlannerSettings.check_step``; a path that fails is
+reported as ``"path_invalid"``, never as a success (when the simplified path fails, the planner's
+own path is tried first). Paths start exactly at ``q_start`` and end exactly at ``q_goal``.
+A ``check_step`` finer than ``checker.edge_step`` finds contacts between Drake's edge samples:
+with the default 0.05 rad edge step, about one path in six grazed an obstacle or the robot by
+0.1-4 mm at a 0.005 rad re-check; plan with ``CollisionChecker(padding=...)`` for a margin.
+
+Expected failures (start or goal invalid, no plan within the time budget) come back as a
+:class:`PlanResult` with a status; misuse (a configuration of the wrong shape or with NaN, an
+unknown setting) raises :class:`~nicol_drake.errors.InputError` /
+:class:`~nicol_drake.errors.ConfigError`.
+
+OMPL is imported lazily, on the first :class:`NumericPlanner`; importing this module is light.
+On that first import OMPL's console log level is lowered to warnings (its default here prints
+every planner's progress to stderr); call ``ompl.util.setLogLevel`` afterwards to change it.
+
+Example::
+
+    checker = CollisionChecker(scene)
+    planner = NumericPlanner(checker, PlannerSettings(planner="prmstar", time_budget=1.0))
+    result = planner.plan(q_start, q_goal)
+    if result.success:
+        waypoints = result.path          # (K, 8)
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+from .collision import path_length
+from .errors import ConfigError, InputError
+from .robot import ARM_LOWER, ARM_UPPER, NUM_JOINTS, validate_configs, validate_q
+
+logger = logging.getLogger(__name__)
+
+#: Planner names and the OMPL geometric classes they select.
+PLANNER_CLASSES = {
+    "rrtconnect": "RRTConnect",
+    "prmstar": "PRMstar",
+    "bitstar": "BITstar",
+    "aorrtc": "AORRTC",
+    "informedrrtstar": "InformedRRTstar",
+}
+PLANNERS = tuple(PLANNER_CLASSES)
+#: Planners that optimise path length (they use the whole time budget).
+OPTIMIZING_PLANNERS = frozenset({"prmstar", "bitstar", "aorrtc", "informedrrtstar"})
+#: Planners whose roadmap :class:`NumericPlanner` keeps across queries in one scene.
+ROADMAP_PLANNERS = frozenset({"prmstar"})
+
+STATUSES = ("success", "start_invalid", "goal_invalid", "no_plan_found", "path_invalid")
+
+#: Tolerance (rad) for "the planner's path starts at q_start / ends at q_goal"; the ends are
+#: then set to exactly ``q_start`` / ``q_goal``.
+ENDPOINT_TOLERANCE = 1e-9
+_MAX_OMPL_SEED = 2**31 - 2
+
+
+def _empty_path() -> np.ndarray:
+    return np.zeros((0, NUM_JOINTS))
+
+
+# --- settings ----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PlannerSettings:
+    """How :class:`NumericPlanner` plans one query.
+
+    Planner:
+        planner: one of :data:`PLANNERS` (case-insensitive; stored lower-case).
+        time_budget: seconds given to OMPL's ``solve``. RRTConnect stops at its first solution;
+            the optimising planners (PRM*, BIT*, AORRTC, Informed RRT*) use all of it.
+        seed: 0..2**31-2: reseeds OMPL's (process-wide) seed generator before each query
+            (``ompl.util.RNG.setSeed``; OMPL refuses 0, so ``seed + 1`` is passed), or ``None``
+            for OMPL's own seeding. RRTConnect then returns the same path every time; planners
+            stopped by the clock (and a kept PRM* roadmap) depend on timing too.
+
+    Path:
+        simplify: shorten the planner's path with OMPL's ``PathSimplifier`` (``reduceVertices`` and
+            ``partialShortcutPath`` rounds, every edge checked by Drake) within ``simplify_time``.
+        simplify_time: seconds for the simplification.
+        check_step: joint step (rad) of the final dense re-check of every returned path, and of
+            the straight-line check.
+        try_straight_line: check the straight segment ``q_start -> q_goal`` first and return it
+            (2 points) when it is free, without calling OMPL.
+    """
+
+    planner: str = "rrtconnect"
+    time_budget: float = 1.0
+    seed: int | None = None
+    simplify: bool = True
+    simplify_time: float = 0.25
+    check_step: float = 0.05
+    try_straight_line: bool = True
+
+    def __post_init__(self):
+        if not isinstance(self.planner, str) or self.planner.lower() not in PLANNER_CLASSES:
+            raise ConfigError(f"planner: unknown planner {self.planner!r}; expected one of {list(PLANNERS)}")
+        object.__setattr__(self, "planner", self.planner.lower())
+        for name in ("time_budget", "simplify_time", "check_step"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+                raise ConfigError(f"{name}: expected a number, got {value!r}")
+            if not (math.isfinite(value) and value > 0):
+                raise ConfigError(f"{name}: expected a finite number > 0, got {value!r}")
+            object.__setattr__(self, name, float(value))
+        for name in ("simplify", "try_straight_line"):
+            value = getattr(self, name)
+            if not isinstance(value, (bool, np.bool_)):
+                raise ConfigError(f"{name}: expected true or false, got {value!r}")
+            object.__setattr__(self, name, bool(value))
+        if self.seed is not None:
+            if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
+                raise ConfigError(f"seed: expected an integer or None, got {self.seed!r}")
+            if not 0 <= self.seed <= _MAX_OMPL_SEED:
+                raise ConfigError(f"seed: expected 0..{_MAX_OMPL_SEED}, got {self.seed!r}")
+            object.__setattr__(self, "seed", int(self.seed))
+
+    @classmethod
+    def from_dict(cls, d) -> "PlannerSettings":
+        """Settings from a dict (e.g. parsed JSON/YAML); unknown keys raise :class:`ConfigError`."""
+        if not isinstance(d, dict):
+            raise ConfigError(f"planner settings: expected a mapping, got {type(d).__name__}")
+        known = {f.name for f in fields(cls)}
+        unknown = set(d) - known
+        if unknown:
+            raise ConfigError(f"planner settings: unknown key(s) {sorted(map(str, unknown))}; "
+                              f"allowed {sorted(known)}")
+        return cls(**d)
+
+    def to_dict(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+# --- results -----------------------------------------------------------------------------------
+@dataclass
+class PlanResult:
+    """The outcome of one query.
+
+    Attributes:
+        status: one of :data:`STATUSES`.
+        path: (K, 8) waypoints from ``q_start`` to ``q_goal`` (K >= 2) on success; an empty
+            (0, 8) array otherwise.
+        planning_time: seconds in OMPL's ``solve`` (0 when the straight line was used).
+        simplification_time: seconds in the path simplifier.
+        total_time: seconds for the whole query, validation and final re-check included.
+        num_collision_checks: configurations checked during the query (the increase of
+            ``CollisionChecker.num_checks``; an edge counts its samples).
+        planner: the planner name of the settings used.
+        straight_line: True when the path is the straight segment ``q_start -> q_goal``.
+    """
+
+    status: str
+    path: np.ndarray = field(default_factory=_empty_path)
+    planning_time: float = 0.0
+    simplification_time: float = 0.0
+    total_time: float = 0.0
+    num_collision_checks: int = 0
+    planner: str = ""
+    straight_line: bool = False
+
+    def __post_init__(self):
+        if self.status not in STATUSES:
+            raise InputError(f"status: expected one of {list(STATUSES)}, got {self.status!r}")
+        path = np.asarray(self.path, dtype=float)
+        self.path = _empty_path() if path.size == 0 else validate_configs(path, "path")
+
+    @property
+    def success(self) -> bool:
+        return self.status == "success"
+
+    @property
+    def length(self) -> float:
+        """Joint-space length of the path (rad); 0 for an empty path."""
+        return path_length(self.path)
+
+    def to_dict(self) -> dict:
+        """A JSON-able dict (the path as nested lists)."""
+        return {"status": self.status, "success": self.success, "path": self.path.tolist(),
+                "planning_time": float(self.planning_time),
+                "simplification_time": float(self.simplification_time),
+                "total_time": float(self.total_time),
+                "num_collision_checks": int(self.num_collision_checks),
+                "planner": self.planner, "straight_line": bool(self.straight_line)}
+
+    @classmethod
+    def from_dict(cls, d) -> "PlanResult":
+        """Inverse of :meth:`to_dict`; unknown keys raise :class:`ConfigError`."""
+        if not isinstance(d, dict):
+            raise InputError(f"plan result: expected a mapping, got {type(d).__name__}")
+        d = dict(d)
+        d.pop("success", None)
+        known = {f.name for f in fields(cls)}
+        unknown = set(d) - known
+        if unknown:
+            raise ConfigError(f"plan result: unknown key(s) {sorted(map(str, unknown))}")
+        return cls(**d)
+
+
+# --- OMPL --------------------------------------------------------------------------------------
+_ompl_modules = None
+
+
+def _ompl():
+    """``(ompl.base, ompl.geometric, ompl.util)``, imported on first use."""
+    global _ompl_modules
+    if _ompl_modules is None:
+        from ompl import base as ob
+        from ompl import geometric as og
+        from ompl import util as ou
+
+        ou.setLogLevel(ou.LOG_WARN)
+        _ompl_modules = (ob, og, ou)
+    return _ompl_modules
+
+
+def _seed_ompl(seed: int) -> None:
+    """Reseed OMPL's seed generator; later RNGs (planners, samplers) are derived from it.
+
+    OMPL logs an error when reseeding after its first RNG was made, but does reseed; that
+    message is silenced here.
+    """
+    _, _, ou = _ompl()
+    if not hasattr(ou, "RNG") or not hasattr(ou.RNG, "setSeed"):  # pragma: no cover
+        logger.warning("this OMPL build has no RNG.setSeed; seed %d ignored", seed)
+        return
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LOG_NONE)
+    try:
+        ou.RNG.setSeed(int(seed) + 1)
+    finally:
+        ou.setLogLevel(level)
+
+
+def _make_motion_validator_class():
+    ob, _, _ = _ompl()
+
+    class DrakeMotionValidator(ob.MotionValidator):
+        """OMPL motion validator backed by :meth:`CollisionChecker.check_edge` (Drake's edge check)."""
+
+        def __init__(self, si, to_q, checker):
+            super().__init__(si)
+            self._to_q = to_q
+            self._checker = checker
+
+        def checkMotion(self, s1, s2, *rest):  # noqa: N802 (OMPL's name)
+            return bool(self._checker.check_edge(self._to_q(s1), self._to_q(s2)))
+
+    return DrakeMotionValidator
+
+
+_motion_validator_class = None
+
+
+class NumericPlanner:
+    """An OMPL planner over a :class:`~nicol_drake.collision.CollisionChecker`.
+
+    One instance serves many queries. With ``planner="prmstar"`` the roadmap is kept across
+    queries as long as ``checker.scene`` stays the same (compared by value), so later queries
+    refine the same graph (``planner.clearQuery()`` between them); it is dropped when the scene
+    changes or on :meth:`reset`. The other planners start afresh on every query.
+
+    Args:
+        checker: the collision checker; its current scene is the one planned in.
+        settings: the :class:`PlannerSettings` (default: RRTConnect, 1 s).
+    """
+
+    def __init__(self, checker, settings: PlannerSettings | None = None):
+        global _motion_validator_class
+        if settings is None:
+            settings = PlannerSettings()
+        if not isinstance(settings, PlannerSettings):
+            raise ConfigError(f"settings: expected PlannerSettings, got {type(settings).__name__}")
+        self.checker = checker
+        self.settings = settings
+        ob, og, _ = _ompl()
+
+        self._space = ob.RealVectorStateSpace(NUM_JOINTS)
+        bounds = ob.RealVectorBounds(NUM_JOINTS)
+        for i in range(NUM_JOINTS):
+            bounds.setLow(i, float(ARM_LOWER[i]))
+            bounds.setHigh(i, float(ARM_UPPER[i]))
+        self._space.setBounds(bounds)
+        # OMPL's own interpolations (path repair, subdivision) then step like Drake's edge check.
+        self._space.setLongestValidSegmentFraction(
+            min(1.0, float(checker.edge_step) / self._space.getMaximumExtent()))
+
+        self._setup = og.SimpleSetup(self._space)
+        # A closure over the checker only, not ``self``: no reference cycle through C++, so a
+        # planner that goes out of scope is freed with its OMPL objects.
+        to_q = self._to_q
+
+        def is_valid(state) -> bool:
+            return bool(checker.check_config(to_q(state)))
+
+        self._validity = is_valid  # kept alive for OMPL
+        self._setup.setStateValidityChecker(self._validity)
+        self._si = self._setup.getSpaceInformation()
+        if _motion_validator_class is None:
+            _motion_validator_class = _make_motion_validator_class()
+        self._motion_validator = _motion_validator_class(self._si, to_q, checker)  # kept alive
+        self._si.setMotionValidator(self._motion_validator)
+        if settings.planner in OPTIMIZING_PLANNERS:
+            self._objective = ob.PathLengthOptimizationObjective(self._si)
+            self._setup.setOptimizationObjective(self._objective)
+        self._planner = None
+        self._roadmap_scene = None
+        self._roadmap_queries = 0
+        self._start = self._space.allocState()
+        self._goal = self._space.allocState()
+
+    # --- OMPL state conversion ------------------------------------------------------------
+    @staticmethod
+    def _to_q(state) -> np.ndarray:
+        return np.array([state[i] for i in range(NUM_JOINTS)])
+
+    @staticmethod
+    def _set_state(state, q) -> None:
+        for i in range(NUM_JOINTS):
+            state[i] = float(q[i])
+
+    def _path_array(self, ompl_path) -> np.ndarray:
+        n = ompl_path.getStateCount()
+        if n == 0:
+            return _empty_path()
+        return np.array([self._to_q(ompl_path.getState(i)) for i in range(n)])
+
+    # --- planner lifetime -----------------------------------------------------------------
+    def reset(self) -> None:
+        """Drop the planner (and a kept PRM* roadmap); the next query starts afresh."""
+        self._planner = None
+        self._roadmap_scene = None
+        self._roadmap_queries = 0
+
+    @property
+    def roadmap_size(self) -> int:
+        """Milestones in the kept PRM* roadmap (0 when there is none)."""
+        if self._planner is None or self.settings.planner not in ROADMAP_PLANNERS:
+            return 0
+        return int(self._planner.milestoneCount())
+
+    @property
+    def roadmap_queries(self) -> int:
+        """OMPL queries the kept PRM* roadmap has served (0 when there is none)."""
+        return self._roadmap_queries if self.settings.planner in ROADMAP_PLANNERS else 0
+
+    def _prepare_planner(self) -> None:
+        _, og, _ = _ompl()
+        name = self.settings.planner
+        scene = self.checker.scene
+        keep = (name in ROADMAP_PLANNERS and self._planner is not None
+                and (scene is self._roadmap_scene or scene == self._roadmap_scene))
+        if keep:
+            self._planner.clearQuery()
+            logger.debug("%s: reusing the roadmap (%d milestones, %d queries)", name,
+                         self.roadmap_size, self._roadmap_queries)
+        else:
+            if self._planner is not None and name in ROADMAP_PLANNERS:
+                logger.debug("%s: the scene changed; new roadmap", name)
+            self._planner = getattr(og, PLANNER_CLASSES[name])(self._si)
+            self._setup.setPlanner(self._planner)
+            self._roadmap_scene = scene
+            self._roadmap_queries = 0
+        self._roadmap_queries += 1
+        # ProblemDefinition.setStartAndGoalStates keeps earlier solutions; drop them.
+        self._setup.getProblemDefinition().clearSolutionPaths()
+
+    # --- planning -------------------------------------------------------------------------
+    def plan(self, q_start, q_goal) -> PlanResult:
+        """Plan from ``q_start`` (8,) to ``q_goal`` (8,) in the checker's current scene.
+
+        Raises :class:`InputError` for a wrong shape or NaN/inf; a start or goal outside the
+        limits or in collision is the status ``"start_invalid"`` / ``"goal_invalid"``.
+        """
+        settings = self.settings
+        checker = self.checker
+        q_start = validate_q(q_start, "q_start")
+        q_goal = validate_q(q_goal, "q_goal")
+        t_begin = time.perf_counter()
+        checks_begin = checker.num_checks
+
+        def result(status, path=None, **kw) -> PlanResult:
+            res = PlanResult(status=status, path=_empty_path() if path is None else path,
+                             total_time=time.perf_counter() - t_begin,
+                             num_collision_checks=checker.num_checks - checks_begin,
+                             planner=settings.planner, **kw)
+            logger.debug("%s: %s in %.3f s (%d checks, %d waypoints)", res.planner, res.status,
+                         res.total_time, res.num_collision_checks, len(res.path))
+            return res
+
+        if not checker.check_config(q_start):
+            return result("start_invalid")
+        if not checker.check_config(q_goal):
+            return result("goal_invalid")
+        straight = np.vstack([q_start, q_goal])
+        if np.array_equal(q_start, q_goal):
+            return result("success", straight, straight_line=True)
+        if settings.try_straight_line and checker.check_path(straight, settings.check_step):
+            return result("success", straight, straight_line=True)
+
+        ob, og, _ = _ompl()
+        if settings.seed is not None:  # before the planner and simplifier make their RNGs
+            _seed_ompl(settings.seed)
+        self._prepare_planner()
+        self._set_state(self._start, q_start)
+        self._set_state(self._goal, q_goal)
+        self._setup.setStartAndGoalStates(self._start, self._goal)
+
+        t_solve = time.perf_counter()
+        status = self._setup.solve(settings.time_budget)
+        planning_time = time.perf_counter() - t_solve
+        status_type = status.getStatus()
+        claims_exact = bool(self._setup.haveExactSolutionPath())
+        ompl_path = self._setup.getSolutionPath() if self._setup.haveSolutionPath() else None
+        path = _empty_path() if ompl_path is None else self._path_array(ompl_path)
+        if not (status_type == ob.PlannerStatus.EXACT_SOLUTION and claims_exact
+                and _joins(path, q_start, q_goal)):
+            # ompl 2.0.1's AORRTC, when the straight edge is free, reports "Invalid goal" with a
+            # zero-length [goal, goal] path while haveExactSolutionPath() is True. Such a claim is
+            # not trusted: the straight segment is checked here instead.
+            if status_type == ob.PlannerStatus.INVALID_GOAL or claims_exact:
+                logger.warning("%s: OMPL status %r, exact=%s, with a path of %d states that does "
+                               "not join start and goal; checking the straight segment instead",
+                               settings.planner, status.asString(), claims_exact, len(path))
+                if checker.check_path(straight, settings.check_step):
+                    return result("success", straight, planning_time=planning_time, straight_line=True)
+            logger.debug("%s: OMPL status %r", settings.planner, status.asString())
+            return result("no_plan_found", planning_time=planning_time)
+
+        raw = path.copy()
+        raw[0], raw[-1] = q_start, q_goal
+        simplification_time = 0.0
+        if settings.simplify and len(raw) > 2:
+            t_simplify = time.perf_counter()
+            self._simplify(og.PathSimplifier(self._si), ompl_path, t_simplify + settings.simplify_time)
+            simplification_time = time.perf_counter() - t_simplify
+            path = self._path_array(ompl_path)
+            if _joins(path, q_start, q_goal):
+                path[0], path[-1] = q_start, q_goal
+                if checker.check_path(path, settings.check_step):
+                    return result("success", path, planning_time=planning_time,
+                                  simplification_time=simplification_time)
+                logger.warning("%s: the simplified path failed the re-check at %.3g rad; "
+                               "trying the planner's own path", settings.planner, settings.check_step)
+            else:
+                logger.warning("%s: the simplifier moved the path's ends; trying the planner's own "
+                               "path", settings.planner)
+        if checker.check_path(raw, settings.check_step):
+            return result("success", raw, planning_time=planning_time,
+                          simplification_time=simplification_time)
+        logger.warning("%s: the planned path failed the re-check at %.3g rad", settings.planner,
+                       settings.check_step)
+        return result("path_invalid", planning_time=planning_time,
+                      simplification_time=simplification_time)
+
+    @staticmethod
+    def _simplify(simplifier, ompl_path, deadline: float) -> None:
+        """Rounds of vertex reduction and partial shortcuts (every new edge checked by the
+        motion validator) until a round gains less than 0.01 % of the length, or ``deadline``."""
+        simplifier.reduceVertices(ompl_path)
+        while time.perf_counter() < deadline:
+            before = ompl_path.length()
+            changed = simplifier.reduceVertices(ompl_path)
+            if time.perf_counter() >= deadline:
+                break
+            changed = simplifier.partialShortcutPath(ompl_path) or changed
+            if not changed or ompl_path.length() > before * (1 - 1e-4):
+                break
+
+
+def _joins(path: np.ndarray, q_start: np.ndarray, q_goal: np.ndarray) -> bool:
+    """Whether ``path`` (K, 8) has >= 2 states, starts at ``q_start`` and ends at ``q_goal``."""
+    return (len(path) >= 2
+            and bool(np.allclose(path[0], q_start, rtol=0, atol=ENDPOINT_TOLERANCE))
+            and bool(np.allclose(path[-1], q_goal, rtol=0, atol=ENDPOINT_TOLERANCE)))
+
+
+def plan(checker, q_start, q_goal, settings: PlannerSettings | None = None) -> PlanResult:
+    """Plan one query with a fresh :class:`NumericPlanner` (see :meth:`NumericPlanner.plan`)."""
+    return NumericPlanner(checker, settings).plan(q_start, q_goal)
+
+
+__all__ = ["PlannerSettings", "PlanResult", "NumericPlanner", "plan", "PLANNERS", "STATUSES",
+           "OPTIMIZING_PLANNERS"]
