@@ -1,0 +1,231 @@
+"""Checkpoints as data: ``config.json`` + ``model.safetensors``, never pickles.
+
+A checkpoint directory holds::
+
+    config.json         {"format": "nicol_drake.keypoint_diffusion", "format_version": 1,
+                         "model": ModelConfig.to_dict(), "schedule": {...}, "normalizer": {"kind", "dim"},
+                         "weights": "ema" | "model", "extra": {...: dataset hash, command, ...}}
+    model.safetensors   the model's state dict: U-Net, encoder, normaliser lower/upper
+
+Files are written to a temporary name and moved into place with ``os.replace``; a new directory
+is assembled beside the target and renamed, so a reader never sees half a checkpoint.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import torch
+
+from ..errors import ConfigError, FormatError, InputError
+from .config import ModelConfig
+from .model import KeypointDiffusionModel
+from .normalizer import NORMALIZER_KINDS, JointNormalizer
+
+FORMAT_NAME = "nicol_drake.keypoint_diffusion"
+FORMAT_VERSION = 1
+CONFIG_FILE = "config.json"
+WEIGHTS_FILE = "model.safetensors"
+
+
+# -- low-level file I/O (shared with train.py) ------------------------------------------------------
+def tensors_for_saving(state: dict) -> dict[str, torch.Tensor]:
+    """CPU, contiguous, unshared copies of the tensors of a state dict (what safetensors needs)."""
+    return {name: tensor.detach().to("cpu").clone().contiguous() for name, tensor in state.items()}
+
+
+def write_tensors(path: Path, tensors: dict[str, torch.Tensor]) -> None:
+    """Write ``tensors`` to ``path`` (safetensors) through a temporary file and ``os.replace``."""
+    from safetensors.torch import save_file
+
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    save_file(tensors_for_saving(tensors), str(tmp), metadata={"format": "pt"})
+    os.replace(tmp, path)
+
+
+def write_json(path: Path, data: dict) -> None:
+    """Write ``data`` to ``path`` as indented JSON, atomically."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(data, indent=2, sort_keys=True, allow_nan=False) + "\n")
+    os.replace(tmp, path)
+
+
+def read_tensors(path: Path) -> dict[str, torch.Tensor]:
+    """Tensors of a safetensors file; missing or corrupt files raise :class:`FormatError`."""
+    from safetensors.torch import load_file
+
+    path = Path(path)
+    if not path.is_file():
+        raise FormatError(f"{path}: file missing")
+    try:
+        return load_file(str(path), device="cpu")
+    except Exception as exc:  # safetensors raises its own error types for corrupt headers/data
+        raise FormatError(f"{path}: not a valid safetensors file ({exc})") from exc
+
+
+def read_json(path: Path) -> dict:
+    """A JSON object from ``path``; missing files or bad JSON raise :class:`FormatError`."""
+    path = Path(path)
+    if not path.is_file():
+        raise FormatError(f"{path}: file missing")
+    try:
+        data = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise FormatError(f"{path}: bad JSON ({exc})") from exc
+    if not isinstance(data, dict):
+        raise FormatError(f"{path}: expected a JSON object, got {type(data).__name__}")
+    return data
+
+
+def write_directory(directory: Path, writer) -> Path:
+    """Build a directory with ``writer(tmp_dir)`` and move it into place at ``directory``.
+
+    A new directory is renamed in one step. An existing one has its files replaced one by one
+    (each atomically), ``config.json`` last, so its presence marks a complete checkpoint.
+    """
+    directory = Path(directory)
+    directory.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{directory.name}.", dir=directory.parent))
+    try:
+        writer(tmp)
+        if not directory.exists():
+            os.replace(tmp, directory)
+            return directory
+        names = sorted(p.name for p in tmp.iterdir())
+        names.sort(key=lambda name: name == CONFIG_FILE)
+        for name in names:
+            os.replace(tmp / name, directory / name)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+    return directory
+
+
+def _json_safe(value, where: str):
+    """Check that ``value`` survives JSON (finite numbers, string keys); raise InputError if not."""
+    try:
+        json.dumps(value, allow_nan=False)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{where}: not JSON-serialisable ({exc})") from exc
+    return value
+
+
+# -- model checkpoints ------------------------------------------------------------------------------
+def checkpoint_config(model: KeypointDiffusionModel, extra_config: dict | None = None, *,
+                      weights: str = "model") -> dict:
+    """The ``config.json`` content for ``model``."""
+    return {
+        "format": FORMAT_NAME,
+        "format_version": FORMAT_VERSION,
+        "model": model.config.to_dict(),
+        "schedule": model.scheduler.to_dict(),
+        "normalizer": model.normalizer.to_dict(),
+        "weights": weights,
+        "extra": _json_safe(dict(extra_config or {}), "extra_config"),
+    }
+
+
+def save_checkpoint(model: KeypointDiffusionModel, directory, extra_config: dict | None = None, *,
+                    ema=None) -> Path:
+    """Write ``config.json`` and ``model.safetensors`` for ``model`` to ``directory``; return it.
+
+    With ``ema`` (an :class:`~nicol_drake.learning.ema.EMAModel` of ``model``) its averaged
+    weights are saved as the model weights. ``extra_config`` (JSON-ready) is stored under
+    ``"extra"``: for example the dataset manifest hash and the training command.
+    """
+    source = ema.averaged if ema is not None else model
+    config = checkpoint_config(model, extra_config, weights="ema" if ema is not None else "model")
+    state = source.state_dict()
+
+    def writer(tmp: Path) -> None:
+        write_tensors(tmp / WEIGHTS_FILE, state)
+        write_json(tmp / CONFIG_FILE, config)
+
+    return write_directory(Path(directory), writer)
+
+
+def resolve_checkpoint(path_or_name) -> Path:
+    """A directory for ``path_or_name``: an existing path, else ``<models_dir>/checkpoints/<name>``."""
+    if isinstance(path_or_name, Path):
+        return path_or_name
+    text = str(path_or_name)
+    if not text:
+        raise InputError("checkpoint: expected a path or a name, got ''")
+    if os.sep in text or (os.altsep and os.altsep in text) or Path(text).exists():
+        return Path(text)
+    from ..resources import models_dir
+
+    try:
+        return models_dir() / "checkpoints" / text
+    except FileNotFoundError as exc:
+        raise FormatError(f"checkpoint {text!r}: {exc}") from exc
+
+
+def read_checkpoint_config(directory) -> tuple[ModelConfig, dict]:
+    """``(ModelConfig, config.json dict)`` of a checkpoint directory, validated."""
+    directory = Path(directory)
+    if not directory.is_dir():
+        raise FormatError(f"{directory}: checkpoint directory missing")
+    path = directory / CONFIG_FILE
+    data = read_json(path)
+    if data.get("format") != FORMAT_NAME:
+        raise FormatError(f"{path}: format is {data.get('format')!r}, expected {FORMAT_NAME!r}")
+    if data.get("format_version") != FORMAT_VERSION:
+        raise FormatError(f"{path}: format_version {data.get('format_version')!r} unsupported "
+                          f"(this version reads {FORMAT_VERSION})")
+    for key in ("model", "normalizer"):
+        if not isinstance(data.get(key), dict):
+            raise FormatError(f"{path}: {key!r} missing or not an object")
+    try:
+        config = ModelConfig.from_dict(data["model"])
+    except (ConfigError, TypeError) as exc:
+        raise FormatError(f"{path}: invalid model config: {exc}") from exc
+    kind = data["normalizer"].get("kind")
+    if kind not in NORMALIZER_KINDS:
+        raise FormatError(f"{path}: normalizer kind {kind!r} unknown (expected one of {NORMALIZER_KINDS})")
+    return config, data
+
+
+def load_state_strict(module: torch.nn.Module, tensors: dict[str, torch.Tensor], where: str) -> None:
+    """Load ``tensors`` into ``module``; missing/unexpected keys or shape mismatches raise FormatError."""
+    expected = module.state_dict()
+    missing = sorted(set(expected) - set(tensors))
+    unexpected = sorted(set(tensors) - set(expected))
+    if missing or unexpected:
+        parts = []
+        if missing:
+            parts.append(f"missing keys {missing[:5]}{' ...' if len(missing) > 5 else ''}")
+        if unexpected:
+            parts.append(f"unexpected keys {unexpected[:5]}{' ...' if len(unexpected) > 5 else ''}")
+        raise FormatError(f"{where}: {'; '.join(parts)}")
+    for name, tensor in tensors.items():
+        if tuple(tensor.shape) != tuple(expected[name].shape):
+            raise FormatError(f"{where}: {name} has shape {tuple(tensor.shape)}, the config implies "
+                              f"{tuple(expected[name].shape)}")
+        if tensor.is_floating_point() and not torch.isfinite(tensor).all():
+            raise FormatError(f"{where}: {name} contains NaN or inf")
+    module.load_state_dict({name: t.to(expected[name].dtype) for name, t in tensors.items()})
+
+
+def load_checkpoint(path_or_name, device="cpu") -> KeypointDiffusionModel:
+    """The model saved in a checkpoint directory (or shipped checkpoint ``name``), in eval mode.
+
+    Raises :class:`FormatError` for a missing directory or file, bad JSON, an unknown format,
+    an invalid config, a corrupt safetensors file, missing/unexpected keys or mismatched shapes.
+    """
+    directory = resolve_checkpoint(path_or_name)
+    config, data = read_checkpoint_config(directory)
+    tensors = read_tensors(directory / WEIGHTS_FILE)
+    kind = data["normalizer"]["kind"]
+    normalizer = JointNormalizer.empty(config.action_dim, kind)
+    model = KeypointDiffusionModel(config, normalizer=normalizer)
+    load_state_strict(model, tensors, str(directory / WEIGHTS_FILE))
+    if not (model.normalizer.upper > model.normalizer.lower).all():
+        raise FormatError(f"{directory / WEIGHTS_FILE}: normalizer upper must exceed lower")
+    return model.to(device).eval()

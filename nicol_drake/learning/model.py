@@ -1,0 +1,176 @@
+"""The keypoint diffusion model: the denoising loss and conditional sampling of plans.
+
+Only the mathematics lives here. The planning loop (interpolate, check collisions, continue from
+the last configuration, fall back to a numeric planner) sits on top of :meth:`sample`.
+
+Inputs and outputs are in radians: plans ``(B, 16, 8)``, start and goal ``(B, 8)``, optional
+point clouds ``(B, N, 3)`` (m, world frame). The global condition is
+``concat(normalise(start), normalise(goal)[, encoder(point_cloud)])``.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from ..errors import InputError
+from .config import ModelConfig
+from .normalizer import JointNormalizer
+from .pointnet import PointNetEncoder
+from .schedulers import NoiseSchedule, randn_like
+from .unet1d import ConditionalUnet1D
+
+SAMPLERS = ("ddim", "ddpm")
+#: DDIM steps when ``sample(steps=None)``; DDPM runs all training steps.
+DEFAULT_DDIM_STEPS = 10
+
+
+class KeypointDiffusionModel(nn.Module):
+    """A conditional DDPM over ``(horizon, action_dim)`` plans.
+
+    Submodules: ``unet`` (:class:`ConditionalUnet1D`), ``scheduler`` (:class:`NoiseSchedule`,
+    no saved state), ``normalizer`` (:class:`JointNormalizer`, buffers saved with the weights) and,
+    with ``config.use_point_cloud``, ``encoder`` (:class:`PointNetEncoder`, frozen if
+    ``config.freeze_encoder``). ``forward`` is :meth:`compute_loss`, so the model can be wrapped in
+    ``DistributedDataParallel``.
+
+    ``encoder`` is normally the encoder of a pre-trained
+    :class:`~nicol_drake.learning.pointnet.PointCloudAutoencoder`; the model takes ownership of
+    it (and freezes it if configured). Without one a fresh encoder is built, which a frozen
+    configuration would leave at its random initial weights.
+    """
+
+    def __init__(self, config: ModelConfig | None = None, *, normalizer: JointNormalizer | None = None,
+                 encoder: PointNetEncoder | None = None):
+        super().__init__()
+        self.config = config = config if config is not None else ModelConfig()
+        self.normalizer = normalizer if normalizer is not None else JointNormalizer.from_limits()
+        if self.normalizer.dim != config.action_dim:
+            raise InputError(f"normalizer: has {self.normalizer.dim} joints, config.action_dim is "
+                             f"{config.action_dim}")
+        self.scheduler = NoiseSchedule(config.num_train_timesteps, config.beta_schedule,
+                                       prediction_type=config.prediction_type, clip_sample=config.clip_sample)
+        self.unet = ConditionalUnet1D(config.action_dim, config.global_cond_dim,
+                                      step_embed_dim=config.step_embed_dim, down_dims=config.down_dims,
+                                      kernel_size=config.kernel_size, n_groups=config.n_groups)
+        if config.use_point_cloud:
+            if encoder is None:
+                encoder = PointNetEncoder(config.point_cloud_embed_dim)
+            elif encoder.embed_dim != config.point_cloud_embed_dim:
+                raise InputError(f"encoder: embeds to {encoder.embed_dim}, config.point_cloud_embed_dim is "
+                                 f"{config.point_cloud_embed_dim}")
+            if config.freeze_encoder:
+                encoder.requires_grad_(False)
+            self.encoder = encoder
+        elif encoder is not None:
+            raise InputError("encoder: given, but config.use_point_cloud is false")
+        else:
+            self.encoder = None
+
+    @property
+    def device(self) -> torch.device:
+        return next(self.parameters()).device
+
+    def train(self, mode: bool = True):
+        """Like ``nn.Module.train``, but a frozen encoder stays in eval mode."""
+        super().train(mode)
+        if self.encoder is not None and self.config.freeze_encoder:
+            self.encoder.eval()
+        return self
+
+    # -- inputs ---------------------------------------------------------------------------------------
+    def _as_tensor(self, value, name: str, shape_tail: tuple, batch: int | None) -> torch.Tensor:
+        x = torch.as_tensor(value, dtype=torch.float32, device=self.device)
+        if x.ndim != 1 + len(shape_tail) or tuple(x.shape[1:]) != shape_tail:
+            tail = ", ".join(str(s) for s in shape_tail)
+            raise InputError(f"{name}: expected shape (B, {tail}), got {tuple(x.shape)}")
+        if batch is not None and x.shape[0] != batch:
+            raise InputError(f"{name}: batch size {x.shape[0]} differs from start's {batch}")
+        if not torch.isfinite(x).all():
+            raise InputError(f"{name}: contains NaN or inf")
+        return x
+
+    def _point_cloud(self, point_cloud, batch: int) -> torch.Tensor | None:
+        if self.encoder is None:
+            if point_cloud is not None:
+                raise InputError("point_cloud: given, but the model was configured without point clouds")
+            return None
+        if point_cloud is None:
+            raise InputError("point_cloud: required, the model is conditioned on point clouds")
+        return self._as_tensor(point_cloud, "point_cloud", (self.config.num_points, 3), batch)
+
+    def global_condition(self, start: torch.Tensor, goal: torch.Tensor,
+                         point_cloud: torch.Tensor | None = None) -> torch.Tensor:
+        """``(B, global_cond_dim)`` from radians ``start``, ``goal`` (B, D) and a cloud (B, N, 3)."""
+        parts = [self.normalizer.normalize(start), self.normalizer.normalize(goal)]
+        if self.encoder is not None:
+            if self.config.freeze_encoder:
+                with torch.no_grad():
+                    parts.append(self.encoder(point_cloud))
+            else:
+                parts.append(self.encoder(point_cloud))
+        return torch.cat(parts, dim=-1)
+
+    # -- training -------------------------------------------------------------------------------------
+    def compute_loss(self, start, goal, target, point_cloud=None, *,
+                     generator: torch.Generator | None = None) -> torch.Tensor:
+        """Denoising loss (scalar): MSE between the network output and the noise (or the plan).
+
+        ``start``, ``goal`` (B, D), ``target`` (B, horizon, D) in radians, ``point_cloud``
+        (B, num_points, 3) or None. Timesteps are uniform in [0, T); timesteps and noise come from
+        ``generator`` (on its device) when given.
+        """
+        cfg = self.config
+        start = self._as_tensor(start, "start", (cfg.action_dim,), None)
+        batch = start.shape[0]
+        goal = self._as_tensor(goal, "goal", (cfg.action_dim,), batch)
+        target = self._as_tensor(target, "target", (cfg.horizon, cfg.action_dim), batch)
+        cloud = self._point_cloud(point_cloud, batch)
+
+        cond = self.global_condition(start, goal, cloud)
+        x0 = self.normalizer.normalize(target)
+        gen_device = generator.device if generator is not None else x0.device
+        timesteps = torch.randint(0, cfg.num_train_timesteps, (batch,), generator=generator,
+                                  device=gen_device).to(x0.device)
+        noise = randn_like(x0, generator)
+        noisy = self.scheduler.add_noise(x0, noise, timesteps)
+        prediction = self.unet(noisy, timesteps, cond)
+        return F.mse_loss(prediction, self.scheduler.training_target(x0, noise))
+
+    def forward(self, start, goal, target, point_cloud=None, *, generator=None) -> torch.Tensor:
+        """Same as :meth:`compute_loss`."""
+        return self.compute_loss(start, goal, target, point_cloud, generator=generator)
+
+    # -- inference ------------------------------------------------------------------------------------
+    @torch.no_grad()
+    def sample(self, start, goal, point_cloud=None, *, sampler: str = "ddim", steps: int | None = None,
+               generator: torch.Generator | None = None) -> torch.Tensor:
+        """Plans ``(B, horizon, D)`` in radians for ``start``, ``goal`` (B, D) [and clouds (B, N, 3)].
+
+        Starts from standard normal noise (drawn from ``generator`` on its device, so a seeded CPU
+        generator reproduces samples on any device) and runs ``steps`` reverse steps of
+        ``sampler``: ``"ddim"`` (deterministic, default 10 steps) or ``"ddpm"`` (ancestral,
+        default all ``num_train_timesteps`` steps as in the paper). The result is clipped to the
+        normalised range [-1, 1] before un-normalising, i.e. inside the normaliser's bounds.
+        """
+        if sampler not in SAMPLERS:
+            raise InputError(f"sampler: expected one of {SAMPLERS}, got {sampler!r}")
+        cfg = self.config
+        start = self._as_tensor(start, "start", (cfg.action_dim,), None)
+        batch = start.shape[0]
+        goal = self._as_tensor(goal, "goal", (cfg.action_dim,), batch)
+        cloud = self._point_cloud(point_cloud, batch)
+        if steps is None:
+            steps = DEFAULT_DDIM_STEPS if sampler == "ddim" else cfg.num_train_timesteps
+        timesteps = self.scheduler.timesteps(steps)
+
+        cond = self.global_condition(start, goal, cloud)
+        x = randn_like(torch.empty(batch, cfg.horizon, cfg.action_dim, device=self.device), generator)
+        for t, t_prev in zip(timesteps[:-1], timesteps[1:]):
+            output = self.unet(x, torch.full((batch,), t, device=x.device, dtype=torch.long), cond)
+            if sampler == "ddim":
+                x = self.scheduler.ddim_step(output, t, t_prev, x)
+            else:
+                x = self.scheduler.ddpm_step(output, t, t_prev, x, generator=generator)
+        return self.normalizer.unnormalize(x.clamp(-1.0, 1.0))
