@@ -58,7 +58,8 @@ class InterpolationDataset(torch.utils.data.Dataset):
         return len(self.start)
 
     def __getitem__(self, i):
-        item = {"start": self.start[i], "goal": self.goal[i], "target": self.target[i]}
+        item = {"start": self.start[i], "goal": self.goal[i], "target": self.target[i],
+                "scene_index": torch.tensor(i)}  # extra keys (as in nicol_drake.data) are ignored
         if self.clouds is not None:
             item["point_cloud"] = self.clouds[i]
         return item

@@ -369,8 +369,13 @@ def plot_losses(log_path, png_path) -> None:
 
 
 # -- data ---------------------------------------------------------------------------------------------
+_BATCH_KEYS = ("start", "goal", "target", "point_cloud")
+
+
 def _to_device(batch: dict, device: torch.device) -> dict:
-    return {k: v.to(device=device, dtype=torch.float32, non_blocking=True) for k, v in batch.items()}
+    """The model's inputs of a collated batch as float32 on ``device``; other keys are dropped."""
+    return {k: batch[k].to(device=device, dtype=torch.float32, non_blocking=True)
+            for k in _BATCH_KEYS if k in batch}
 
 
 def _epoch_batches(sampler, epoch: int, per_rank_batch: int) -> list[list[int]]:
