@@ -66,7 +66,8 @@ class DatasetConfig:
     simplify: bool = True
     simplify_time: float = 5.0  # a safety net: simplification normally stops when it converges
     restarts: int = 3  # best (shortest) of this many seeded plans for a non-direct query
-    dense_step: float = 0.05
+    dense_step: float = 0.05  # step of the stored dense path
+    check_step: float = 0.005  # every stored plan (and the straight-line test) is checked at this step
     keypoint_threshold: float = rep.KEYPOINT_THRESHOLD
     fixed_step: float = rep.FIXED_STEP
     scene_config: dict = field(default_factory=dict)
@@ -136,7 +137,7 @@ def _worker_tools(config: DatasetConfig):
         from ..ik import SideGraspConfig, SideGraspSampler
         from ..scene import SceneSamplingConfig
 
-        checker = CollisionChecker(threads=1, edge_step=config.dense_step)
+        checker = CollisionChecker(threads=1)
         _worker_cache.update(
             key=key, checker=checker,
             sampler=SideGraspSampler(checker, SideGraspConfig.from_dict(config.ik_config)),
@@ -153,7 +154,7 @@ def _plan_query(checker, config: DatasetConfig, q_start, q_goal, seeds):
     for k, seed in enumerate(seeds):
         settings = PlannerSettings(planner=config.planner, time_budget=config.time_budget,
                                    simplify=config.simplify, simplify_time=config.simplify_time,
-                                   seed=int(seed), check_step=config.dense_step)
+                                   seed=int(seed), check_step=config.check_step)
         res = NumericPlanner(checker, settings).plan(q_start, q_goal)
         stats["attempts"] += 1
         for name in ("planning_time", "simplification_time", "total_time", "num_collision_checks"):
@@ -185,11 +186,11 @@ def generate_shard(config: DatasetConfig, shard_index: int) -> tuple[dict[str, n
                 want_blocked = bool(rng.random() < blocked_fraction)
                 start = sampler.sample(rng, 1)[0].q
                 goal = sampler.sample(rng, 1)[0].q
-                direct = checker.check_path([start, goal], config.dense_step)
+                direct = checker.check_path([start, goal], config.check_step)
                 redraws = 0
                 while want_blocked and direct and redraws < config.max_goal_redraws:
                     goal = sampler.sample(rng, 1)[0].q
-                    direct = checker.check_path([start, goal], config.dense_step)
+                    direct = checker.check_path([start, goal], config.check_step)
                     redraws += 1
                 seeds = rng.integers(0, 2**31 - 2, size=config.restarts)
                 best, stats = _plan_query(checker, config, start, goal, seeds)

@@ -1,0 +1,142 @@
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from nicol_drake.collision import CollisionChecker
+from nicol_drake.data import representations as rep
+from nicol_drake.data.dataset import PlanDataset, load_plans
+from nicol_drake.data.generate import DatasetConfig, generate_dataset, iter_shards, load_manifest
+from nicol_drake.errors import ConfigError, FormatError, InputError
+
+TINY = dict(scenes=3, plans_per_scene=2, scenes_per_shard=1, seed=3, restarts=1, test_fraction=0.34)
+
+
+def test_keypoints_recover_polyline_vertices(rng):
+    vertices = np.cumsum(rng.normal(0, 0.4, size=(6, 8)), axis=0)
+    dense = np.vstack([np.linspace(vertices[i], vertices[i + 1], 37)[:-1] for i in range(5)] + [vertices[-1:]])
+    np.testing.assert_allclose(rep.keypoints(dense), vertices, atol=1e-9)
+    # a straight line has only its ends
+    line = np.linspace(np.zeros(8), np.ones(8), 50)
+    assert len(rep.keypoints(line)) == 2
+    # a slight bend below the threshold is not a keypoint
+    bend = np.array([np.zeros(8), np.r_[1.0, 0.001, np.zeros(6)], np.r_[2.0, 0.0, np.zeros(6)]])
+    assert len(rep.keypoints(bend)) == 2
+
+
+def test_fixed_step_spacing_is_equal(rng):
+    path = np.cumsum(rng.normal(0, 0.5, size=(5, 8)), axis=0)
+    pts = rep.fixed_step(path, 0.25)
+    gaps = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    # equal arc-length spacing: chords are <= the step, equal on straight stretches
+    assert gaps.max() <= 0.25 + 1e-9
+    np.testing.assert_allclose(pts[0], path[0])
+    np.testing.assert_allclose(pts[-1], path[-1])
+    line = rep.fixed_step(np.array([np.zeros(8), np.full(8, 1.0)]), 0.25)
+    np.testing.assert_allclose(np.linalg.norm(np.diff(line, axis=0), axis=1), np.sqrt(8) / (len(line) - 1))
+
+
+def test_training_samples_pad_with_goal():
+    pts = np.arange(5 * 8, dtype=float).reshape(5, 8)
+    start, goal, target = rep.training_samples(pts, horizon=16)
+    assert start.shape == (4, 8) and target.shape == (4, 16, 8)
+    np.testing.assert_array_equal(start, pts[:4])
+    np.testing.assert_array_equal(goal, np.repeat(pts[-1:], 4, axis=0))
+    np.testing.assert_array_equal(target[0, :4], pts[1:5])
+    np.testing.assert_array_equal(target[0, 4:], np.repeat(pts[-1:], 12, axis=0))
+    np.testing.assert_array_equal(target[3], np.repeat(pts[-1:], 16, axis=0))
+    with pytest.raises(InputError, match="points"):
+        rep.training_samples(pts[:1])
+
+
+def test_hard_threshold():
+    assert not rep.is_hard(4) and rep.is_hard(5)
+
+
+@pytest.fixture(scope="module")
+def tiny_dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("data") / "tiny"
+    generate_dataset(DatasetConfig(**TINY), out, workers=0, progress=False)
+    return out
+
+
+def _content(out):
+    m = load_manifest(out)
+    return [(s["shard"], s["content_sha256"], s["plans"]) for s in m["shards"]], m["counts"]
+
+
+def test_generated_paths_pass_dense_check(tiny_dataset):
+    checker = CollisionChecker(threads=1)
+    plans = load_plans(tiny_dataset)
+    assert len(plans["path"]) == 6
+    for path, scene_index in zip(plans["path"], plans["scene_index"]):
+        checker.set_scene(plans["scenes"][int(scene_index)])
+        assert checker.check_path(path, 0.005)
+    report = json.loads((tiny_dataset / "report.json").read_text())
+    assert sum(s["plans"] for s in report["splits"].values()) == 6
+
+
+def test_resume_after_interruption_gives_same_dataset(tiny_dataset, tmp_path):
+    out = tmp_path / "resumed"
+    shutil.copytree(tiny_dataset, out)
+    # simulate a kill: one shard lost entirely, one shard file written but its sidecar missing
+    (out / "shards" / "shard_00001.zarr.zip").unlink()
+    (out / "shards" / "shard_00002.zarr.zip.json").unlink()
+    manifest = generate_dataset(DatasetConfig(**TINY), out, workers=0, progress=False)
+    assert manifest["complete"]
+    assert _content(out) == _content(tiny_dataset)
+
+
+def test_truncated_shard_is_detected_and_regenerated(tiny_dataset, tmp_path):
+    out = tmp_path / "corrupt"
+    shutil.copytree(tiny_dataset, out)
+    shard = out / "shards" / "shard_00000.zarr.zip"
+    shard.write_bytes(shard.read_bytes()[: shard.stat().st_size // 2])
+    with pytest.raises(FormatError, match="checksum mismatch"):
+        list(iter_shards(out))
+    generate_dataset(DatasetConfig(**TINY), out, workers=0, progress=False)
+    assert _content(out) == _content(tiny_dataset)
+    assert len(list(iter_shards(out))) == 3
+
+
+def test_other_config_in_same_dir_is_refused(tiny_dataset):
+    with pytest.raises(ConfigError, match="another config"):
+        generate_dataset(DatasetConfig(**{**TINY, "seed": 4}), tiny_dataset, workers=0, progress=False)
+
+
+def test_bad_arguments():
+    with pytest.raises(ConfigError, match="unknown key"):
+        DatasetConfig.from_dict({"scene": 3})
+    with pytest.raises(ConfigError, match="mix"):
+        DatasetConfig(mix="hard")
+    with pytest.raises(ConfigError, match="scenes"):
+        DatasetConfig(scenes=0)
+    with pytest.raises(ConfigError, match="planner"):
+        DatasetConfig(planner="astar")
+
+
+def test_torch_dataset(tiny_dataset):
+    ds = PlanDataset(tiny_dataset, "train", representation="keypoints", point_cloud=True, num_points=256)
+    item = ds[0]
+    assert item["start"].shape == (8,) and item["target"].shape == (16, 8)
+    assert item["point_cloud"].shape == (256, 3)
+    stats = ds.statistics()
+    assert len(stats["min"]) == 8 and all(lo <= hi for lo, hi in zip(stats["min"], stats["max"]))
+    fixed = PlanDataset(tiny_dataset, "train", representation="fixed-step")
+    assert len(fixed) >= len(ds)
+    with pytest.raises(InputError, match="representation"):
+        PlanDataset(tiny_dataset, representation="splines")
+
+
+@pytest.mark.slow
+def test_ray_two_workers_match_one_worker(tiny_dataset, tmp_path):
+    out = tmp_path / "ray2"
+    generate_dataset(DatasetConfig(**TINY), out, workers=2, progress=False)
+    assert _content(out) == _content(tiny_dataset)
+    a = load_plans(out)
+    b = load_plans(tiny_dataset)
+    for name in ("start", "goal", "length"):
+        np.testing.assert_array_equal(a[name], b[name])
+    for pa, pb in zip(a["path"], b["path"]):
+        np.testing.assert_array_equal(pa, pb)
