@@ -145,25 +145,42 @@ def _worker_tools(config: DatasetConfig):
     return _worker_cache["checker"], _worker_cache["sampler"], _worker_cache["scene_config"]
 
 
-def _plan_query(checker, config: DatasetConfig, q_start, q_goal, seeds):
-    """Best (shortest) of ``len(seeds)`` seeded plans; the straight line when it is free."""
-    from ..numeric_planners import NumericPlanner, PlannerSettings
+def _plan_query(checker, config: DatasetConfig, q_start, q_goal, direct: bool, seeds):
+    """The straight line when it is free; else the shortest of ``len(seeds)`` seeded plans
+    (each re-checked by the planner at 0.05 rad) that passes the fine check at ``check_step``."""
+    from ..numeric_planners import NumericPlanner, PlanResult, PlannerSettings
 
-    best, stats = None, {"planning_time": 0.0, "simplification_time": 0.0, "total_time": 0.0,
-                         "num_collision_checks": 0, "attempts": 0}
-    for k, seed in enumerate(seeds):
+    stats = {"planning_time": 0.0, "simplification_time": 0.0, "total_time": 0.0,
+             "num_collision_checks": 0, "attempts": 0}
+    if direct:
+        return PlanResult("success", np.vstack([q_start, q_goal]), planner=config.planner, straight_line=True), stats
+    found = []
+    for seed in seeds:
         settings = PlannerSettings(planner=config.planner, time_budget=config.time_budget,
                                    simplify=config.simplify, simplify_time=config.simplify_time,
-                                   seed=int(seed), check_step=config.check_step)
+                                   seed=int(seed), check_step=max(config.check_step, 0.05),
+                                   try_straight_line=False)
         res = NumericPlanner(checker, settings).plan(q_start, q_goal)
         stats["attempts"] += 1
         for name in ("planning_time", "simplification_time", "total_time", "num_collision_checks"):
             stats[name] += getattr(res, name)
-        if res.success and (best is None or res.length < best.length - 1e-12):
+        if res.success:
+            found.append(res)
+    t = time.perf_counter()
+    best = None
+    for res in sorted(found, key=lambda r: r.length):
+        if checker.check_path(res.path, config.check_step):
             best = res
-        if res.success and res.straight_line:
-            break  # nothing shorter exists
+            break
+    stats["total_time"] += time.perf_counter() - t
     return best, stats
+
+
+def straight_line_free(checker, q_a, q_b, step: float) -> bool:
+    """Whether the straight segment is free at ``step``; a coarse 0.05 rad pass first (a
+    collision found there is a collision), the fine pass only when the coarse one is free."""
+    coarse = max(step, 0.05)
+    return checker.check_path([q_a, q_b], coarse) and (coarse == step or checker.check_path([q_a, q_b], step))
 
 
 def generate_shard(config: DatasetConfig, shard_index: int) -> tuple[dict[str, np.ndarray], dict]:
@@ -186,14 +203,14 @@ def generate_shard(config: DatasetConfig, shard_index: int) -> tuple[dict[str, n
                 want_blocked = bool(rng.random() < blocked_fraction)
                 start = sampler.sample(rng, 1)[0].q
                 goal = sampler.sample(rng, 1)[0].q
-                direct = checker.check_path([start, goal], config.check_step)
+                direct = straight_line_free(checker, start, goal, config.check_step)
                 redraws = 0
                 while want_blocked and direct and redraws < config.max_goal_redraws:
                     goal = sampler.sample(rng, 1)[0].q
-                    direct = checker.check_path([start, goal], config.check_step)
+                    direct = straight_line_free(checker, start, goal, config.check_step)
                     redraws += 1
                 seeds = rng.integers(0, 2**31 - 2, size=config.restarts)
-                best, stats = _plan_query(checker, config, start, goal, seeds)
+                best, stats = _plan_query(checker, config, start, goal, direct, seeds)
                 if best is not None:
                     break
                 failures += 1
