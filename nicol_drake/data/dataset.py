@@ -65,11 +65,15 @@ class PlanDataset:
         refined: keep only hard plans (at least ``refined_min_keypoints`` keypoints; the paper's
             refined subset: more than four).
         point_cloud: add each scene's point cloud (``num_points`` points).
+        embed: with ``point_cloud``, a function mapping a cloud (N, 3) to its embedding (E,) (a
+            frozen encoder): items then carry ``scene_embedding`` (computed once per scene)
+            instead of the cloud.
     """
 
     def __init__(self, data_dir, split: str = "train", *, representation: str = "keypoints",
                  refined: bool = False, refined_min_keypoints: int = rep.HARD_MIN_KEYPOINTS,
-                 point_cloud: bool = False, num_points: int = 4096, horizon: int = rep.HORIZON):
+                 point_cloud: bool = False, num_points: int = 4096, horizon: int = rep.HORIZON,
+                 embed=None):
         if representation not in REPRESENTATIONS:
             raise InputError(f"representation: expected one of {list(REPRESENTATIONS)}, got {representation!r}")
         self.manifest = load_manifest(data_dir)
@@ -97,6 +101,12 @@ class PlanDataset:
         self.target = np.concatenate(targets).astype(np.float32)
         self.scene_index = np.concatenate(scene_ids).astype(np.int64)
         self._clouds: dict[int, np.ndarray] = {}
+        self._embed = embed
+        self._embeddings: dict[int, np.ndarray] = {}
+        if embed is not None and point_cloud:
+            for k in np.unique(self.scene_index):
+                self._embeddings[int(k)] = np.asarray(embed(self.cloud(int(k))), np.float32)
+            self._clouds.clear()
 
     def __len__(self) -> int:
         return len(self.start)
@@ -113,9 +123,18 @@ class PlanDataset:
         item = {"start": torch.from_numpy(self.start[i]), "goal": torch.from_numpy(self.goal[i]),
                 "target": torch.from_numpy(self.target[i]),
                 "scene_index": torch.tensor(self.scene_index[i])}
-        if self.point_cloud:
+        if self.point_cloud and self._embeddings:
+            item["scene_embedding"] = torch.from_numpy(self._embeddings[int(self.scene_index[i])])
+        elif self.point_cloud:
             item["point_cloud"] = torch.from_numpy(self.cloud(int(self.scene_index[i])))
         return item
+
+    @property
+    def manifest_hash(self) -> str:
+        import hashlib
+        import json
+
+        return hashlib.sha256(json.dumps(self.manifest, sort_keys=True).encode()).hexdigest()
 
     def statistics(self) -> dict:
         """Per-joint min and max over starts, goals and targets (for a dataset normaliser)."""

@@ -164,8 +164,9 @@ def _plan_query(checker, config: DatasetConfig, q_start, q_goal, direct: bool, s
         stats["attempts"] += 1
         for name in ("planning_time", "simplification_time", "total_time", "num_collision_checks"):
             stats[name] += getattr(res, name)
-        if res.success:
-            found.append(res)
+        if not res.success:
+            break  # an unsolved query is not retried with other seeds: a new query is drawn
+        found.append(res)
     t = time.perf_counter()
     best = None
     for res in sorted(found, key=lambda r: r.length):
@@ -372,7 +373,8 @@ def generate_dataset(config: DatasetConfig, out_dir, *, workers: int = 2, ray_ad
                 if ray_address:
                     ray.init(address=ray_address, log_to_driver=False)
                 else:
-                    ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+                    ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False,
+                             _node_ip_address="127.0.0.1")
             task = ray.remote(num_cpus=1)(_shard_task)
             pending, queue = {}, list(todo)
             limit = max(2 * workers, 2)
