@@ -92,28 +92,56 @@ class KeypointDiffusionModel(nn.Module):
         return x
 
     def _point_cloud(self, point_cloud, batch: int) -> torch.Tensor | None:
+        """The cloud as (B, N, 3) or (1, N, 3) (one scene for the whole batch), validated."""
         if self.encoder is None:
             if point_cloud is not None:
                 raise InputError("point_cloud: given, but the model was configured without point clouds")
             return None
         if point_cloud is None:
             raise InputError("point_cloud: required, the model is conditioned on point clouds")
-        return self._as_tensor(point_cloud, "point_cloud", (self.config.num_points, 3), batch)
+        x = torch.as_tensor(point_cloud, dtype=torch.float32, device=self.device)
+        return self._as_tensor(x, "point_cloud", (self.config.num_points, 3), 1 if x.shape[:1] == (1,) else batch)
+
+    def embed_scene(self, point_cloud) -> torch.Tensor:
+        """Scene embedding ``(B, point_cloud_embed_dim)`` of clouds (B, N, 3) (no grad if frozen)."""
+        if self.encoder is None:
+            raise InputError("point_cloud: the model was configured without point clouds")
+        cloud = self._as_tensor(point_cloud, "point_cloud", (self.config.num_points, 3), None)
+        if self.config.freeze_encoder:
+            with torch.no_grad():
+                return self.encoder(cloud)
+        return self.encoder(cloud)
+
+    def _embedding(self, point_cloud, scene_embedding, batch: int) -> torch.Tensor | None:
+        """(B, E) from a given embedding (frozen encoder only) or by encoding the clouds."""
+        if scene_embedding is not None:
+            if self.encoder is None:
+                raise InputError("scene_embedding: given, but the model was configured without point clouds")
+            if not self.config.freeze_encoder and self.training:
+                raise InputError("scene_embedding: precomputed embeddings need a frozen encoder")
+            emb = torch.as_tensor(scene_embedding, dtype=torch.float32, device=self.device)
+            emb = self._as_tensor(emb, "scene_embedding", (self.config.point_cloud_embed_dim,),
+                                  1 if emb.shape[:1] == (1,) else batch)
+        else:
+            cloud = self._point_cloud(point_cloud, batch)
+            if cloud is None:
+                return None
+            emb = self.embed_scene(cloud)
+        return emb.expand(batch, -1) if emb.shape[0] == 1 else emb
 
     def global_condition(self, start: torch.Tensor, goal: torch.Tensor,
-                         point_cloud: torch.Tensor | None = None) -> torch.Tensor:
-        """``(B, global_cond_dim)`` from radians ``start``, ``goal`` (B, D) and a cloud (B, N, 3)."""
+                         point_cloud: torch.Tensor | None = None, *,
+                         scene_embedding: torch.Tensor | None = None) -> torch.Tensor:
+        """``(B, global_cond_dim)`` from radians ``start``, ``goal`` (B, D) and a cloud (B or 1, N, 3)
+        or its embedding (B or 1, E)."""
         parts = [self.normalizer.normalize(start), self.normalizer.normalize(goal)]
-        if self.encoder is not None:
-            if self.config.freeze_encoder:
-                with torch.no_grad():
-                    parts.append(self.encoder(point_cloud))
-            else:
-                parts.append(self.encoder(point_cloud))
+        emb = self._embedding(point_cloud, scene_embedding, start.shape[0])
+        if emb is not None:
+            parts.append(emb)
         return torch.cat(parts, dim=-1)
 
     # -- training -------------------------------------------------------------------------------------
-    def compute_loss(self, start, goal, target, point_cloud=None, *,
+    def compute_loss(self, start, goal, target, point_cloud=None, *, scene_embedding=None,
                      generator: torch.Generator | None = None) -> torch.Tensor:
         """Denoising loss (scalar): MSE between the network output and the noise (or the plan).
 
@@ -126,9 +154,7 @@ class KeypointDiffusionModel(nn.Module):
         batch = start.shape[0]
         goal = self._as_tensor(goal, "goal", (cfg.action_dim,), batch)
         target = self._as_tensor(target, "target", (cfg.horizon, cfg.action_dim), batch)
-        cloud = self._point_cloud(point_cloud, batch)
-
-        cond = self.global_condition(start, goal, cloud)
+        cond = self.global_condition(start, goal, point_cloud, scene_embedding=scene_embedding)
         x0 = self.normalizer.normalize(target)
         gen_device = generator.device if generator is not None else x0.device
         timesteps = torch.randint(0, cfg.num_train_timesteps, (batch,), generator=generator,
@@ -138,15 +164,17 @@ class KeypointDiffusionModel(nn.Module):
         prediction = self.unet(noisy, timesteps, cond)
         return F.mse_loss(prediction, self.scheduler.training_target(x0, noise))
 
-    def forward(self, start, goal, target, point_cloud=None, *, generator=None) -> torch.Tensor:
+    def forward(self, start, goal, target, point_cloud=None, *, scene_embedding=None, generator=None) -> torch.Tensor:
         """Same as :meth:`compute_loss`."""
-        return self.compute_loss(start, goal, target, point_cloud, generator=generator)
+        return self.compute_loss(start, goal, target, point_cloud, scene_embedding=scene_embedding,
+                                 generator=generator)
 
     # -- inference ------------------------------------------------------------------------------------
     @torch.no_grad()
     def sample(self, start, goal, point_cloud=None, *, sampler: str = "ddim", steps: int | None = None,
-               generator: torch.Generator | None = None) -> torch.Tensor:
-        """Plans ``(B, horizon, D)`` in radians for ``start``, ``goal`` (B, D) [and clouds (B, N, 3)].
+               generator: torch.Generator | None = None, scene_embedding=None) -> torch.Tensor:
+        """Plans ``(B, horizon, D)`` in radians for ``start``, ``goal`` (B, D) [and clouds (B or 1,
+        N, 3), or their embedding (B or 1, E) from :meth:`embed_scene`].
 
         Starts from standard normal noise (drawn from ``generator`` on its device, so a seeded CPU
         generator reproduces samples on any device) and runs ``steps`` reverse steps of
@@ -160,12 +188,11 @@ class KeypointDiffusionModel(nn.Module):
         start = self._as_tensor(start, "start", (cfg.action_dim,), None)
         batch = start.shape[0]
         goal = self._as_tensor(goal, "goal", (cfg.action_dim,), batch)
-        cloud = self._point_cloud(point_cloud, batch)
         if steps is None:
             steps = DEFAULT_DDIM_STEPS if sampler == "ddim" else cfg.num_train_timesteps
         timesteps = self.scheduler.timesteps(steps)
 
-        cond = self.global_condition(start, goal, cloud)
+        cond = self.global_condition(start, goal, point_cloud, scene_embedding=scene_embedding)
         x = randn_like(torch.empty(batch, cfg.horizon, cfg.action_dim, device=self.device), generator)
         for t, t_prev in zip(timesteps[:-1], timesteps[1:]):
             output = self.unet(x, torch.full((batch,), t, device=x.device, dtype=torch.long), cond)

@@ -369,7 +369,7 @@ def plot_losses(log_path, png_path) -> None:
 
 
 # -- data ---------------------------------------------------------------------------------------------
-_BATCH_KEYS = ("start", "goal", "target", "point_cloud")
+_BATCH_KEYS = ("start", "goal", "target", "point_cloud", "scene_embedding")
 
 
 def _to_device(batch: dict, device: torch.device) -> dict:
@@ -397,7 +397,7 @@ def evaluate(model: KeypointDiffusionModel, dataset, *, batch_size: int, seed: i
         batch = _to_device(batch, device)
         n = batch["start"].shape[0]
         loss = model.compute_loss(batch["start"], batch["goal"], batch["target"], batch.get("point_cloud"),
-                                  generator=generator)
+                                  scene_embedding=batch.get("scene_embedding"), generator=generator)
         total += float(loss) * n
         count += n
     return total / max(count, 1)
@@ -501,7 +501,7 @@ def _train(model_config, cfg, train_dataset, val_dataset, out_dir, command, extr
             batch = _to_device(batch, device)
             generator.manual_seed(_step_seed(cfg.seed, step, dist_info.rank))
             loss = network(batch["start"], batch["goal"], batch["target"], batch.get("point_cloud"),
-                           generator=generator)
+                           scene_embedding=batch.get("scene_embedding"), generator=generator)
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             optimizer.step()

@@ -1,0 +1,4 @@
+"""Planning with the diffusion model: the batched sampling loop and the hybrid with a numeric
+backup. Imports the numeric planners and the network; neither imports this package."""
+
+from .result import PlanResult, STATUSES  # noqa: F401

@@ -1,0 +1,195 @@
+"""The diffusion planner: batched sampling, collision checking, continuation (the paper's
+trajectory-generation loop), on top of a trained :class:`KeypointDiffusionModel`.
+
+One query: sample ``batch_size`` 16-step sequences conditioned on (start, goal[, scene]); each
+candidate is its start followed by the sequence, cut at the first point within
+``goal_tolerance`` of the goal (which is then replaced by the goal itself). All candidates are
+interpolated at ``check_step`` and checked in one batched Drake call. Candidates that collide are
+dropped; those that do not reach the goal continue from their last point in the next round (up to
+``max_rounds``). The shortest collision-free candidate that reaches the goal is returned.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, fields
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..robot import validate_q
+from .result import PlanResult
+
+
+@dataclass(frozen=True)
+class DiffusionSettings:
+    """Settings of :class:`DiffusionPlanner`.
+
+    batch_size: plans sampled per round. sampler: ``ddim`` (``steps`` denoising steps) or
+    ``ddpm`` (the training schedule's 100 steps, the paper). max_rounds: continuation rounds.
+    goal_tolerance: joint-space distance (rad) at which a plan has reached the goal.
+    check_step: interpolation step (rad) of the batched collision check of all candidates.
+    final_check_step: step (rad) at which the returned plan is checked again (the shortest
+    candidate that passes wins). seed: sampling seed (None: a fresh generator per query).
+    """
+
+    batch_size: int = 32
+    sampler: str = "ddim"
+    steps: int = 10
+    max_rounds: int = 3
+    goal_tolerance: float = 0.1
+    check_step: float = 0.05
+    final_check_step: float = 0.005
+    seed: int | None = 0
+
+    def __post_init__(self):
+        if self.sampler not in ("ddim", "ddpm"):
+            raise ConfigError(f"sampler: expected 'ddim' or 'ddpm', got {self.sampler!r}")
+        for name in ("batch_size", "steps", "max_rounds"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ConfigError(f"{name}: expected an integer >= 1, got {v!r}")
+        for name in ("goal_tolerance", "check_step", "final_check_step"):
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"{name}: expected > 0, got {getattr(self, name)!r}")
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "DiffusionSettings":
+        unknown = set(d) - {f.name for f in fields(cls)}
+        if unknown:
+            raise ConfigError(f"diffusion settings: unknown key(s) {sorted(unknown)}")
+        return cls(**d)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def _dedupe(points: np.ndarray, tol: float = 1e-6) -> np.ndarray:
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(points, axis=0), axis=1) > tol])
+    return points[keep]
+
+
+class DiffusionPlanner:
+    """Plans with a keypoint diffusion model in the scene of ``checker``.
+
+    Args:
+        model: a ``KeypointDiffusionModel`` (see :func:`nicol_drake.learning.checkpoint.load_checkpoint`).
+        checker: a :class:`~nicol_drake.collision.CollisionChecker`; its scene is planned in.
+        settings: :class:`DiffusionSettings`.
+    """
+
+    name = "diffusion"
+
+    def __init__(self, model, checker, settings: DiffusionSettings | None = None):
+        self.model = model
+        self.checker = checker
+        self.settings = settings or DiffusionSettings()
+        self._cloud_scene = None
+        self._cloud = None
+        self._calls = 0
+        #: candidates of the last query: list of (points (K, 8), round, collision-free) for plots
+        self.last_candidates: list = []
+
+    def _scene_embedding(self):
+        """(1, E) embedding of the checker's scene (cached per scene), or None for models
+        without point clouds."""
+        import torch
+
+        if not getattr(self.model.config, "use_point_cloud", False):
+            return None
+        scene = self.checker.scene
+        if scene is None or not scene.cuboids:
+            raise ConfigError("scene: this checkpoint needs the scene's point cloud, but the checker has no cuboids")
+        if self._cloud_scene is not scene:
+            cloud = scene.point_cloud(self.model.config.num_points, np.random.default_rng(0))
+            with torch.no_grad():
+                self._cloud = self.model.embed_scene(torch.from_numpy(cloud)[None])
+            self._cloud_scene = scene
+        return self._cloud
+
+    def plan(self, q_start, q_goal) -> PlanResult:
+        import torch
+
+        s = self.settings
+        t0 = time.perf_counter()
+        q_start = validate_q(q_start, "q_start")
+        q_goal = validate_q(q_goal, "q_goal")
+        times = {"inference": 0.0, "collision": 0.0}
+
+        def done(status, keypoints=None, rate=float("nan"), rounds=0):
+            kp = np.zeros((0, 8)) if keypoints is None else keypoints
+            path = np.zeros((0, 8)) if keypoints is None else self.checker_dense(kp)
+            times["total"] = time.perf_counter() - t0
+            return PlanResult(status=status, keypoints=kp, path=path, planner=self.name,
+                              in_batch_success_rate=rate, rounds=rounds, times=dict(times))
+
+        if not self.checker.check_config(q_start):
+            return done("start_invalid")
+        if not self.checker.check_config(q_goal):
+            return done("goal_invalid")
+        generator = torch.Generator()
+        if s.seed is not None:
+            generator.manual_seed(int(s.seed) + self._calls)
+        else:
+            generator.seed()
+        self._calls += 1
+        B = s.batch_size
+        prefixes = [q_start[None].copy() for _ in range(B)]
+        alive = np.ones(B, bool)
+        reached = np.zeros(B, bool)
+        goal = torch.from_numpy(np.repeat(q_goal[None], B, axis=0)).float()
+        rounds = 0
+        self.last_candidates = []
+        for rounds in range(1, s.max_rounds + 1):
+            active = np.flatnonzero(alive & ~reached)
+            if not active.size:
+                break
+            starts = torch.from_numpy(np.array([prefixes[b][-1] for b in active])).float()
+            t = time.perf_counter()
+            with torch.no_grad():
+                emb = self._scene_embedding()
+                out = self.model.sample(starts, goal[: len(active)], sampler=s.sampler, scene_embedding=emb,
+                                        steps=s.steps if s.sampler == "ddim" else None, generator=generator)
+            times["inference"] += time.perf_counter() - t
+            out = out.double().numpy()
+            segments = []
+            for k, b in enumerate(active):
+                seq = np.vstack([prefixes[b][-1:], out[k]])
+                dist = np.linalg.norm(seq - q_goal, axis=1)
+                hit = np.flatnonzero(dist <= s.goal_tolerance)
+                if hit.size:
+                    seq = np.vstack([seq[: hit[0]], q_goal[None]]) if hit[0] > 0 else np.vstack([seq[:1], q_goal[None]])
+                    reached[b] = True
+                segments.append(_dedupe(seq))
+            t = time.perf_counter()
+            ok = self.checker.check_paths(segments, s.check_step)
+            times["collision"] += time.perf_counter() - t
+            for k, b in enumerate(active):
+                self.last_candidates.append((segments[k], rounds, bool(ok[k])))
+                if ok[k]:
+                    prefixes[b] = np.vstack([prefixes[b], segments[k][1:]])
+                else:
+                    alive[b] = False
+                    reached[b] = False
+        success = np.flatnonzero(alive & reached)
+        rate = len(success) / B
+        if not success.size:
+            return done("no_plan_found", rate=0.0, rounds=rounds)
+        lengths = [np.linalg.norm(np.diff(prefixes[b], axis=0), axis=1).sum() for b in success]
+        t = time.perf_counter()
+        chosen = None
+        for k in np.argsort(lengths):
+            cand = _dedupe(prefixes[success[k]])
+            cand[0], cand[-1] = q_start, q_goal
+            if self.checker.check_path(cand, s.final_check_step):
+                chosen = cand
+                break
+        times["collision"] += time.perf_counter() - t
+        if chosen is None:
+            return done("no_plan_found", rate=rate, rounds=rounds)
+        return done("success", chosen, rate=rate, rounds=rounds)
+
+    def checker_dense(self, keypoints: np.ndarray) -> np.ndarray:
+        from ..collision import interpolate_path
+
+        return interpolate_path(keypoints, self.settings.check_step) if len(keypoints) else keypoints

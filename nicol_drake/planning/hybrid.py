@@ -1,0 +1,115 @@
+"""The hybrid planner: diffusion first, a numeric planner as the backup (the paper's proposal),
+optionally shortcut-smoothed, every returned plan checked by Drake."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..collision import interpolate_path
+from ..robot import validate_q
+from .result import PlanResult
+from .smoothing import shortcut
+
+
+def from_numeric(res, check_step: float) -> PlanResult:
+    """A :class:`PlanResult` from a numeric planner's result."""
+    path = res.path
+    return PlanResult(status=res.status, keypoints=path,
+                      path=interpolate_path(path, check_step) if len(path) else path,
+                      planner=res.planner, times={"numeric": res.total_time, "total": res.total_time})
+
+
+class NumericAdapter:
+    """A numeric planner with the planning call shape: ``plan(q_start, q_goal) -> PlanResult``."""
+
+    def __init__(self, numeric, check_step: float = 0.05, smooth: bool = False):
+        self.numeric = numeric
+        self.checker = numeric.checker
+        self.check_step = check_step
+        self.smooth = smooth
+        self.name = numeric.settings.planner
+
+    def plan(self, q_start, q_goal) -> PlanResult:
+        t0 = time.perf_counter()
+        res = from_numeric(self.numeric.plan(q_start, q_goal), self.check_step)
+        if res.success and self.smooth:
+            _smooth(self.checker, res, self.check_step)
+        res.times["total"] = time.perf_counter() - t0
+        return res
+
+
+def _smooth(checker, res: PlanResult, step: float) -> None:
+    t = time.perf_counter()
+    kp = shortcut(checker, res.keypoints, step)
+    dense = interpolate_path(kp, step)
+    if checker.check_path(kp, step):  # re-check the whole smoothed plan
+        res.keypoints, res.path = kp, dense
+    res.times["smoothing"] = res.times.get("smoothing", 0.0) + time.perf_counter() - t
+
+
+class HybridPlanner:
+    """Diffusion planner first; when none of its candidates succeeds, the numeric planner.
+
+    Args:
+        diffusion: a :class:`~nicol_drake.planning.diffusion.DiffusionPlanner`.
+        numeric: a :class:`~nicol_drake.numeric_planners.NumericPlanner` on the same checker.
+        smooth: shortcut the chosen plan (re-checked) before returning it.
+    """
+
+    name = "hybrid"
+
+    def __init__(self, diffusion, numeric, *, smooth: bool = True):
+        if diffusion.checker is not numeric.checker:
+            from ..errors import ConfigError
+
+            raise ConfigError("numeric: must use the same CollisionChecker as the diffusion planner")
+        self.diffusion = diffusion
+        self.numeric = numeric
+        self.checker = diffusion.checker
+        self.smooth = smooth
+
+    def plan(self, q_start, q_goal) -> PlanResult:
+        t0 = time.perf_counter()
+        q_start = validate_q(q_start, "q_start")
+        q_goal = validate_q(q_goal, "q_goal")
+        res = self.diffusion.plan(q_start, q_goal)
+        step = self.diffusion.settings.check_step
+        if res.status == "no_plan_found":
+            backup = from_numeric(self.numeric.plan(q_start, q_goal), step)
+            backup.times.update(inference=res.times["inference"], collision=res.times["collision"])
+            backup.in_batch_success_rate = res.in_batch_success_rate
+            backup.rounds = res.rounds
+            res = backup
+        if res.success and self.smooth:
+            _smooth(self.checker, res, step)
+        res.times["total"] = time.perf_counter() - t0
+        return res
+
+
+def make_planner(name: str, checker, *, checkpoint: str | None = None, diffusion_settings=None,
+                 numeric_settings=None, smooth: bool = True):
+    """A planner by name: ``diffusion``, ``hybrid`` (need ``checkpoint``) or a numeric planner's
+    name (``rrtconnect``, ``prmstar``, ``bitstar``, ``aorrtc``, ``informedrrtstar``)."""
+    from ..errors import ConfigError
+    from ..numeric_planners import PLANNERS, NumericPlanner, PlannerSettings
+
+    if name in PLANNERS:
+        settings = numeric_settings or PlannerSettings(planner=name)
+        if settings.planner != name:
+            settings = PlannerSettings.from_dict({**settings.to_dict(), "planner": name})
+        return NumericAdapter(NumericPlanner(checker, settings), smooth=False)
+    if name not in ("diffusion", "hybrid"):
+        raise ConfigError(f"planner: unknown planner {name!r}; expected diffusion, hybrid or one of {list(PLANNERS)}")
+    if checkpoint is None:
+        raise ConfigError(f"checkpoint: planner {name!r} needs a checkpoint (a shipped name or a path)")
+    from ..learning.checkpoint import load_checkpoint
+    from .diffusion import DiffusionPlanner, DiffusionSettings
+
+    model = load_checkpoint(checkpoint)
+    diffusion = DiffusionPlanner(model, checker, diffusion_settings or DiffusionSettings())
+    if name == "diffusion":
+        return diffusion
+    numeric = NumericPlanner(checker, numeric_settings or PlannerSettings(planner="rrtconnect"))
+    return HybridPlanner(diffusion, numeric, smooth=smooth)

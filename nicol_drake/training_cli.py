@@ -1,0 +1,104 @@
+"""Library side of the ``train``, ``pretrain-encoder``, ``plan`` and ``evaluate`` commands
+(``cli.py`` parses and prints; these functions do the work)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ConfigError, FormatError
+
+
+def read_config_file(path) -> dict:
+    if path is None:
+        return {}
+    try:
+        data = json.loads(Path(path).read_text())
+    except json.JSONDecodeError as exc:
+        raise FormatError(f"{path}: not valid JSON ({exc})") from exc
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a JSON object with 'model' and/or 'train'")
+    unknown = set(data) - {"model", "train", "encoder"}
+    if unknown:
+        raise ConfigError(f"{path}: unknown key(s) {sorted(unknown)}; allowed ['encoder', 'model', 'train']")
+    return data
+
+
+def run_training(data_dir, out_dir, *, representation: str, refined: bool, point_cloud: bool,
+                 config_file=None, encoder_dir=None, command: str = "", overrides: dict | None = None):
+    import torch
+
+    from .data.dataset import PlanDataset
+    from .learning.config import ModelConfig
+    from .learning.pretrain import load_encoder
+    from .learning.train import TrainConfig, train
+
+    cfg = read_config_file(config_file)
+    model_cfg = ModelConfig.from_dict({**cfg.get("model", {}), "use_point_cloud": point_cloud})
+    train_cfg = TrainConfig.from_dict({**cfg.get("train", {}), **(overrides or {})})
+    encoder = load_encoder(encoder_dir) if (point_cloud and encoder_dir) else None
+    if point_cloud and encoder is None and model_cfg.freeze_encoder:
+        raise ConfigError("--encoder: a point-cloud model with a frozen encoder needs a pre-trained encoder "
+                          "(nicol-drake pretrain-encoder)")
+    embed = None
+    if point_cloud and model_cfg.freeze_encoder:
+        def embed(cloud):
+            with torch.no_grad():
+                return encoder(torch.from_numpy(cloud)[None])[0].numpy()
+    kw = dict(representation=representation, refined=refined, point_cloud=point_cloud,
+              num_points=model_cfg.num_points, embed=embed)
+    train_ds = PlanDataset(data_dir, "train", **kw)
+    val_ds = PlanDataset(data_dir, "val", **kw)
+    extra = {"dataset_manifest_hash": train_ds.manifest_hash, "dataset": str(data_dir),
+             "representation": representation, "refined": refined, "train_samples": len(train_ds),
+             "train_plans": train_ds.num_plans, "dataset_config": train_ds.manifest["config"]}
+    return train(model_cfg, train_cfg, train_ds, val_ds, out_dir, command, extra_config=extra, encoder=encoder)
+
+
+def run_pretrain_encoder(data_dir, out_dir, *, scenes: int, steps: int, batch_size: int, num_points: int,
+                         seed: int, command: str = ""):
+    from .data.dataset import load_plans
+    from .learning.pretrain import pretrain_encoder
+
+    def clouds(split, limit):
+        plans = load_plans(data_dir, split)
+        keys = sorted(plans["scenes"])[:limit]
+        return np.stack([plans["scenes"][k].point_cloud(num_points, np.random.default_rng([seed, k]))
+                         for k in keys]) if keys else np.zeros((0, num_points, 3), np.float32)
+
+    return pretrain_encoder(clouds("train", scenes), out_dir, steps=steps, batch_size=batch_size,
+                            seed=seed, val_clouds=clouds("val", 64), command=command)
+
+
+def parse_query(d: dict, where: str):
+    """(scene, q_start, q_goal) of a query object ``{"scene": <scene or path>, "q_start", "q_goal"}``."""
+    from .robot import validate_q
+    from .scene import Scene
+
+    if not isinstance(d, dict):
+        raise ConfigError(f"{where}: expected an object")
+    unknown = set(d) - {"scene", "q_start", "q_goal"}
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}")
+    for key in ("scene", "q_start", "q_goal"):
+        if key not in d:
+            raise ConfigError(f"{where}: missing key {key!r}")
+    scene = Scene.load(d["scene"]) if isinstance(d["scene"], str) else Scene.from_dict(d["scene"])
+    return scene, validate_q(d["q_start"], f"{where}.q_start"), validate_q(d["q_goal"], f"{where}.q_goal")
+
+
+def run_plan_queries(queries: list, planner_name: str, checkpoint: str | None) -> list[dict]:
+    """Plan every query with one planner instance (one process serves the batch)."""
+    from .collision import CollisionChecker
+    from .planning.hybrid import make_planner
+
+    parsed = [parse_query(q, f"queries[{i}]") for i, q in enumerate(queries)]
+    checker = CollisionChecker()
+    planner = make_planner(planner_name, checker, checkpoint=checkpoint)
+    results = []
+    for scene, q_start, q_goal in parsed:
+        checker.set_scene(scene)
+        results.append(planner.plan(q_start, q_goal).to_dict())
+    return results

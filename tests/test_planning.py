@@ -1,0 +1,101 @@
+import numpy as np
+import pytest
+
+from nicol_drake.collision import CollisionChecker
+from nicol_drake.errors import ConfigError, InputError
+from nicol_drake.robot import HOME
+from nicol_drake.scene import Cuboid, Scene
+
+torch = pytest.importorskip("torch")
+
+
+@pytest.fixture(scope="module")
+def tiny_model():
+    from nicol_drake.learning.config import ModelConfig
+    from nicol_drake.learning.model import KeypointDiffusionModel
+
+    torch.manual_seed(0)
+    return KeypointDiffusionModel(ModelConfig(down_dims=(16, 32), step_embed_dim=16)).eval()
+
+
+@pytest.fixture(scope="module")
+def wall_query():
+    """A scene with a wall and a start/goal pair whose straight segment crosses it."""
+    scene = Scene((Cuboid("wall", (0.3, 0.04, 0.3), (0.5, -0.3, 0.95)),))
+    checker = CollisionChecker(scene)
+    a, b = HOME.copy(), HOME.copy()
+    a[2], b[2] = -0.2, 0.8  # swing the upper arm forward, through the wall
+    a[0], b[0] = 1.4, 1.4
+    assert checker.check_config(a) and checker.check_config(b)
+    assert not checker.check_path([a, b])
+    return checker, a, b
+
+
+def _hybrid(model, checker, **kw):
+    from nicol_drake.numeric_planners import NumericPlanner, PlannerSettings
+    from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
+    from nicol_drake.planning.hybrid import HybridPlanner
+
+    diffusion = DiffusionPlanner(model, checker, DiffusionSettings(batch_size=4, steps=2, max_rounds=1, **kw))
+    return HybridPlanner(diffusion, NumericPlanner(checker, PlannerSettings(seed=1)))
+
+
+def test_easy_query_succeeds(tiny_model):
+    checker = CollisionChecker()
+    q_goal = HOME.copy()
+    q_goal[3] = 0.5
+    res = _hybrid(tiny_model, checker).plan(HOME, q_goal)
+    assert res.success
+    np.testing.assert_allclose(res.keypoints[0], HOME)
+    np.testing.assert_allclose(res.keypoints[-1], q_goal)
+    assert checker.check_path(res.keypoints, 0.005)
+
+
+def test_blocked_query_falls_back_to_numeric(tiny_model, wall_query):
+    checker, a, b = wall_query
+    planner = _hybrid(tiny_model, checker)
+    res = planner.plan(a, b)
+    assert res.success and res.planner == "rrtconnect"
+    assert res.in_batch_success_rate == 0.0
+    assert checker.check_path(res.keypoints, 0.005)
+    assert res.times["inference"] > 0 and res.times["total"] >= res.times["inference"]
+
+
+def test_statuses_and_errors(tiny_model, wall_query):
+    checker, a, b = wall_query
+    planner = _hybrid(tiny_model, checker)
+    inside = HOME.copy()
+    inside[0] = 0.8  # hand in the table
+    assert planner.plan(inside, b).status == "start_invalid"
+    outside = b.copy()
+    outside[0] = 3.0
+    assert planner.plan(a, outside).status == "goal_invalid"
+    with pytest.raises(InputError, match="q_start"):
+        planner.plan(np.zeros(7), b)
+    with pytest.raises(InputError, match="NaN"):
+        planner.plan(a, np.full(8, np.nan))
+
+
+def test_diffusion_alone_reports_batch_rate(tiny_model, wall_query):
+    from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
+
+    checker, a, b = wall_query
+    res = DiffusionPlanner(tiny_model, checker, DiffusionSettings(batch_size=4, steps=2, max_rounds=2)).plan(a, b)
+    assert res.status in ("success", "no_plan_found")
+    assert 0.0 <= res.in_batch_success_rate <= 1.0
+    if res.success:
+        assert checker.check_path(res.keypoints, 0.005)
+
+
+def test_settings_validation():
+    from nicol_drake.planning.diffusion import DiffusionSettings
+    from nicol_drake.planning.hybrid import make_planner
+
+    with pytest.raises(ConfigError, match="sampler"):
+        DiffusionSettings(sampler="euler")
+    with pytest.raises(ConfigError, match="unknown key"):
+        DiffusionSettings.from_dict({"batch": 3})
+    with pytest.raises(ConfigError, match="checkpoint"):
+        make_planner("hybrid", CollisionChecker())
+    with pytest.raises(ConfigError, match="unknown planner"):
+        make_planner("astar", CollisionChecker())
