@@ -6,10 +6,11 @@ import argparse
 import json
 import logging
 import sys
+from pathlib import Path
 
 import numpy as np
 
-from .errors import NicolDrakeError
+from .errors import ConfigError, FormatError, NicolDrakeError
 
 
 def _floats(text: str, name: str, n: int = 8) -> np.ndarray:
@@ -20,6 +21,22 @@ def _floats(text: str, name: str, n: int = 8) -> np.ndarray:
     if len(values) != n:
         raise argparse.ArgumentTypeError(f"{name}: expected {n} numbers, got {len(values)} in {text!r}")
     return np.array(values)
+
+
+def _content_command(argv: list[str], drop: tuple[str, ...]) -> str:
+    """The command line without options that do not change what is produced (recorded in
+    manifests, which must not depend on, e.g., the number of workers)."""
+    out, skip = [], False
+    for i, tok in enumerate(argv):
+        if skip:
+            skip = False
+            continue
+        name = tok.split("=", 1)[0]
+        if name in drop:
+            skip = "=" not in tok and name != "--no-progress"
+            continue
+        out.append(tok)
+    return "nicol-drake " + " ".join(out)
 
 
 def cmd_scene(args) -> int:
@@ -43,6 +60,103 @@ def cmd_show(args) -> int:
     return 0
 
 
+def cmd_generate_data(args) -> int:
+    from .data.generate import DatasetConfig, generate_dataset
+    from .data.report import format_report
+
+    overrides = json.loads(args.config) if args.config else {}
+    values = dict(scenes=args.scenes, plans_per_scene=args.plans_per_scene, seed=args.seed, mix=args.mix,
+                  planner=args.planner, time_budget=args.time_budget, scenes_per_shard=args.scenes_per_shard)
+    if args.restarts is not None:
+        values["restarts"] = args.restarts
+    config = DatasetConfig.from_dict({**values, **overrides})
+    command = args.command_line or _content_command(args.argv, drop=("--workers", "--ray-address", "--no-progress"))
+    manifest = generate_dataset(config, args.out, workers=args.workers, ray_address=args.ray_address,
+                                command=command, progress=not args.no_progress)
+    c = manifest["counts"]
+    print(f"{args.out}: {c['scenes']} scenes, {c['plans']} plans, {c['failures']} planner failures")
+    if manifest["complete"]:
+        report = json.loads((Path(args.out) / "report.json").read_text())
+        print(format_report(report))
+    return 0
+
+
+def cmd_simulate(args) -> int:
+    from .systems.closed_loop import plot_joint_trajectories, run_closed_loop
+
+    report = run_closed_loop(args.scenario, meshcat_html=args.meshcat_html, duration=args.duration)
+    print(report.summary())
+    if args.meshcat_html:
+        print(f"wrote {args.meshcat_html}; open it in a browser")
+    if args.plot:
+        print(f"wrote {plot_joint_trajectories(report, args.plot)}")
+    return 0 if report.goal_reached and not report.arm_contact else 1
+
+
+def cmd_train(args) -> int:
+    from .training_cli import run_training
+
+    overrides = {k: v for k, v in (("steps", args.steps), ("seed", args.seed), ("device", args.device)) if v is not None}
+    result = run_training(args.data, args.out, representation=args.representation, refined=args.refined,
+                          point_cloud=args.point_cloud, config_file=args.config, encoder_dir=args.encoder,
+                          command="nicol-drake " + " ".join(args.argv), overrides=overrides)
+    print(f"trained steps {result.start_step}..{result.end_step}; final checkpoint: {result.final_dir}")
+    return 0
+
+
+def cmd_pretrain_encoder(args) -> int:
+    from .training_cli import run_pretrain_encoder
+
+    summary = run_pretrain_encoder(args.data, args.out, scenes=args.scenes, steps=args.steps,
+                                   batch_size=args.batch_size, num_points=args.num_points, seed=args.seed,
+                                   command="nicol-drake " + " ".join(args.argv))
+    print(json.dumps({k: v for k, v in summary.items() if k != "mean_point"}, indent=1))
+    return 0
+
+
+def cmd_plan(args) -> int:
+    from .training_cli import run_plan_queries
+
+    if args.queries:
+        try:
+            queries = json.loads(Path(args.queries).read_text())
+        except json.JSONDecodeError as exc:
+            raise FormatError(f"{args.queries}: not valid JSON ({exc})") from exc
+        if not isinstance(queries, list):
+            raise FormatError(f"{args.queries}: expected a JSON list of queries")
+    else:
+        if not (args.scene and args.start and args.goal):
+            raise argparse.ArgumentTypeError("--scene, --start and --goal are needed without --queries")
+        queries = [{"scene": args.scene, "q_start": _floats(args.start, "--start").tolist(),
+                    "q_goal": _floats(args.goal, "--goal").tolist()}]
+    results = run_plan_queries(queries, args.planner, args.checkpoint)
+    out = results if args.queries else results[0]
+    tmp = Path(args.out + ".tmp")
+    tmp.write_text(json.dumps(out, indent=1))
+    tmp.replace(args.out)
+    for i, r in enumerate(results):
+        print(f"query {i}: {r['status']} ({r['planner']}), {len(r['keypoints'])} keypoints, "
+              f"length {r['length']:.3f} rad, {r['times']['total']:.3f} s")
+    return 0 if all(r["status"] == "success" for r in results) else 1
+
+
+def cmd_evaluate(args) -> int:
+    from .evaluation import SHOOTOUT, VARIANTS, EvalConfig, evaluate
+
+    variants = {}
+    for item in args.variants or list(VARIANTS):
+        name, _, ckpt = item.partition("=")
+        if name not in VARIANTS and not ckpt:
+            raise ConfigError(f"--variants: unknown variant {name!r}; expected {list(VARIANTS)} or NAME=CHECKPOINT")
+        variants[name] = ckpt or VARIANTS[name]
+    config = EvalConfig.from_dict(json.loads(args.config) if args.config else {})
+    shootout = tuple(args.shootout.split(",")) if args.shootout else SHOOTOUT
+    report = evaluate(args.data, args.out, variants=variants, shootout=shootout,
+                      shootout_checkpoint=args.shootout_checkpoint, config=config)
+    print((Path(args.out) / "report.md").read_text())
+    return 0 if report["dense_recheck_failures"] == 0 else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="nicol-drake", description=__doc__)
     parser.add_argument("-v", "--verbose", action="store_true", help="log at INFO level")
@@ -60,12 +174,79 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--q", help="8 joint positions (rad), default home")
     p.add_argument("--out", default="scene.html")
     p.set_defaults(func=cmd_show)
+
+    p = sub.add_parser("generate-data", help="plan in random scenes and store a sharded dataset (resumable)")
+    p.add_argument("--scenes", type=int, required=True)
+    p.add_argument("--plans-per-scene", type=int, required=True)
+    p.add_argument("--out", required=True)
+    p.add_argument("--workers", type=int, default=2, help="local Ray CPUs (0: no Ray, this process)")
+    p.add_argument("--ray-address", help="join this Ray cluster instead of starting a local one")
+    p.add_argument("--planner", default="rrtconnect")
+    p.add_argument("--time-budget", type=float, default=5.0)
+    p.add_argument("--restarts", type=int, help="best of this many seeded plans per non-direct query")
+    p.add_argument("--mix", default="mixed", help="query mix: paper, mixed or blocked")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--scenes-per-shard", type=int, default=10)
+    p.add_argument("--config", help="JSON object of further DatasetConfig fields")
+    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--command-line", help=argparse.SUPPRESS)
+    p.set_defaults(func=cmd_generate_data)
+
+    p = sub.add_parser("pretrain-encoder", help="pre-train the PointNet encoder as an autoencoder (Chamfer)")
+    p.add_argument("--data", required=True)
+    p.add_argument("--out", required=True)
+    p.add_argument("--scenes", type=int, default=2000, help="training scenes used (their point clouds)")
+    p.add_argument("--steps", type=int, default=600)
+    p.add_argument("--batch-size", type=int, default=16)
+    p.add_argument("--num-points", type=int, default=4096)
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=cmd_pretrain_encoder)
+
+    p = sub.add_parser("train", help="train the keypoint diffusion model (resumes in --out)")
+    p.add_argument("--data", required=True)
+    p.add_argument("--out", required=True)
+    p.add_argument("--representation", choices=["keypoints", "fixed-step"], default="keypoints")
+    p.add_argument("--refined", action="store_true", help="train on hard plans only (> 4 keypoints)")
+    p.add_argument("--point-cloud", action=argparse.BooleanOptionalAction, default=False)
+    p.add_argument("--encoder", help="pre-trained encoder directory (pretrain-encoder --out)")
+    p.add_argument("--config", help="JSON file: {\"model\": {ModelConfig fields}, \"train\": {TrainConfig fields}}")
+    p.add_argument("--steps", type=int)
+    p.add_argument("--seed", type=int)
+    p.add_argument("--device")
+    p.set_defaults(func=cmd_train)
+
+    p = sub.add_parser("plan", help="plan one query or a batch of queries; write JSON results")
+    p.add_argument("--scene")
+    p.add_argument("--start")
+    p.add_argument("--goal")
+    p.add_argument("--queries", help="JSON list of {scene, q_start, q_goal}")
+    p.add_argument("--planner", default="hybrid")
+    p.add_argument("--checkpoint", default="keypoints")
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=cmd_plan)
+
+    p = sub.add_parser("evaluate", help="evaluate planners on a dataset's test split; write a report")
+    p.add_argument("--data", required=True)
+    p.add_argument("--out", required=True)
+    p.add_argument("--variants", nargs="*", help="variant names or NAME=CHECKPOINT")
+    p.add_argument("--shootout", help="comma-separated planners (default: all)")
+    p.add_argument("--shootout-checkpoint")
+    p.add_argument("--config", help="JSON object of EvalConfig fields")
+    p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser("simulate", help="run a closed-loop scenario (plan, time, track) and print a report")
+    p.add_argument("--scenario", required=True, help="scenario YAML (or a name in systems/)")
+    p.add_argument("--meshcat-html", help="write a Meshcat HTML animation of the run")
+    p.add_argument("--plot", help="write a PNG of planned vs executed joint trajectories")
+    p.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
+    p.set_defaults(func=cmd_simulate)
     return parser
 
 
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
     try:

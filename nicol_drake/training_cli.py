@@ -49,8 +49,13 @@ def run_training(data_dir, out_dir, *, representation: str, refined: bool, point
                 return encoder(torch.from_numpy(cloud)[None])[0].numpy()
     kw = dict(representation=representation, refined=refined, point_cloud=point_cloud,
               num_points=model_cfg.num_points, embed=embed)
+    from .errors import InputError
+
     train_ds = PlanDataset(data_dir, "train", **kw)
-    val_ds = PlanDataset(data_dir, "val", **kw)
+    try:
+        val_ds = PlanDataset(data_dir, "val", **kw)
+    except InputError:  # no validation plans (tiny datasets): train without a validation loss
+        val_ds = None
     extra = {"dataset_manifest_hash": train_ds.manifest_hash, "dataset": str(data_dir),
              "representation": representation, "refined": refined, "train_samples": len(train_ds),
              "train_plans": train_ds.num_plans, "dataset_config": train_ds.manifest["config"]}

@@ -50,7 +50,7 @@ def pretrain_encoder(clouds: np.ndarray, out_dir, *, embed_dim: int = 128, decod
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
-        history.append(float(loss))
+        history.append(loss.item())
         if log and (step % 100 == 0 or step == steps - 1):
             log(f"[pretrain-encoder] step {step + 1}/{steps} chamfer {np.mean(history[-20:]):.5f} "
                 f"({time.perf_counter() - t0:.0f} s)")

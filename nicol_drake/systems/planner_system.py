@@ -1,0 +1,384 @@
+"""A Drake ``LeafSystem`` that plans, times and serves arm motions: :class:`DiffusionPlannerSystem`.
+
+The system wraps any planner of the project (the numeric OMPL planners now, the diffusion and
+hybrid planners of ``nicol_drake.planning`` later): an object with ``plan(q_start, q_goal)``
+returning a result with ``.status``, ``.success`` and ``.path`` (K, 8) (see :class:`Planner`).
+The planner is bound to a :class:`~nicol_drake.collision.CollisionChecker`; the system passes
+the ``scene`` input to that checker (``checker.set_scene``) before it plans, and times the path
+with :func:`nicol_drake.timing.time_parameterize`, densely checked by ``timing_checker`` (by
+default the same checker; a planner checker with some padding and an unpadded timing checker
+keep grazing paths out, see :mod:`nicol_drake.timing`).
+
+Planning happens in events, never in output calculations: an initialization event plans from
+the ``state`` input to the ``goal`` input, and a periodic event re-plans, from the current
+state, when the goal (or the scene) input changed since the last attempt. The current
+:class:`ExecutionPlan` and the history of attempts are the system's abstract state; the outputs
+only evaluate them. Planning is instantaneous in simulated time: a plan made at time ``t``
+starts at ``t`` (its wall-clock cost is recorded in the plan).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import EventStatus, LeafSystem
+
+from ..errors import InputError
+from ..robot import ARM_LOWER, ARM_UPPER, NUM_JOINTS, validate_q
+from ..timing import TimedPlan, TimingSettings, import_toppra, time_parameterize
+
+logger = logging.getLogger(__name__)
+
+#: Values of the ``status`` output besides the failure statuses of planners and timing.
+SYSTEM_STATUSES = ("idle", "moving", "arrived")
+#: Why a plan was made.
+TRIGGERS = ("initial", "goal", "scene")
+
+
+@runtime_checkable
+class PlanOutcome(Protocol):
+    """What a planner's ``plan`` returns: ``status`` (str), ``success`` (bool), ``path`` (K, 8).
+
+    A result may also carry ``keypoints`` (the diffusion planner's); it is recorded when present.
+    """
+
+    status: str
+    path: np.ndarray
+
+    @property
+    def success(self) -> bool: ...  # pragma: no cover
+
+
+@runtime_checkable
+class Planner(Protocol):
+    """Any planner of the project: ``plan(q_start (8,), q_goal (8,)) -> PlanOutcome``, planning
+    in the scene of the collision checker it is bound to."""
+
+    def plan(self, q_start, q_goal) -> PlanOutcome: ...  # pragma: no cover
+
+
+def _frozen(a) -> np.ndarray:
+    arr = np.array(a, dtype=float)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class ExecutionPlan:
+    """One planning attempt and what the arm does because of it (immutable).
+
+    Attributes:
+        index: 0 for the initial plan, 1, 2, ... for the re-plans; -1 for the idle placeholder.
+        trigger: one of :data:`TRIGGERS` (``""`` when idle).
+        status: ``"success"`` when planning and timing succeeded, else the planner's status
+            (e.g. ``"no_plan_found"``) or the timing status (``"toppra_failed"``, ``"collision"``);
+            ``"idle"`` for the placeholder.
+        start_time: simulated time (s) of the attempt; the trajectory's time 0.
+        q_start: (8,) measured arm position the plan starts from (clipped into the joint limits).
+        goal: (8,) the goal input at the attempt.
+        path: (K, 8) the planner's path (empty on a planner failure).
+        keypoints: (K, 8) the planner's keypoints when it reports them, else ``path``.
+        timed: the :class:`~nicol_drake.timing.TimedPlan` (``None`` when the planner failed).
+        planning_time: wall-clock seconds in ``planner.plan``.
+        timing_time: wall-clock seconds in ``time_parameterize``.
+        planner_status: the planner's own status.
+        scene: the scene planned in.
+
+    When the attempt failed, the arm holds ``q_start``.
+    """
+
+    index: int
+    trigger: str
+    status: str
+    start_time: float
+    q_start: np.ndarray
+    goal: np.ndarray
+    path: np.ndarray = field(default_factory=lambda: _frozen(np.zeros((0, NUM_JOINTS))))
+    keypoints: np.ndarray = field(default_factory=lambda: _frozen(np.zeros((0, NUM_JOINTS))))
+    timed: TimedPlan | None = None
+    planning_time: float = 0.0
+    timing_time: float = 0.0
+    planner_status: str = ""
+    scene: object = None
+
+    def __deepcopy__(self, memo):  # immutable: Drake's abstract-value copies may share it
+        return self
+
+    @property
+    def success(self) -> bool:
+        return self.status == "success"
+
+    @property
+    def trajectory(self):
+        """The timed Drake trajectory (time 0 = ``start_time``), or ``None`` when holding."""
+        return self.timed.trajectory if self.success else None
+
+    @property
+    def duration(self) -> float:
+        return float(self.timed.duration) if self.success else 0.0
+
+    @property
+    def end_time(self) -> float:
+        """Simulated time at which the trajectory ends (``start_time`` when holding)."""
+        return self.start_time + self.duration
+
+    def desired(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, v, a), each (8,), at simulated time ``t``: the trajectory clamped to its ends, or
+        ``q_start`` at rest when the attempt failed."""
+        if not self.success:
+            zero = np.zeros(NUM_JOINTS)
+            return np.array(self.q_start), zero, zero
+        tau = t - self.start_time
+        timed = self.timed
+        return timed.position(tau), timed.velocity(tau), timed.acceleration(tau)
+
+
+@dataclass(frozen=True, eq=False)
+class PlannerState:
+    """The system's abstract state: the plan being executed and every attempt so far."""
+
+    plan: ExecutionPlan | None = None
+    history: tuple[ExecutionPlan, ...] = ()
+
+    def __deepcopy__(self, memo):
+        return self
+
+    @property
+    def num_replans(self) -> int:
+        """Attempts after the initial one."""
+        return max(0, len(self.history) - 1)
+
+
+class DiffusionPlannerSystem(LeafSystem):
+    """Plans from the arm's state to a goal with any project planner, times the plan with
+    TOPPRA, and outputs the desired arm state along it.
+
+    .. pydrake_system::
+
+        name: DiffusionPlannerSystem
+        input_ports:
+        - state
+        - goal
+        - scene
+        output_ports:
+        - plan
+        - desired_state
+        - desired_acceleration
+        - status
+
+    Input ports:
+        state: (16,) plant positions and velocities ``[q, v]`` (the arm's 8 joints); the
+            position is where a plan starts.
+        goal: (8,) goal joint positions. A change larger than ``goal_tolerance`` (rad, max
+            norm) since the last attempt triggers a re-plan at the next periodic event.
+        scene: abstract :class:`~nicol_drake.scene.Scene` (or ``None``: the robot alone).
+            When it differs from the checker's scene it is set on the checker
+            (``checker.set_scene``) and, after the first plan, triggers a re-plan. Left
+            unconnected, the checker's scene is used as it is.
+
+    Output ports:
+        plan: abstract :class:`ExecutionPlan`: keypoints, path, timed trajectory, start
+            time, status, timings of the current plan (``None`` before the first attempt).
+        desired_state: (16,) ``[q_d, v_d]`` of the current plan at the context time; the
+            plan's start at rest when the attempt failed; before the first attempt the
+            ``state`` input's position at rest (only then does it depend on ``state``).
+        desired_acceleration: (8,) the plan's joint accelerations at the context time (zero
+            when holding); a feed-forward for an inverse-dynamics controller.
+        status: abstract ``str``: ``"idle"`` (no attempt yet), ``"moving"`` (executing a
+            plan), ``"arrived"`` (its trajectory has ended), or the failure status of the
+            last attempt: a planner status (``"start_invalid"``, ``"goal_invalid"``,
+            ``"no_plan_found"``, ``"path_invalid"``, ...) or a timing status
+            (``"toppra_failed"``, ``"collision"``), while the arm holds still. A failed
+            attempt is not retried until the goal or scene changes.
+
+    Args (keyword-only):
+        planner: a :class:`Planner` bound to ``checker``.
+        checker: the :class:`~nicol_drake.collision.CollisionChecker` the planner uses.
+        timing_checker: the checker of the timed trajectory's dense check (default
+            ``checker``); it gets the same scene.
+        timing: :class:`~nicol_drake.timing.TimingSettings` (limits, knot step, checks).
+        update_period: seconds between the checks for a changed goal or scene.
+        goal_tolerance: goal change (rad, max norm) that counts as a new goal.
+        replan_on_scene_change: re-plan when the scene input changes.
+    """
+
+    def __init__(self, *, planner, checker, timing_checker=None, timing: TimingSettings | None = None,
+                 update_period: float = 0.01, goal_tolerance: float = 1e-6,
+                 replan_on_scene_change: bool = True):
+        super().__init__()
+        if not callable(getattr(planner, "plan", None)):
+            raise InputError(f"planner: expected an object with plan(q_start, q_goal), got "
+                             f"{type(planner).__name__}")
+        if checker is None or not callable(getattr(checker, "set_scene", None)):
+            raise InputError("checker: expected a CollisionChecker (with set_scene)")
+        if not update_period > 0:
+            raise InputError(f"update_period: expected > 0, got {update_period!r}")
+        if not goal_tolerance >= 0:
+            raise InputError(f"goal_tolerance: expected >= 0, got {goal_tolerance!r}")
+        if timing_checker is not None and not callable(getattr(timing_checker, "set_scene", None)):
+            raise InputError("timing_checker: expected a CollisionChecker (with set_scene)")
+        self._planner = planner
+        self._checker = checker
+        self._timing_checker = checker if timing_checker is None else timing_checker
+        self._timing = timing or TimingSettings()
+        if not isinstance(self._timing, TimingSettings):
+            raise InputError(f"timing: expected TimingSettings, got {type(self._timing).__name__}")
+        self._goal_tolerance = float(goal_tolerance)
+        self._replan_on_scene_change = bool(replan_on_scene_change)
+        self.update_period = float(update_period)
+        import_toppra()  # now, so that the first plan's timing_time is not the import's
+
+        self._state_index = self.DeclareAbstractState(AbstractValue.Make(PlannerState()))
+        self.state_input_port = self.DeclareVectorInputPort("state", 2 * NUM_JOINTS)
+        self.goal_input_port = self.DeclareVectorInputPort("goal", NUM_JOINTS)
+        self.scene_input_port = self.DeclareAbstractInputPort("scene", AbstractValue.Make(None))
+
+        state_ticket = self.abstract_state_ticket(self._state_index)
+        time_ticket = self.time_ticket()
+        self.plan_output_port = self.DeclareAbstractOutputPort(
+            "plan", lambda: AbstractValue.Make(None), self._calc_plan,
+            prerequisites_of_calc={state_ticket})
+        self.desired_state_output_port = self.DeclareVectorOutputPort(
+            "desired_state", 2 * NUM_JOINTS, self._calc_desired_state,
+            prerequisites_of_calc={state_ticket, time_ticket,
+                                   self.input_port_ticket(self.state_input_port.get_index())})
+        self.desired_acceleration_output_port = self.DeclareVectorOutputPort(
+            "desired_acceleration", NUM_JOINTS, self._calc_desired_acceleration,
+            prerequisites_of_calc={state_ticket, time_ticket})
+        self.status_output_port = self.DeclareAbstractOutputPort(
+            "status", lambda: AbstractValue.Make(""), self._calc_status,
+            prerequisites_of_calc={state_ticket, time_ticket})
+
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._initialize)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(self.update_period, 0.0, self._periodic_update)
+
+    # --- accessors -------------------------------------------------------------------
+    @property
+    def planner(self):
+        return self._planner
+
+    @property
+    def checker(self):
+        return self._checker
+
+    @property
+    def timing_checker(self):
+        return self._timing_checker
+
+    def get_planner_state(self, context) -> PlannerState:
+        """The :class:`PlannerState` (current plan and history) in this system's ``context``."""
+        return context.get_abstract_state(self._state_index).get_value()
+
+    # --- events ----------------------------------------------------------------------
+    def _initialize(self, context, state):
+        current = self.get_planner_state(context)
+        self._store(state, self._attempt(context, index=len(current.history), trigger="initial"), current)
+        return EventStatus.Succeeded()
+
+    def _periodic_update(self, context, state):
+        current = self.get_planner_state(context)
+        if current.plan is None:
+            self._store(state, self._attempt(context, index=0, trigger="initial"), current)
+            return EventStatus.Succeeded()
+        goal = validate_q(self.goal_input_port.Eval(context), "goal")
+        trigger = None
+        if np.max(np.abs(goal - current.plan.goal)) > self._goal_tolerance:
+            trigger = "goal"
+        elif self._replan_on_scene_change and self._scene_changed(context, current.plan.scene):
+            trigger = "scene"
+        if trigger is None:
+            return EventStatus.DidNothing()
+        self._store(state, self._attempt(context, index=len(current.history), trigger=trigger), current)
+        return EventStatus.Succeeded()
+
+    def _store(self, state, plan: ExecutionPlan, current: PlannerState) -> None:
+        new = PlannerState(plan=plan, history=current.history + (plan,))
+        state.get_mutable_abstract_state(self._state_index).set_value(new)
+
+    # --- planning --------------------------------------------------------------------
+    def _scene_input(self, context):
+        if not self.scene_input_port.HasValue(context):
+            return self._checker.scene
+        return self.scene_input_port.Eval(context)
+
+    def _scene_changed(self, context, planned_scene) -> bool:
+        scene = self._scene_input(context)
+        return not (scene is planned_scene or scene == planned_scene)
+
+    def _attempt(self, context, *, index: int, trigger: str) -> ExecutionPlan:
+        x = np.asarray(self.state_input_port.Eval(context), dtype=float)
+        if x.shape != (2 * NUM_JOINTS,) or not np.all(np.isfinite(x)):
+            raise InputError(f"state: expected {2 * NUM_JOINTS} finite values, got {x.tolist()}")
+        q_start = np.clip(x[:NUM_JOINTS], ARM_LOWER, ARM_UPPER)
+        goal = validate_q(self.goal_input_port.Eval(context), "goal")
+        scene = self._scene_input(context)
+        for checker in {id(c): c for c in (self._checker, self._timing_checker)}.values():
+            if not (scene is checker.scene or scene == checker.scene):
+                checker.set_scene(scene)
+        t = float(context.get_time())
+
+        t0 = time.perf_counter()
+        result = self._planner.plan(q_start, goal)
+        planning_time = time.perf_counter() - t0
+        common = dict(index=index, trigger=trigger, start_time=t, q_start=_frozen(q_start),
+                      goal=_frozen(goal), planning_time=planning_time,
+                      planner_status=str(result.status), scene=scene)
+        if not result.success:
+            plan = ExecutionPlan(status=str(result.status), **common)
+        else:
+            path = _frozen(result.path)
+            keypoints = getattr(result, "keypoints", None)
+            keypoints = path if keypoints is None else _frozen(keypoints)
+            t1 = time.perf_counter()
+            timed = time_parameterize(path, self._timing, checker=self._timing_checker)
+            plan = ExecutionPlan(status=timed.status, path=path, keypoints=keypoints, timed=timed,
+                                 timing_time=time.perf_counter() - t1, **common)
+        logger.info("plan %d (%s) at t=%.3f s: %s; planning %.1f ms, timing %.1f ms, duration %.2f s",
+                    plan.index, trigger, t, plan.status, 1e3 * plan.planning_time, 1e3 * plan.timing_time,
+                    plan.duration)
+        return plan
+
+    # --- outputs ---------------------------------------------------------------------
+    def _calc_plan(self, context, output):
+        output.set_value(self.get_planner_state(context).plan)
+
+    def _desired(self, context):
+        plan = self.get_planner_state(context).plan
+        if plan is None:
+            return None
+        return plan.desired(context.get_time())
+
+    def _calc_desired_state(self, context, output):
+        desired = self._desired(context)
+        if desired is None:
+            q = np.asarray(self.state_input_port.Eval(context))[:NUM_JOINTS]
+            output.SetFromVector(np.concatenate([q, np.zeros(NUM_JOINTS)]))
+            return
+        q, v, _ = desired
+        output.SetFromVector(np.concatenate([q, v]))
+
+    def _calc_desired_acceleration(self, context, output):
+        desired = self._desired(context)
+        output.SetFromVector(np.zeros(NUM_JOINTS) if desired is None else desired[2])
+
+    def _calc_status(self, context, output):
+        plan = self.get_planner_state(context).plan
+        if plan is None:
+            status = "idle"
+        elif not plan.success:
+            status = plan.status
+        else:
+            status = "moving" if context.get_time() < plan.end_time else "arrived"
+        output.set_value(status)
+
+
+#: The project's planner system under a planner-neutral name.
+PlannerSystem = DiffusionPlannerSystem
+
+__all__ = ["DiffusionPlannerSystem", "PlannerSystem", "ExecutionPlan", "PlannerState", "Planner",
+           "PlanOutcome", "SYSTEM_STATUSES", "TRIGGERS"]

@@ -1,0 +1,29 @@
+# NICOL reaches around a thin wall to a side grasp, planned by RRTConnect and tracked by an
+# inverse-dynamics controller on a discrete plant. Run:
+#   nicol-drake simulate --scenario systems/closed_loop.yaml --plot closed_loop.png
+scene:
+  cuboids:
+    - {name: wall, size: [0.2, 0.06, 0.3], translation: [0.6, -0.3, 0.95], rpy: [0.0, 0.0, 0.0]}
+# home: the arm stretched forward at shoulder height, hand vertical
+start: [1.57, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+# a side grasp at (0.6, -0.1, 0.95) m, behind the wall as seen from home
+goal: [1.197, 0.544, 0.214, -0.109, -0.158, -0.107, -0.286, -0.626]
+planner:
+  name: rrtconnect
+  time_budget: 2.0
+  seed: 0
+  edge_step: 0.02
+  padding: 0.01
+controller: {kp: 400.0, kd: 40.0, ki: 0.0, feedforward_acceleration: true}
+timing:
+  velocity_limits: [1.0, 1.0, 1.0, 1.0, 1.2, 1.2, 1.5, 1.5]
+  acceleration_limits: [2.0, 2.0, 2.0, 2.0, 2.5, 2.5, 3.0, 3.0]
+  knot_step: 0.05
+  max_deviation: 0.02
+  check_step: 0.01
+  max_tries: 4
+duration: 6.0
+time_step: 0.001
+planner_period: 0.01
+sample_period: 0.01
+goal_tolerance: 0.01

@@ -1,0 +1,104 @@
+import json
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from nicol_drake.cli import main  # noqa: E402
+from nicol_drake.data.generate import DatasetConfig, generate_dataset  # noqa: E402
+from nicol_drake.evaluation import EvalConfig, evaluate  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    from nicol_drake.learning.checkpoint import save_checkpoint
+    from nicol_drake.learning.config import ModelConfig
+    from nicol_drake.learning.model import KeypointDiffusionModel
+
+    root = tmp_path_factory.mktemp("eval")
+    data = root / "data"
+    generate_dataset(DatasetConfig(scenes=4, plans_per_scene=3, scenes_per_shard=2, seed=5, restarts=1,
+                                   test_fraction=0.5, mix="blocked"), data, workers=0, progress=False)
+    torch.manual_seed(0)
+    model = KeypointDiffusionModel(ModelConfig(down_dims=(16, 32), step_embed_dim=16))
+    save_checkpoint(model, root / "ckpt", {"note": "untrained, for tests"})
+    return root, data, root / "ckpt"
+
+
+def test_evaluation_produces_every_table_and_plot(tiny):
+    root, data, ckpt = tiny
+    out = root / "report"
+    config = EvalConfig(max_queries=4, shootout_queries=2, batch_size=4, ddim_steps=2, max_rounds=1,
+                        numeric_time_budget=0.3)
+    report = evaluate(data, out, variants={"ablation": str(ckpt), "keypoints": str(ckpt)},
+                      shootout=("diffusion-ddim", "diffusion-ddpm", "hybrid", "rrtconnect", "aorrtc"),
+                      shootout_checkpoint=str(ckpt), config=config, progress=False)
+    assert report["dense_recheck_failures"] == 0
+    for name in ("ablation", "keypoints"):
+        v = report["variants"][name]
+        for key in ("success_all", "success_hard", "success_blocked", "in_batch_histogram", "length_difference", "times"):
+            assert key in v
+    assert set(report["shootout"]) == {"diffusion-ddim", "diffusion-ddpm", "hybrid", "rrtconnect", "aorrtc"}
+    assert report["shootout"]["hybrid"]["success"] == 1.0  # the numeric backup solves what diffusion cannot
+    assert report["shootout"]["rrtconnect"]["success"] == 1.0
+    md = (out / "report.md").read_text()
+    assert "| variant |" in md and "| planner |" in md
+    assert (out / "in_batch_success.png").stat().st_size > 1000
+    assert (out / "batch_joint_space.png").stat().st_size > 1000
+    assert json.loads((out / "report.json").read_text())["queries"] == report["queries"]
+
+
+def test_plan_cli_batch_round_trip(tiny, tmp_path):
+    root, data, ckpt = tiny
+    from nicol_drake.data.dataset import load_plans
+
+    plans = load_plans(data, "test")
+    queries = []
+    for i in range(2):
+        scene = plans["scenes"][int(plans["scene_index"][i])]
+        queries.append({"scene": scene.to_dict(), "q_start": plans["start"][i].tolist(),
+                        "q_goal": plans["goal"][i].tolist()})
+    qpath = tmp_path / "queries.json"
+    qpath.write_text(json.dumps(queries))
+    out = tmp_path / "results.json"
+    code = main(["plan", "--queries", str(qpath), "--planner", "hybrid", "--checkpoint", str(ckpt), "--out", str(out)])
+    results = json.loads(out.read_text())
+    assert code == 0 and len(results) == 2
+    for q, r in zip(queries, results):
+        assert r["status"] == "success"
+        np.testing.assert_allclose(r["path"][0], q["q_start"])
+        np.testing.assert_allclose(r["path"][-1], q["q_goal"])
+        assert set(r["times"]) >= {"inference", "collision", "total"}
+    # the numeric planners work in the same form
+    code = main(["plan", "--queries", str(qpath), "--planner", "rrtconnect", "--out", str(out)])
+    assert code == 0 and all(r["status"] == "success" for r in json.loads(out.read_text()))
+    # a bad query names its field
+    qpath.write_text(json.dumps([{"scene": queries[0]["scene"], "q_start": [0] * 7, "q_goal": queries[0]["q_goal"]}]))
+    assert main(["plan", "--queries", str(qpath), "--planner", "rrtconnect", "--out", str(out)]) == 2
+
+
+def test_training_cli_and_pretrain(tiny, tmp_path):
+    root, data, _ = tiny
+    cfg = tmp_path / "cfg.json"
+    cfg.write_text(json.dumps({"model": {"down_dims": [16, 32], "step_embed_dim": 16, "num_points": 128,
+                                         "point_cloud_embed_dim": 16},
+                               "train": {"batch_size": 8, "steps": 6, "warmup_steps": 1, "checkpoint_every": 3,
+                                         "eval_every": 3, "log_every": 1}}))
+    enc = tmp_path / "encoder"
+    assert main(["pretrain-encoder", "--data", str(data), "--out", str(enc), "--steps", "3", "--batch-size", "2",
+                 "--num-points", "128"]) == 0
+    # the encoder's embedding size must match the model config
+    cfg_enc = json.loads((enc / "encoder.json").read_text())
+    assert cfg_enc["embed_dim"] == 128
+    cfg.write_text(cfg.read_text().replace('"point_cloud_embed_dim": 16', '"point_cloud_embed_dim": 128'))
+    run = tmp_path / "run"
+    assert main(["train", "--data", str(data), "--out", str(run), "--config", str(cfg), "--point-cloud",
+                 "--encoder", str(enc)]) == 0
+    from nicol_drake.learning.checkpoint import load_checkpoint
+
+    model = load_checkpoint(run / "final")
+    assert model.config.use_point_cloud
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"modle": {}}))
+    assert main(["train", "--data", str(data), "--out", str(tmp_path / "r2"), "--config", str(bad)]) == 2
