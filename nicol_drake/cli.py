@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
 from pathlib import Path
 
@@ -157,6 +158,25 @@ def cmd_evaluate(args) -> int:
     return 0 if report["dense_recheck_failures"] == 0 else 1
 
 
+def cmd_demo(args) -> int:
+    from .systems.demo import run_demo
+
+    s = run_demo(args.seed, args.out, planner=args.planner, checkpoint=args.checkpoint)
+    t = s["planning_times"]
+    print(f"scene: {len(s['scene']['cuboids'])} cuboids (seed {s['seed']}); straight line start->goal "
+          f"{'blocked' if s['straight_line_blocked'] else 'free'}")
+    print(f"plan: {s['plan_status']} by {s['answered_by']} ({s['planner']}, checkpoint {s['checkpoint']}); "
+          f"{s['keypoints']} keypoints, path length {s['path_length']:.3f} rad")
+    if t:
+        print(f"planning time: total {1e3 * t.get('total', 0):.1f} ms = inference {1e3 * t.get('inference', 0):.1f} ms"
+              f" + collision {1e3 * t.get('collision', 0):.1f} ms + numeric {1e3 * t.get('numeric', 0):.1f} ms"
+              f" + smoothing {1e3 * t.get('smoothing', 0):.1f} ms")
+    print(s["text"])
+    print(f"wrote {s['files']['replay']} (Meshcat replay), {s['files']['plot']} (planned vs executed), "
+          f"{Path(args.out) / 'summary.json'}")
+    return 0 if s["closed_loop"]["goal_reached"] and not s["closed_loop"]["arm_contact"] else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="nicol-drake", description=__doc__)
     parser.add_argument("-v", "--verbose", action="store_true", help="log at INFO level")
@@ -167,6 +187,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="scene.json")
     p.add_argument("--config", help="JSON object of SceneSamplingConfig fields")
     p.set_defaults(func=cmd_scene)
+
+    p = sub.add_parser("demo", help="plan with the shipped checkpoint, run the closed loop, write a replay")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default="demo")
+    p.add_argument("--planner", default="hybrid")
+    p.add_argument("--checkpoint", default="keypoints")
+    p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("show", help="write a Meshcat HTML of NICOL in a scene")
     p.add_argument("--scene", help="scene JSON (default: a scene sampled with --seed)")
@@ -258,5 +285,16 @@ def main(argv=None) -> int:
         return 2
 
 
+def entry_point() -> None:
+    """The console script: ``main``, then a fast exit when OMPL was loaded (its nanobind
+    bindings print pages of harmless "leaked type" warnings at interpreter shutdown)."""
+    code = main()
+    if "ompl" in sys.modules:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry_point()

@@ -335,7 +335,7 @@ class DiffusionPlannerSystem(LeafSystem):
             keypoints = getattr(result, "keypoints", None)
             keypoints = path if keypoints is None else _frozen(keypoints)
             t1 = time.perf_counter()
-            timed = time_parameterize(path, self._timing, checker=self._timing_checker)
+            timed = time_parameterize(keypoints, self._timing, checker=self._timing_checker)
             plan = ExecutionPlan(status=timed.status, path=path, keypoints=keypoints, timed=timed,
                                  timing_time=time.perf_counter() - t1, **common)
         logger.info("plan %d (%s) at t=%.3f s: %s; planning %.1f ms, timing %.1f ms, duration %.2f s",

@@ -366,7 +366,8 @@ def make_checker(config: PlannerConfig):
 
 
 def make_planner(config: PlannerConfig, checker):
-    """A planner bound to ``checker`` for ``config`` (numeric names now; learned ones later)."""
+    """A planner bound to ``checker`` for ``config``: a numeric planner, or ``diffusion`` /
+    ``hybrid`` with ``config.checkpoint`` (default: the shipped ``keypoints``)."""
     name = config.name.lower()
     if name in NUMERIC_PLANNER_NAMES:
         from ..numeric_planners import NumericPlanner, PlannerSettings
@@ -375,8 +376,12 @@ def make_planner(config: PlannerConfig, checker):
                                                        seed=config.seed, simplify=config.simplify,
                                                        check_step=checker.edge_step))
     if name in LEARNED_PLANNER_NAMES:
-        raise ConfigError(f"planner.name: {name!r} needs nicol_drake.planning, which this build does not "
-                          f"provide yet; pass a planner object to run_closed_loop(planner=...)")
+        from ..numeric_planners import PlannerSettings
+        from ..planning.hybrid import make_planner as make_learned
+
+        backup = PlannerSettings(planner="rrtconnect", time_budget=config.time_budget, seed=config.seed,
+                                 simplify=config.simplify, check_step=checker.edge_step)
+        return make_learned(name, checker, checkpoint=config.checkpoint or "keypoints", numeric_settings=backup)
     raise ConfigError(f"planner.name: unknown planner {config.name!r}")
 
 

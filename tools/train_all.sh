@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Train every model variant of the evaluation on a generated dataset, then copy the two shipped
+# checkpoints into models/checkpoints/. Resumable: run it again after a kill and each step
+# continues (training resumes from its latest checkpoint; finished runs are skipped).
+#   tools/train_all.sh DATA_DIR RUNS_DIR [STEPS]
+set -euo pipefail
+DATA=${1:?dataset directory}
+RUNS=${2:?runs directory}
+STEPS=${3:-4000}
+CONFIG=tools/configs/cpu_small.json
+mkdir -p "$RUNS"
+[ -f "$RUNS/encoder/encoder.json" ] || nicol-drake pretrain-encoder --data "$DATA" --out "$RUNS/encoder" --steps 600
+run() {  # name, extra args...; a finished run is a no-op (train resumes or returns)
+  local name=$1; shift
+  nicol-drake train --data "$DATA" --out "$RUNS/$name" --config "$CONFIG" --steps "$STEPS" "$@"
+}
+run keypoints --representation keypoints --no-point-cloud
+run keypoints_pc --representation keypoints --point-cloud --encoder "$RUNS/encoder"
+run keypoints_refined --representation keypoints --refined --no-point-cloud
+run keypoints_pc_refined --representation keypoints --refined --point-cloud --encoder "$RUNS/encoder"
+run fixed_step --representation fixed-step --no-point-cloud
+for name in keypoints keypoints_pc; do
+  rm -rf "models/checkpoints/$name.tmp" && mkdir -p "models/checkpoints/$name.tmp"
+  cp "$RUNS/$name/final/config.json" "$RUNS/$name/final/model.safetensors" "models/checkpoints/$name.tmp/"
+  cp "$DATA/manifest.json" "models/checkpoints/$name.tmp/dataset_manifest.json"
+  rm -rf "models/checkpoints/$name" && mv "models/checkpoints/$name.tmp" "models/checkpoints/$name"
+done
+echo "trained all variants in $RUNS; shipped models/checkpoints/{keypoints,keypoints_pc}"
