@@ -100,7 +100,8 @@ def cmd_train(args) -> int:
     overrides = {k: v for k, v in (("steps", args.steps), ("seed", args.seed), ("device", args.device)) if v is not None}
     result = run_training(args.data, args.out, representation=args.representation, refined=args.refined,
                           point_cloud=args.point_cloud, config_file=args.config, encoder_dir=args.encoder,
-                          command="nicol-drake " + " ".join(args.argv), overrides=overrides)
+                          command="nicol-drake " + " ".join(args.argv), overrides=overrides,
+                          refined_min_keypoints=args.refined_min_keypoints)
     print(f"trained steps {result.start_step}..{result.end_step}; final checkpoint: {result.final_dir}")
     return 0
 
@@ -220,7 +221,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_generate_data)
 
     p = sub.add_parser("pretrain-encoder", help="pre-train the PointNet encoder as an autoencoder (Chamfer)")
-    p.add_argument("--data", required=True)
+    p.add_argument("--data", help="use this dataset's training scenes (default: freshly sampled scenes)")
     p.add_argument("--out", required=True)
     p.add_argument("--scenes", type=int, default=2000, help="training scenes used (their point clouds)")
     p.add_argument("--steps", type=int, default=600)
@@ -233,7 +234,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--data", required=True)
     p.add_argument("--out", required=True)
     p.add_argument("--representation", choices=["keypoints", "fixed-step"], default="keypoints")
-    p.add_argument("--refined", action="store_true", help="train on hard plans only (> 4 keypoints)")
+    p.add_argument("--refined", action="store_true", help="train on hard plans only (see --refined-min-keypoints)")
+    p.add_argument("--refined-min-keypoints", type=int, default=5,
+                   help="keypoints a plan needs to be in the refined subset (default 5: the paper's > 4)")
     p.add_argument("--point-cloud", action=argparse.BooleanOptionalAction, default=False)
     p.add_argument("--encoder", help="pre-trained encoder directory (pretrain-encoder --out)")
     p.add_argument("--config", help="JSON file: {\"model\": {ModelConfig fields}, \"train\": {TrainConfig fields}}")

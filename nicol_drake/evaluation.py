@@ -66,12 +66,16 @@ def select_queries(data_dir, config: EvalConfig) -> dict:
     if n == 0:
         raise ConfigError(f"{data_dir}: the test split has no plans")
     rng = np.random.default_rng(config.seed)
-    idx = np.sort(rng.permutation(n)[: config.max_queries])
+    sample = rng.permutation(n)[: config.max_queries]
+    # every hard test plan is added (they are rare), but "all" rates use the random sample only
+    hard = np.flatnonzero(plans["num_keypoints"] >= 5)
+    idx = np.concatenate([np.sort(sample), np.setdiff1d(hard, sample)])
     q = {k: plans[k][idx] if isinstance(plans[k], np.ndarray) else [plans[k][i] for i in idx]
          for k in ("scene_index", "start", "goal", "blocked", "num_keypoints", "length", "path")}
     q["scenes"] = plans["scenes"]
     q["direct"] = np.array([len(p) == 2 for p in q["path"]])
     q["hard"] = q["num_keypoints"] >= 5
+    q["random"] = np.arange(len(idx)) < len(sample)
     return q
 
 
@@ -111,9 +115,10 @@ def variant_metrics(rows, queries) -> dict:
     def rate(mask):
         return {"rate": float(succ[mask].mean()) if mask.any() else None, "n": int(mask.sum())}
 
+    rnd = queries["random"][:n]
     return {
-        "success_all": rate(np.ones(n, bool)), "success_hard": rate(hard), "success_blocked": rate(blocked),
-        "success_non_direct": rate(~queries["direct"][:n]),
+        "success_all": rate(rnd), "success_hard": rate(hard), "success_blocked": rate(blocked & rnd),
+        "success_non_direct": rate(~queries["direct"][:n] & rnd),
         "in_batch_histogram": {"edges": edges.tolist(), "counts": hist.tolist()},
         "length_difference": _stats(diff),
         "times": {k: _stats([r["times"].get(k, 0.0) for r in rows]) for k in ("inference", "collision", "total")},
@@ -139,9 +144,10 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
     recheck = _Recheck(CollisionChecker(threads=2), config.recheck_step)
     ddim = DiffusionSettings(batch_size=config.batch_size, sampler="ddim", steps=config.ddim_steps,
                              max_rounds=config.max_rounds, goal_tolerance=config.goal_tolerance, seed=config.seed)
-    report = {"config": asdict(config), "data": str(data_dir), "queries": int(n),
-              "queries_hard": int(queries["hard"].sum()), "queries_blocked": int(queries["blocked"].sum()),
-              "queries_direct": int(queries["direct"].sum()), "variants": {}, "shootout": {}}
+    rnd = queries["random"]
+    report = {"config": asdict(config), "data": str(data_dir), "queries": int(rnd.sum()),
+              "queries_hard": int(queries["hard"].sum()), "queries_blocked": int((queries["blocked"] & rnd).sum()),
+              "queries_direct": int((queries["direct"] & rnd).sum()), "variants": {}, "shootout": {}}
     models = {}
     example = None
     for name, ckpt in variants.items():
@@ -159,7 +165,7 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
             print(f"[evaluate] {name}: success {report['variants'][name]['success_all']['rate']:.3f} "
                   f"({time.perf_counter() - t:.0f} s)", flush=True)
 
-    m = min(config.shootout_queries, n)
+    m = min(config.shootout_queries, int(rnd.sum()))
     shoot_rows = {}
     if shootout and m:
         ckpt = shootout_checkpoint or next(iter(variants.values()), None)
@@ -209,8 +215,9 @@ def _fmt(v, pct=False):
 
 
 def format_markdown(report: dict) -> str:
-    lines = [f"Queries: {report['queries']} test queries ({report['queries_hard']} hard, "
-             f"{report['queries_blocked']} blocked, {report['queries_direct']} direct). Dense re-check "
+    lines = [f"Queries: {report['queries']} random test queries ({report['queries_blocked']} blocked, "
+             f"{report['queries_direct']} direct) plus every hard test plan ({report['queries_hard']} hard, "
+             f"more than four keypoints) for the hard column. Dense re-check "
              f"failures (0.005 rad): {report['dense_recheck_failures']}.", "",
              "| variant | success all | success hard | success blocked | length diff mean | var | max | min | "
              "inference mean (s) | collision mean (s) | full mean (s) |",

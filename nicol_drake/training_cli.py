@@ -27,7 +27,8 @@ def read_config_file(path) -> dict:
 
 
 def run_training(data_dir, out_dir, *, representation: str, refined: bool, point_cloud: bool,
-                 config_file=None, encoder_dir=None, command: str = "", overrides: dict | None = None):
+                 config_file=None, encoder_dir=None, command: str = "", overrides: dict | None = None,
+                 refined_min_keypoints: int = 5):
     import torch
 
     from .data.dataset import PlanDataset
@@ -47,7 +48,8 @@ def run_training(data_dir, out_dir, *, representation: str, refined: bool, point
         def embed(cloud):
             with torch.no_grad():
                 return encoder(torch.from_numpy(cloud)[None])[0].numpy()
-    kw = dict(representation=representation, refined=refined, point_cloud=point_cloud,
+    kw = dict(representation=representation, refined=refined, refined_min_keypoints=refined_min_keypoints,
+              point_cloud=point_cloud,
               num_points=model_cfg.num_points, embed=embed)
     from .errors import InputError
 
@@ -57,7 +59,8 @@ def run_training(data_dir, out_dir, *, representation: str, refined: bool, point
     except InputError:  # no validation plans (tiny datasets): train without a validation loss
         val_ds = None
     extra = {"dataset_manifest_hash": train_ds.manifest_hash, "dataset": str(data_dir),
-             "representation": representation, "refined": refined, "train_samples": len(train_ds),
+             "representation": representation, "refined": refined,
+             "refined_min_keypoints": refined_min_keypoints if refined else None, "train_samples": len(train_ds),
              "train_plans": train_ds.num_plans, "dataset_config": train_ds.manifest["config"]}
     return train(model_cfg, train_cfg, train_ds, val_ds, out_dir, command, extra_config=extra, encoder=encoder)
 
@@ -66,6 +69,18 @@ def run_pretrain_encoder(data_dir, out_dir, *, scenes: int, steps: int, batch_si
                          seed: int, command: str = ""):
     from .data.dataset import load_plans
     from .learning.pretrain import pretrain_encoder
+
+    if data_dir is None:  # freshly sampled scenes (the dataset's distribution, none of its scenes)
+        from .scene import sample_scene
+
+        def clouds(split, limit):
+            limit = scenes if split == "train" else 64
+            base = 10_000_000 if split == "train" else 20_000_000
+            return np.stack([sample_scene(np.random.default_rng([seed, base + k])).point_cloud(
+                num_points, np.random.default_rng([seed, base + k, 1])) for k in range(limit)])
+
+        return pretrain_encoder(clouds("train", scenes), out_dir, steps=steps, batch_size=batch_size,
+                                seed=seed, val_clouds=clouds("val", 64), command=command)
 
     def clouds(split, limit):
         plans = load_plans(data_dir, split)

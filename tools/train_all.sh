@@ -9,15 +9,17 @@ RUNS=${2:?runs directory}
 STEPS=${3:-4000}
 CONFIG=tools/configs/cpu_small.json
 mkdir -p "$RUNS"
-[ -f "$RUNS/encoder/encoder.json" ] || nicol-drake pretrain-encoder --data "$DATA" --out "$RUNS/encoder" --steps 600
+[ -f "$RUNS/encoder/encoder.json" ] || nicol-drake pretrain-encoder --scenes 1000 --out "$RUNS/encoder" --steps 600
 run() {  # name, extra args...; a finished run is a no-op (train resumes or returns)
   local name=$1; shift
   nicol-drake train --data "$DATA" --out "$RUNS/$name" --config "$CONFIG" --steps "$STEPS" "$@"
 }
 run keypoints --representation keypoints --no-point-cloud
 run keypoints_pc --representation keypoints --point-cloud --encoder "$RUNS/encoder"
-run keypoints_refined --representation keypoints --refined --no-point-cloud
-run keypoints_pc_refined --representation keypoints --refined --point-cloud --encoder "$RUNS/encoder"
+# Refined subsets drop the direct (2-keypoint) plans: with shortcut plans only ~1% of plans have
+# more than four keypoints (the paper's threshold), too few to train on (see README).
+run keypoints_refined --representation keypoints --refined --refined-min-keypoints 3 --no-point-cloud
+run keypoints_pc_refined --representation keypoints --refined --refined-min-keypoints 3 --point-cloud --encoder "$RUNS/encoder"
 run fixed_step --representation fixed-step --no-point-cloud
 for name in keypoints keypoints_pc; do
   rm -rf "models/checkpoints/$name.tmp" && mkdir -p "models/checkpoints/$name.tmp"
