@@ -140,10 +140,12 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
     out.mkdir(parents=True, exist_ok=True)
     queries = select_queries(data_dir, config)
     n = len(queries["start"])
-    checker = CollisionChecker()
+    # OMPL's edges are Drake's edge checks at 0.02 rad; every returned plan is checked at 0.005
+    checker = CollisionChecker(edge_step=0.02)
     recheck = _Recheck(CollisionChecker(threads=2), config.recheck_step)
     ddim = DiffusionSettings(batch_size=config.batch_size, sampler="ddim", steps=config.ddim_steps,
-                             max_rounds=config.max_rounds, goal_tolerance=config.goal_tolerance, seed=config.seed)
+                             max_rounds=config.max_rounds, goal_tolerance=config.goal_tolerance, seed=config.seed,
+                             final_check_step=config.recheck_step)
     rnd = queries["random"]
     report = {"config": asdict(config), "data": str(data_dir), "queries": int(rnd.sum()),
               "queries_hard": int(queries["hard"].sum()), "queries_blocked": int((queries["blocked"] & rnd).sum()),
@@ -170,7 +172,8 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
     if shootout and m:
         ckpt = shootout_checkpoint or next(iter(variants.values()), None)
         model = load_checkpoint(ckpt) if ckpt else None
-        numeric = lambda name: NumericPlanner(checker, PlannerSettings(planner=name, time_budget=config.numeric_time_budget))  # noqa: E731
+        numeric = lambda name: NumericPlanner(checker, PlannerSettings(  # noqa: E731
+            planner=name, time_budget=config.numeric_time_budget, check_step=config.recheck_step))
         for name in shootout:
             if name.startswith("diffusion") or name == "hybrid":
                 if model is None:

@@ -102,7 +102,7 @@ class PlannerSettings:
     seed: int | None = None
     simplify: bool = True
     simplify_time: float = 0.25
-    check_step: float = 0.05
+    check_step: float = 0.005
     try_straight_line: bool = True
 
     def __post_init__(self):
@@ -378,8 +378,28 @@ class NumericPlanner:
         self._setup.getProblemDefinition().clearSolutionPaths()
 
     # --- planning -------------------------------------------------------------------------
+    #: Fresh planning attempts when a path fails the final dense re-check (``path_invalid``).
+    PATH_INVALID_RETRIES = 2
+
     def plan(self, q_start, q_goal) -> PlanResult:
         """Plan from ``q_start`` (8,) to ``q_goal`` (8,) in the checker's current scene.
+
+        A path that fails the final dense re-check is planned again (up to
+        :attr:`PATH_INVALID_RETRIES` more times; times and checks add up) before
+        ``"path_invalid"`` is returned.
+        """
+        result = self._plan_once(q_start, q_goal)
+        for attempt in range(1, self.PATH_INVALID_RETRIES + 1):
+            if result.status != "path_invalid":
+                break
+            again = self._plan_once(q_start, q_goal, attempt)
+            for name in ("planning_time", "simplification_time", "total_time", "num_collision_checks"):
+                setattr(again, name, getattr(again, name) + getattr(result, name))
+            result = again
+        return result
+
+    def _plan_once(self, q_start, q_goal, attempt: int = 0) -> PlanResult:
+        """One attempt of :meth:`plan`.
 
         Raises :class:`InputError` for a wrong shape or NaN/inf; a start or goal outside the
         limits or in collision is the status ``"start_invalid"`` / ``"goal_invalid"``.
@@ -412,7 +432,7 @@ class NumericPlanner:
 
         ob, og, _ = _ompl()
         if settings.seed is not None:  # before the planner and simplifier make their RNGs
-            _seed_ompl(settings.seed)
+            _seed_ompl((settings.seed + attempt) % (_MAX_OMPL_SEED + 1))
         self._prepare_planner()
         self._set_state(self._start, q_start)
         self._set_state(self._goal, q_goal)

@@ -115,7 +115,7 @@ def run_plan_queries(queries: list, planner_name: str, checkpoint: str | None) -
     from .planning.hybrid import make_planner
 
     parsed = [parse_query(q, f"queries[{i}]") for i, q in enumerate(queries)]
-    checker = CollisionChecker()
+    checker = CollisionChecker(edge_step=0.02)  # OMPL edges at 0.02 rad; final checks at 0.005
     planner = make_planner(planner_name, checker, checkpoint=checkpoint)
     results = []
     for scene, q_start, q_goal in parsed:

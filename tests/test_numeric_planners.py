@@ -81,7 +81,7 @@ def test_import_does_not_load_ompl():
 def test_settings_defaults_and_from_dict():
     s = PlannerSettings()
     assert (s.planner, s.time_budget, s.simplify, s.seed, s.check_step, s.try_straight_line) == \
-        ("rrtconnect", 1.0, True, None, 0.05, True)
+        ("rrtconnect", 1.0, True, None, 0.005, True)
     t = PlannerSettings.from_dict({"planner": "PRMstar", "time_budget": 2, "seed": 3})
     assert t.planner == "prmstar" and t.time_budget == 2.0 and t.seed == 3
     assert PlannerSettings.from_dict(t.to_dict()) == t
@@ -122,7 +122,9 @@ def test_straight_line_query_has_two_points(checker, free_pair):
 @pytest.mark.parametrize("name", PLANNERS)
 def test_blocked_query_every_planner(checker, verifier, blocked_pair, name):
     q_start, q_goal = blocked_pair
-    settings = PlannerSettings(planner=name, time_budget=1.0, seed=0)
+    # planned with 1 cm padding and re-checked by the planner at 0.05 rad on that padded geometry;
+    # the independent verifier then checks the unpadded model at 0.005 rad
+    settings = PlannerSettings(planner=name, time_budget=1.0, seed=0, check_step=0.05)
     result = plan(checker, q_start, q_goal, settings)
     assert result.status == "success", result.status
     assert not result.straight_line and len(result.path) >= 3

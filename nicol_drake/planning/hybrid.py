@@ -40,12 +40,13 @@ class NumericAdapter:
         return res
 
 
-def _smooth(checker, res: PlanResult, step: float) -> None:
+def _smooth(checker, res: PlanResult, step: float, final_step: float = 0.005) -> None:
+    """Shortcut ``res`` in place: candidate segments checked at ``step``, the whole smoothed plan
+    again at ``final_step``; the unsmoothed plan stays when that check fails."""
     t = time.perf_counter()
     kp = shortcut(checker, res.keypoints, step)
-    dense = interpolate_path(kp, step)
-    if checker.check_path(kp, step):  # re-check the whole smoothed plan
-        res.keypoints, res.path = kp, dense
+    if len(kp) < len(res.keypoints) and checker.check_path(kp, final_step):
+        res.keypoints, res.path = kp, interpolate_path(kp, step)
     res.times["smoothing"] = res.times.get("smoothing", 0.0) + time.perf_counter() - t
 
 
@@ -83,7 +84,7 @@ class HybridPlanner:
             backup.rounds = res.rounds
             res = backup
         if res.success and self.smooth:
-            _smooth(self.checker, res, step)
+            _smooth(self.checker, res, step, self.diffusion.settings.final_check_step)
         res.times["total"] = time.perf_counter() - t0
         return res
 
