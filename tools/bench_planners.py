@@ -39,12 +39,13 @@ from nicol_drake.scene import sample_scene
 
 logger = logging.getLogger("bench_planners")
 
-#: (label, planner name, simplify by default)
+#: (label, planner name, simplify by default, restarts: the shortest of this many seeded plans)
 PLANNER_SPECS = (
-    ("RRTConnect+simplify", "rrtconnect", True),
-    ("PRM*", "prmstar", False),
-    ("AORRTC", "aorrtc", False),
-    ("BIT*", "bitstar", False),
+    ("RRTConnect+simplify", "rrtconnect", True, 1),
+    ("RRTConnect+simplify, best of 3 (dataset default)", "rrtconnect", True, 3),
+    ("PRM*", "prmstar", False, 1),
+    ("AORRTC", "aorrtc", False, 1),
+    ("BIT*", "bitstar", False, 1),
 )
 
 
@@ -120,7 +121,7 @@ def main() -> None:
 
     rng = np.random.default_rng(args.seed)
     checker = CollisionChecker()
-    labels = [lab for lab, _, _ in PLANNER_SPECS]
+    labels = [lab for lab, _, _, _ in PLANNER_SPECS]
     rows, blocked = [], 0
     t_begin = time.perf_counter()
     for i in range(args.n):
@@ -130,14 +131,21 @@ def main() -> None:
         blocked += is_blocked
         row = {"query": i, "blocked": is_blocked, "scene": scene.to_dict(),
                "q_start": q_start.tolist(), "q_goal": q_goal.tolist()}
-        for label, name, simplify in PLANNER_SPECS:
-            settings = PlannerSettings(planner=name, time_budget=args.time_budget,
-                                       simplify=simplify or args.simplify_all,
-                                       seed=(args.seed + i) % (2**31 - 2))
-            res = NumericPlanner(checker, settings).plan(q_start, q_goal)
+        for label, name, simplify, restarts in PLANNER_SPECS:
+            results = []
+            for r in range(restarts):
+                settings = PlannerSettings(planner=name, time_budget=args.time_budget,
+                                           simplify=simplify or args.simplify_all,
+                                           seed=(args.seed + i + 1_000_003 * r) % (2**31 - 2))
+                results.append(NumericPlanner(checker, settings).plan(q_start, q_goal))
+                if not results[-1].success or results[-1].straight_line:
+                    break
+            ok = [x for x in results if x.success]
+            res = min(ok, key=lambda x: x.length) if ok else results[-1]
             row[label] = {"status": res.status, "success": res.success, "length": res.length,
-                          "total_time": res.total_time, "planning_time": res.planning_time,
-                          "num_collision_checks": res.num_collision_checks,
+                          "total_time": sum(x.total_time for x in results),
+                          "planning_time": sum(x.planning_time for x in results),
+                          "num_collision_checks": sum(x.num_collision_checks for x in results),
                           "waypoints": len(res.path)}
         rows.append(row)
         logger.info("query %d/%d (%s): %s", i + 1, args.n, "blocked" if is_blocked else "free",

@@ -2,29 +2,31 @@
 # Train every model variant of the evaluation on a generated dataset, then copy the two shipped
 # checkpoints into models/checkpoints/. Resumable: run it again after a kill and each step
 # continues (training resumes from its latest checkpoint; finished runs are skipped).
-#   tools/train_all.sh DATA_DIR RUNS_DIR [STEPS]
+#   tools/train_all.sh DATA_DIR RUNS_DIR [STEPS] [STEPS_OTHER]
+# STEPS: the two shipped models; STEPS_OTHER: the other evaluation variants.
 set -euo pipefail
 DATA=${1:?dataset directory}
 RUNS=${2:?runs directory}
 STEPS=${3:-4000}
+STEPS_OTHER=${4:-$STEPS}
 CONFIG=tools/configs/cpu_small.json
 mkdir -p "$RUNS"
 [ -f "$RUNS/encoder/encoder.json" ] || nicol-drake pretrain-encoder --scenes 1000 --out "$RUNS/encoder" --steps 600
-run() {  # name, extra args...; a finished run is a no-op (train resumes or returns)
-  local name=$1; shift
-  nicol-drake train --data "$DATA" --out "$RUNS/$name" --config "$CONFIG" --steps "$STEPS" "$@"
+run() {  # name, steps, extra args...; a finished run is a no-op (train resumes or returns)
+  local name=$1 steps=$2; shift 2
+  nicol-drake train --data "$DATA" --out "$RUNS/$name" --config "$CONFIG" --steps "$steps" "$@"
 }
-run keypoints --representation keypoints --no-point-cloud
-run keypoints_pc --representation keypoints --point-cloud --encoder "$RUNS/encoder"
-# Refined subsets drop the direct (2-keypoint) plans: with shortcut plans only ~1% of plans have
-# more than four keypoints (the paper's threshold), too few to train on (see README).
-run keypoints_refined --representation keypoints --refined --refined-min-keypoints 3 --no-point-cloud
-run keypoints_pc_refined --representation keypoints --refined --refined-min-keypoints 3 --point-cloud --encoder "$RUNS/encoder"
-run fixed_step --representation fixed-step --no-point-cloud
+run keypoints "$STEPS" --representation keypoints --no-point-cloud
+run keypoints_pc "$STEPS" --representation keypoints --point-cloud --encoder "$RUNS/encoder"
 for name in keypoints keypoints_pc; do
   rm -rf "models/checkpoints/$name.tmp" && mkdir -p "models/checkpoints/$name.tmp"
   cp "$RUNS/$name/final/config.json" "$RUNS/$name/final/model.safetensors" "models/checkpoints/$name.tmp/"
   cp "$DATA/manifest.json" "models/checkpoints/$name.tmp/dataset_manifest.json"
   rm -rf "models/checkpoints/$name" && mv "models/checkpoints/$name.tmp" "models/checkpoints/$name"
 done
+# Refined subsets drop the direct (2-keypoint) plans: with shortcut plans only ~1% of plans have
+# more than four keypoints (the paper's threshold), too few to train on (see README).
+run keypoints_refined "$STEPS_OTHER" --representation keypoints --refined --refined-min-keypoints 3 --no-point-cloud
+run keypoints_pc_refined "$STEPS_OTHER" --representation keypoints --refined --refined-min-keypoints 3 --point-cloud --encoder "$RUNS/encoder"
+run fixed_step "$STEPS_OTHER" --representation fixed-step --no-point-cloud
 echo "trained all variants in $RUNS; shipped models/checkpoints/{keypoints,keypoints_pc}"

@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# The whole pipeline behind the README's figures, resumable step by step:
+#   tools/pipeline.sh [DATA_DIR] [RUNS_DIR] [REPORT_DIR]
+set -euo pipefail
+DATA=${1:-data/nicol_2000x10}
+RUNS=${2:-runs}
+REPORT=${3:-reports/eval}
+nicol-drake generate-data --scenes 2000 --plans-per-scene 10 --out "$DATA" --workers 2 --seed 0
+tools/train_all.sh "$DATA" "$RUNS" "${STEPS:-5000}" "${STEPS_OTHER:-3000}"
+nicol-drake evaluate --data "$DATA" --out "$REPORT" \
+  --variants fixed-step="$RUNS/fixed_step/final" keypoints="$RUNS/keypoints_pc/final" \
+             ablation="$RUNS/keypoints/final" keypoints-refined="$RUNS/keypoints_pc_refined/final" \
+             ablation-refined="$RUNS/keypoints_refined/final" \
+  --shootout-checkpoint models/checkpoints/keypoints
