@@ -1,0 +1,53 @@
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from nicol_drake.collision import CollisionChecker  # noqa: E402
+from nicol_drake.learning.checkpoint import load_checkpoint  # noqa: E402
+from nicol_drake.robot import ARM_LOWER, ARM_UPPER  # noqa: E402
+from nicol_drake.scene import Cuboid, Scene  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def easy_query():
+    """Two side-grasp configurations (the training distribution) joined by a free straight line."""
+    from nicol_drake.ik import SideGraspSampler
+
+    checker = CollisionChecker()
+    sampler = SideGraspSampler(checker)
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        a, b = (s.q for s in sampler.sample(rng, 2))
+        if checker.check_path([a, b], 0.005):
+            return checker, a, b
+    raise AssertionError("no free side-grasp pair found")
+
+
+@pytest.mark.parametrize("name", ["keypoints", "keypoints_pc"])
+def test_shipped_checkpoint_loads_and_samples(name, easy_query):
+    _, a, b = easy_query
+    model = load_checkpoint(name)
+    assert model.config.use_point_cloud == (name == "keypoints_pc")
+    start = torch.tensor(a, dtype=torch.float32).repeat(4, 1)
+    goal = torch.tensor(b, dtype=torch.float32).repeat(4, 1)
+    kw = {}
+    if model.config.use_point_cloud:
+        scene = Scene((Cuboid("box", (0.1, 0.1, 0.2), (0.5, 0.2, 0.9)),))
+        kw["point_cloud"] = torch.from_numpy(scene.point_cloud(model.config.num_points, np.random.default_rng(0)))[None]
+    out = model.sample(start, goal, sampler="ddim", steps=10, generator=torch.Generator().manual_seed(0), **kw)
+    assert out.shape == (4, 16, 8)
+    q = out.numpy()
+    assert np.all(q >= ARM_LOWER - 1e-5) and np.all(q <= ARM_UPPER + 1e-5)
+    # a trained model heads for the goal: its last point is near it for an easy query
+    assert np.linalg.norm(q[:, -1] - goal.numpy(), axis=1).min() < 0.2
+
+
+def test_easy_query_succeeds_with_the_diffusion_planner_alone(easy_query):
+    from nicol_drake.planning.diffusion import DiffusionPlanner
+
+    checker, q_start, q_goal = easy_query
+    res = DiffusionPlanner(load_checkpoint("keypoints"), checker).plan(q_start, q_goal)
+    assert res.success and res.planner == "diffusion"
+    assert res.in_batch_success_rate > 0.5
+    assert checker.check_path(res.keypoints, 0.005)
