@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 import logging
 import time
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -44,10 +44,9 @@ class EvalConfig:
 
     @classmethod
     def from_dict(cls, d: dict) -> "EvalConfig":
-        unknown = set(d) - {f.name for f in fields(cls)}
-        if unknown:
-            raise ConfigError(f"evaluation config: unknown key(s) {sorted(unknown)}")
-        return cls(**d)
+        from .configs import dataclass_from_dict
+
+        return dataclass_from_dict(cls, d, "evaluation config")
 
 
 def _stats(x) -> dict:

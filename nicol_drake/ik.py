@@ -12,7 +12,7 @@ scattered over joint space. A solution is kept when the position is within ``pos
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -46,10 +46,9 @@ class SideGraspConfig:
 
     @classmethod
     def from_dict(cls, d: dict) -> "SideGraspConfig":
-        unknown = set(d) - {f.name for f in fields(cls)}
-        if unknown:
-            raise ConfigError(f"ik config: unknown key(s) {sorted(unknown)}")
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
+        from .configs import dataclass_from_dict
+
+        return dataclass_from_dict(cls, d, "ik config", tuples=True)
 
 
 @dataclass

@@ -131,14 +131,9 @@ class PlannerSettings:
     @classmethod
     def from_dict(cls, d) -> "PlannerSettings":
         """Settings from a dict (e.g. parsed JSON/YAML); unknown keys raise :class:`ConfigError`."""
-        if not isinstance(d, dict):
-            raise ConfigError(f"planner settings: expected a mapping, got {type(d).__name__}")
-        known = {f.name for f in fields(cls)}
-        unknown = set(d) - known
-        if unknown:
-            raise ConfigError(f"planner settings: unknown key(s) {sorted(map(str, unknown))}; "
-                              f"allowed {sorted(known)}")
-        return cls(**d)
+        from .configs import dataclass_from_dict
+
+        return dataclass_from_dict(cls, d, "planner settings")
 
     def to_dict(self) -> dict:
         return {f.name: getattr(self, f.name) for f in fields(self)}

@@ -14,7 +14,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -211,11 +211,9 @@ class SceneSamplingConfig:
 
     @classmethod
     def from_dict(cls, d: dict) -> "SceneSamplingConfig":
-        known = {f.name for f in fields(cls)}
-        unknown = set(d) - known
-        if unknown:
-            raise ConfigError(f"scene config: unknown key(s) {sorted(unknown)}")
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
+        from .configs import dataclass_from_dict
+
+        return dataclass_from_dict(cls, d, "scene config", tuples=True)
 
 
 def sample_scene(rng, config: SceneSamplingConfig | None = None, *, home_checker=None) -> Scene:

@@ -43,11 +43,11 @@ def run_training(data_dir, out_dir, *, representation: str, refined: bool, point
     if point_cloud and encoder is None and model_cfg.freeze_encoder:
         raise ConfigError("--encoder: a point-cloud model with a frozen encoder needs a pre-trained encoder "
                           "(nicol-drake pretrain-encoder)")
-    embed = None
-    if point_cloud and model_cfg.freeze_encoder:
-        def embed(cloud):
-            with torch.no_grad():
-                return encoder(torch.from_numpy(cloud)[None])[0].numpy()
+    def embed_frozen(cloud):
+        with torch.no_grad():
+            return encoder(torch.from_numpy(cloud)[None])[0].numpy()
+
+    embed = embed_frozen if point_cloud and model_cfg.freeze_encoder else None
     kw = dict(representation=representation, refined=refined, refined_min_keypoints=refined_min_keypoints,
               point_cloud=point_cloud,
               num_points=model_cfg.num_points, embed=embed)

@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from nicol_drake.scene import rpy_to_matrix
+
 ROOT = Path(__file__).resolve().parents[1]
 MODEL_DIR = ROOT / "models" / "nicol"
 PI, HALF_PI = math.pi, math.pi / 2
@@ -117,14 +119,6 @@ LEFT_TOOL0 = ((-0.0011171786, 0.0818708881, 0.0130285291), (-0.0838954, 0.089027
 
 def fmt(v) -> str:
     return " ".join(f"{float(x):.10g}" for x in v)
-
-
-def rpy_to_matrix(rpy) -> np.ndarray:
-    r, p, y = rpy
-    Rx = np.array([[1, 0, 0], [0, math.cos(r), -math.sin(r)], [0, math.sin(r), math.cos(r)]])
-    Ry = np.array([[math.cos(p), 0, math.sin(p)], [0, 1, 0], [-math.sin(p), 0, math.cos(p)]])
-    Rz = np.array([[math.cos(y), -math.sin(y), 0], [math.sin(y), math.cos(y), 0], [0, 0, 1]])
-    return Rz @ Ry @ Rx
 
 
 def matrix_to_rpy(R: np.ndarray) -> tuple[float, float, float]:

@@ -29,7 +29,7 @@ import json
 import logging
 import math
 import time
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -109,11 +109,9 @@ class DatasetConfig:
 
     @classmethod
     def from_dict(cls, d: dict) -> "DatasetConfig":
-        known = {f.name for f in fields(cls)}
-        unknown = set(d) - known
-        if unknown:
-            raise ConfigError(f"dataset config: unknown key(s) {sorted(unknown)}; allowed {sorted(known)}")
-        return cls(**d)
+        from ..configs import dataclass_from_dict
+
+        return dataclass_from_dict(cls, d, "dataset config")
 
 
 def scene_split(seed: int, scene_index: int, config: DatasetConfig) -> str:

@@ -12,7 +12,7 @@ dropped; those that do not reach the goal continue from their last point in the 
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
@@ -55,10 +55,9 @@ class DiffusionSettings:
 
     @classmethod
     def from_dict(cls, d: dict) -> "DiffusionSettings":
-        unknown = set(d) - {f.name for f in fields(cls)}
-        if unknown:
-            raise ConfigError(f"diffusion settings: unknown key(s) {sorted(unknown)}")
-        return cls(**d)
+        from ..configs import dataclass_from_dict
+
+        return dataclass_from_dict(cls, d, "diffusion settings")
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
 
 from ..collision import interpolate_path
 from ..robot import validate_q

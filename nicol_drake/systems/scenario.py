@@ -28,7 +28,7 @@ from typing import Optional
 import numpy as np
 
 from ..errors import ConfigError, InputError
-from ..robot import ACCELERATION_LIMITS, HOME, NUM_JOINTS, VELOCITY_LIMITS, validate_q
+from ..robot import ACCELERATION_LIMITS, HOME, VELOCITY_LIMITS, validate_q
 
 #: Planner names that the numeric (OMPL) planners serve.
 NUMERIC_PLANNER_NAMES = ("rrtconnect", "prmstar", "bitstar", "aorrtc", "informedrrtstar")
