@@ -115,15 +115,38 @@ class CollisionChecker:
         """True when every sample of ``path`` (K, 8) interpolated at ``step`` rad is valid."""
         return bool(self.check_paths([path], step)[0])
 
-    def check_paths(self, paths, step: float | None = None) -> np.ndarray:
-        """bool (P,) for a list of paths, all samples checked in one batched call."""
+    def check_paths(self, paths, step: float | None = None, strides=(16, 4, 1)) -> np.ndarray:
+        """bool (P,) for a list of paths: every sample of each path interpolated at ``step``.
+
+        Exact, and coarse to fine: pass ``k`` checks every ``strides[k]``-th sample not yet
+        checked, of all paths still free, in one batched call, so a colliding path usually
+        drops out after a sixteenth of its samples. ``strides=(1,)`` checks all at once.
+        """
         step = self.edge_step if step is None else step
         dense = [interpolate_path(p, step) for p in paths]
         if not dense:
             return np.zeros(0, bool)
-        ok = self.check_configs(np.vstack(dense))
-        bounds = np.cumsum([0] + [len(d) for d in dense])
-        return np.array([bool(ok[a:b].all()) for a, b in zip(bounds[:-1], bounds[1:])])
+        if not strides or strides[-1] != 1:
+            raise InputError(f"strides: expected a sequence ending in 1, got {strides!r}")
+        free = np.ones(len(dense), bool)
+        checked = [np.zeros(len(d), bool) for d in dense]
+        for stride in strides:
+            rows, owner = [], []
+            for i in np.flatnonzero(free):
+                take = np.zeros(len(dense[i]), bool)
+                take[::stride] = True
+                take[-1] = True
+                take &= ~checked[i]
+                checked[i] |= take
+                if take.any():
+                    rows.append(dense[i][take])
+                    owner.append(np.full(int(take.sum()), i))
+            if not rows:
+                break
+            ok = self.check_configs(np.vstack(rows))
+            owner = np.concatenate(owner)
+            free[np.unique(owner[~ok])] = False
+        return free
 
     def first_invalid(self, path, step: float | None = None) -> int:
         """Index into ``interpolate_path(path, step)`` of the first invalid sample, or -1."""

@@ -81,6 +81,25 @@ def test_paths(checker):
     assert checker.first_invalid([a, b]) > 0
 
 
+def test_coarse_to_fine_path_check_is_exact(checker, rng):
+    scene = Scene((Cuboid("a", (0.2, 0.3, 0.3), (0.5, -0.4, 0.95)), Cuboid("b", (0.1, 0.1, 0.4), (0.4, 0.1, 1.0))))
+    checker.set_scene(scene)
+    try:
+        paths = [rng.uniform(ARM_LOWER, ARM_UPPER, size=(int(rng.integers(2, 5)), 8)) * 0.5 for _ in range(60)]
+        paths += [[HOME, HOME + 0.05], [HOME]]
+        all_at_once = checker.check_paths(paths, 0.05, strides=(1,))
+        before = checker.num_checks
+        progressive = checker.check_paths(paths, 0.05)
+        progressive_checks = checker.num_checks - before
+        np.testing.assert_array_equal(progressive, all_at_once)
+        assert 0 < all_at_once.mean() < 1
+        assert progressive_checks < sum(len(interpolate_path(p, 0.05)) for p in paths)
+        with pytest.raises(InputError, match="strides"):
+            checker.check_paths(paths, 0.05, strides=(4, 2))
+    finally:
+        checker.set_scene(None)
+
+
 def test_interpolation_spacing():
     path = np.array([np.zeros(8), np.full(8, 0.3), np.full(8, 0.3)])
     dense = interpolate_path(path, 0.05)

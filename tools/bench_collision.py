@@ -2,7 +2,9 @@
 
 Prints single-call and batched configs/s (1 and 2 threads) and edge checks/s, with the
 single-call rate as the baseline the others are compared with (these machines are shared and
-noisy: read the ratios). Run: ``python tools/bench_collision.py [--n 20000] [--seed 0]``.
+noisy: read the ratios), a 32-candidate diffusion batch checked all at once vs coarse to fine,
+and with ``--geometry`` what the fixed geometry costs (the model with parts of it stripped).
+Run: ``python tools/bench_collision.py [--n 20000] [--seed 0] [--geometry]``.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--n", type=int, default=20000)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--geometry", action="store_true", help="also time the model with parts stripped")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
     scene = sample_scene(rng, SceneSamplingConfig(min_cuboids=4, max_cuboids=4))
@@ -61,6 +64,68 @@ def main() -> None:
     print("| --- | ---: | ---: |")
     for name, r in rows:
         print(f"| {name} | {r:,.0f} | {r / base:.2f} |")
+
+    # A diffusion batch: 32 candidate 3-keypoint paths between free configurations, checked at
+    # 0.05 rad; all samples in one call (baseline) vs coarse to fine (exact, early drop-out).
+    free = Q[c2.check_configs(Q)]
+    batches = [[free[rng.choice(len(free), 3)] for _ in range(32)] for _ in range(10)]
+    full = rate(lambda: [c2.check_paths(b, 0.05, strides=(1,)) for b in batches], len(batches))
+    progressive = rate(lambda: [c2.check_paths(b, 0.05) for b in batches], len(batches))
+    same = all((c2.check_paths(b, 0.05) == c2.check_paths(b, 0.05, strides=(1,))).all() for b in batches)
+    in_batch = np.mean([c2.check_paths(b, 0.05).mean() for b in batches])
+    print(f"\n32-candidate batches (3 random free keypoints each, {in_batch:.0%} free), 2 threads; "
+          f"results identical: {same}")
+    print("| path check | batches per second | x all at once |")
+    print("| --- | ---: | ---: |")
+    print(f"| all samples in one call | {full:,.1f} | 1.00 |")
+    print(f"| coarse to fine (strides 16, 4, 1) | {progressive:,.1f} | {progressive / full:.2f} |")
+    if args.geometry:
+        geometry_cost(Q)
+
+
+def geometry_cost(Q) -> None:
+    """Robot alone (no cuboids), 1 thread: the full model vs copies of its URDF with the collision
+    geometry of some links removed (not valid models: only to see where the time goes)."""
+    import re
+    import tempfile
+    from pathlib import Path
+
+    from pydrake.common import Parallelism
+    from pydrake.planning import RobotDiagramBuilder, SceneGraphCollisionChecker
+
+    from nicol_drake.resources import models_dir
+
+    source = (models_dir() / "nicol" / "nicol.urdf").read_text()
+
+    def strip(keep) -> str:
+        def link(m):
+            return m.group(0) if keep(m.group(1)) else re.sub(r"<collision.*?</collision>", "", m.group(0), flags=re.S)
+        return re.sub(r'<link name="([^"]+)">.*?</link>', link, source, flags=re.S)
+
+    variants = [("full model (right arm, left arm, torso, frame, head, table)", source),
+                ("without the left arm", strip(lambda n: not n.startswith("l_"))),
+                ("right arm and table only", strip(lambda n: n.startswith("r_") or n == "plate_link"))]
+    print("\nrobot alone, 1 thread, batched")
+    print("| collision geometry | configs per second | x full | free fraction |")
+    print("| --- | ---: | ---: | ---: |")
+    base = None
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, text in variants:
+            path = Path(tmp) / "nicol.urdf"
+            path.write_text(text)
+            builder = RobotDiagramBuilder(time_step=0.0)
+            (instance,) = builder.parser().AddModels(str(path))
+            builder.plant().Finalize()
+            checker = SceneGraphCollisionChecker(model=builder.Build(), robot_model_instances=[instance],
+                                                 edge_step_size=0.05,
+                                                 implicit_context_parallelism=Parallelism(1))
+            free = np.zeros(len(Q), bool)
+
+            def run():
+                free[:] = checker.CheckConfigsCollisionFree(list(Q), Parallelism(1))
+            r = rate(run, len(Q))
+            base = base or r
+            print(f"| {name} | {r:,.0f} | {r / base:.2f} | {free.mean():.3f} |")
 
 
 if __name__ == "__main__":

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # The whole pipeline behind the README's figures, resumable step by step:
 #   tools/pipeline.sh [DATA_DIR] [RUNS_DIR] [REPORT_DIR]
+# The keypoints and ablation variants are scored from models/checkpoints/ (the shipped files, which
+# train_all.sh refreshes unless SKIP_SHIPPED=1); the other variants from RUNS_DIR.
 set -euo pipefail
 DATA=${1:-data/nicol_2000x10}
 RUNS=${2:-runs}
@@ -8,7 +10,7 @@ REPORT=${3:-reports/eval}
 nicol-drake generate-data --scenes 2000 --plans-per-scene 10 --out "$DATA" --workers 2 --seed 0
 tools/train_all.sh "$DATA" "$RUNS" "${STEPS:-5000}" "${STEPS_OTHER:-3000}"
 nicol-drake evaluate --data "$DATA" --out "$REPORT" \
-  --variants fixed-step="$RUNS/fixed_step/final" keypoints="$RUNS/keypoints_pc/final" \
-             ablation="$RUNS/keypoints/final" keypoints-refined="$RUNS/keypoints_pc_refined/final" \
+  --variants fixed-step="$RUNS/fixed_step/final" keypoints=models/checkpoints/keypoints_pc \
+             ablation=models/checkpoints/keypoints keypoints-refined="$RUNS/keypoints_pc_refined/final" \
              ablation-refined="$RUNS/keypoints_refined/final" \
   --shootout-checkpoint models/checkpoints/keypoints

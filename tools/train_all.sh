@@ -4,6 +4,8 @@
 # continues (training resumes from its latest checkpoint; finished runs are skipped).
 #   tools/train_all.sh DATA_DIR RUNS_DIR [STEPS] [STEPS_OTHER]
 # STEPS: the two shipped models; STEPS_OTHER: the other evaluation variants.
+# SKIP_SHIPPED=1 keeps models/checkpoints/{keypoints,keypoints_pc} as they are and trains only
+# the other variants (the evaluation then scores the shipped files themselves).
 set -euo pipefail
 DATA=${1:?dataset directory}
 RUNS=${2:?runs directory}
@@ -16,14 +18,16 @@ run() {  # name, steps, extra args...; a finished run is a no-op (train resumes 
   local name=$1 steps=$2; shift 2
   nicol-drake train --data "$DATA" --out "$RUNS/$name" --config "$CONFIG" --steps "$steps" "$@"
 }
-run keypoints "$STEPS" --representation keypoints --no-point-cloud
-run keypoints_pc "$STEPS" --representation keypoints --point-cloud --encoder "$RUNS/encoder"
-for name in keypoints keypoints_pc; do
-  rm -rf "models/checkpoints/$name.tmp" && mkdir -p "models/checkpoints/$name.tmp"
-  cp "$RUNS/$name/final/config.json" "$RUNS/$name/final/model.safetensors" "models/checkpoints/$name.tmp/"
-  cp "$DATA/manifest.json" "models/checkpoints/$name.tmp/dataset_manifest.json"
-  rm -rf "models/checkpoints/$name" && mv "models/checkpoints/$name.tmp" "models/checkpoints/$name"
-done
+if [ "${SKIP_SHIPPED:-0}" != 1 ]; then
+  run keypoints "$STEPS" --representation keypoints --no-point-cloud
+  run keypoints_pc "$STEPS" --representation keypoints --point-cloud --encoder "$RUNS/encoder"
+  for name in keypoints keypoints_pc; do
+    rm -rf "models/checkpoints/$name.tmp" && mkdir -p "models/checkpoints/$name.tmp"
+    cp "$RUNS/$name/final/config.json" "$RUNS/$name/final/model.safetensors" "models/checkpoints/$name.tmp/"
+    cp "$DATA/manifest.json" "models/checkpoints/$name.tmp/dataset_manifest.json"
+    rm -rf "models/checkpoints/$name" && mv "models/checkpoints/$name.tmp" "models/checkpoints/$name"
+  done
+fi
 # Refined subsets drop the direct (2-keypoint) plans: with shortcut plans only ~1% of plans have
 # more than four keypoints (the paper's threshold), too few to train on (see README).
 run keypoints_refined "$STEPS_OTHER" --representation keypoints --refined --refined-min-keypoints 3 --no-point-cloud
