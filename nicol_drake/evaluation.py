@@ -27,7 +27,7 @@ VARIANTS = {
     "keypoints-refined": "keypoints_pc_refined",
     "ablation-refined": "keypoints_refined",
 }
-SHOOTOUT = ("diffusion-ddpm", "diffusion-ddim", "hybrid", "rrtconnect", "prmstar", "aorrtc")
+SHOOTOUT = ("diffusion-ddpm", "diffusion-ddim", "hybrid", "hybrid-no-direct", "rrtconnect", "prmstar", "aorrtc")
 
 
 @dataclass(frozen=True)
@@ -174,40 +174,73 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
         numeric = lambda name: NumericPlanner(checker, PlannerSettings(  # noqa: E731
             planner=name, time_budget=config.numeric_time_budget, check_step=config.recheck_step))
         for name in shootout:
-            if name.startswith("diffusion") or name == "hybrid":
+            if name.startswith(("diffusion", "hybrid")):
                 if model is None:
                     continue
                 settings = ddim if name != "diffusion-ddpm" else DiffusionSettings(
                     **{**ddim.to_dict(), "sampler": "ddpm"})
                 planner = DiffusionPlanner(model, checker, settings)
-                if name == "hybrid":
-                    planner = HybridPlanner(planner, numeric("rrtconnect"), smooth=True)
+                if name.startswith("hybrid"):
+                    planner = HybridPlanner(planner, numeric("rrtconnect"), smooth=True,
+                                            direct_first=name == "hybrid")
             else:
                 planner = NumericAdapter(numeric(name))
             t = time.perf_counter()
             shoot_rows[name] = _run(planner, checker, queries, m, recheck)
             if progress:
                 print(f"[evaluate] shoot-out {name}: {time.perf_counter() - t:.0f} s", flush=True)
-        lengths = np.array([[r["length"] if r["success"] else np.inf for r in shoot_rows[k]] for k in shoot_rows])
-        best = lengths.min(axis=0)
-        for k, (name, rows) in enumerate(shoot_rows.items()):
-            ok = np.isfinite(lengths[k])
-            ratio = lengths[k][ok] / np.maximum(best[ok], 1e-9)
-            tt = [r["times"]["total"] for r in rows]
-            report["shootout"][name] = {
-                "checkpoint": str(ckpt) if name.startswith("diffusion") or name == "hybrid" else None,
-                "success": float(ok.mean()), "n": m, "time_median": float(np.median(tt)),
-                "time_p90": float(np.percentile(tt, 90)),
-                "length_ratio_median": float(np.median(ratio)) if ok.any() else None,
-                "length_median": float(np.median(lengths[k][ok])) if ok.any() else None,
-                "numeric_fallbacks": int(sum(r["planner"] not in ("diffusion", "hybrid") for r in rows))
-                if name == "hybrid" else None,
-            }
+        report["shootout"] = shootout_metrics(shoot_rows, queries["blocked"][:m],
+                                              str(ckpt) if model is not None else None)
     report["dense_recheck_failures"] = recheck.failed
     (out / "report.json").write_text(json.dumps(report, indent=1))
     (out / "report.md").write_text(format_markdown(report))
     _plots(report, example, out)
     return report
+
+
+def shootout_metrics(shoot_rows: dict, blocked, checkpoint: str | None) -> dict:
+    """Per planner: success, time (all queries and the blocked ones), path length relative to the
+    shortest plan any planner found; for the hybrids, how their plans were made and the issue's
+    two targets (median time / RRTConnect's, median per-query length / AORRTC's)."""
+    from .numeric_planners import PLANNERS
+
+    blocked = np.asarray(blocked, bool)
+    names = list(shoot_rows)
+    lengths = np.array([[r["length"] if r["success"] else np.inf for r in shoot_rows[k]] for k in names])
+    times = np.array([[r["times"]["total"] for r in shoot_rows[k]] for k in names])
+    best = lengths.min(axis=0)
+    out = {}
+    for k, name in enumerate(names):
+        rows = shoot_rows[name]
+        ok = np.isfinite(lengths[k])
+        ratio = lengths[k][ok] / np.maximum(best[ok], 1e-9)
+        entry = {
+            "checkpoint": checkpoint if name.startswith(("diffusion", "hybrid")) else None,
+            "success": float(ok.mean()), "n": len(rows), "n_blocked": int(blocked.sum()),
+            "time_median": float(np.median(times[k])), "time_p90": float(np.percentile(times[k], 90)),
+            "time_median_blocked": float(np.median(times[k][blocked])) if blocked.any() else None,
+            "length_ratio_median": float(np.median(ratio)) if ok.any() else None,
+            "length_median": float(np.median(lengths[k][ok])) if ok.any() else None,
+        }
+        if name.startswith("hybrid"):
+            made_by = [r["planner"] for r in rows if r["success"]]
+            entry["made_by"] = {p: made_by.count(p) for p in sorted(set(made_by))}
+            entry["numeric_fallbacks"] = sum(p in PLANNERS for p in made_by)
+            for ref, key in (("rrtconnect", "time"), ("aorrtc", "length")):
+                if ref not in shoot_rows:
+                    continue
+                j = names.index(ref)
+                if key == "time":
+                    entry["time_median_vs_rrtconnect"] = float(np.median(times[k]) / np.median(times[j]))
+                    if blocked.any():
+                        entry["time_median_blocked_vs_rrtconnect"] = float(
+                            np.median(times[k][blocked]) / np.median(times[j][blocked]))
+                else:
+                    both = ok & np.isfinite(lengths[j])
+                    entry["length_median_vs_aorrtc"] = (
+                        float(np.median(lengths[k][both] / np.maximum(lengths[j][both], 1e-9))) if both.any() else None)
+        out[name] = entry
+    return out
 
 
 def _fmt(v, pct=False):
@@ -231,11 +264,21 @@ def format_markdown(report: dict) -> str:
                      f"{_fmt(d['variance'])} | {_fmt(d['max'])} | {_fmt(d['min'])} | {_fmt(t['inference']['mean'])} | "
                      f"{_fmt(t['collision']['mean'])} | {_fmt(t['total']['mean'])} |")
     if report["shootout"]:
-        lines += ["", "| planner | success | median time (s) | p90 time (s) | median length / best |",
-                  "| --- | ---: | ---: | ---: | ---: |"]
+        first = next(iter(report["shootout"].values()))
+        lines += ["", f"Planner shoot-out on the first {first['n']} of those queries ({first.get('n_blocked', '-')} "
+                  "blocked), one after another in one process:", "",
+                  "| planner | success | median time (s) | p90 time (s) | median time, blocked (s) | "
+                  "median length / best |",
+                  "| --- | ---: | ---: | ---: | ---: | ---: |"]
         for name, s in report["shootout"].items():
             lines.append(f"| {name} | {_fmt(s['success'], True)} | {_fmt(s['time_median'])} | {_fmt(s['time_p90'])} | "
-                         f"{_fmt(s['length_ratio_median'])} |")
+                         f"{_fmt(s.get('time_median_blocked'))} | {_fmt(s['length_ratio_median'])} |")
+        for name, s in report["shootout"].items():
+            if "made_by" in s:
+                made = ", ".join(f"{k} {v}" for k, v in s["made_by"].items())
+                lines.append(f"\n{name}: plans made by {made}; median time {_fmt(s.get('time_median_vs_rrtconnect'))}x "
+                             f"RRTConnect's (blocked queries: {_fmt(s.get('time_median_blocked_vs_rrtconnect'))}x); "
+                             f"median length {_fmt(s.get('length_median_vs_aorrtc'))}x AORRTC's on the queries both solved.")
     return "\n".join(lines) + "\n"
 
 

@@ -32,15 +32,20 @@ def test_evaluation_produces_every_table_and_plot(tiny):
     config = EvalConfig(max_queries=4, shootout_queries=2, batch_size=4, ddim_steps=2, max_rounds=1,
                         numeric_time_budget=0.3)
     report = evaluate(data, out, variants={"ablation": str(ckpt), "keypoints": str(ckpt)},
-                      shootout=("diffusion-ddim", "diffusion-ddpm", "hybrid", "rrtconnect", "aorrtc"),
+                      shootout=("diffusion-ddim", "diffusion-ddpm", "hybrid", "hybrid-no-direct", "rrtconnect", "aorrtc"),
                       shootout_checkpoint=str(ckpt), config=config, progress=False)
     assert report["dense_recheck_failures"] == 0
     for name in ("ablation", "keypoints"):
         v = report["variants"][name]
         for key in ("success_all", "success_hard", "success_blocked", "in_batch_histogram", "length_difference", "times"):
             assert key in v
-    assert set(report["shootout"]) == {"diffusion-ddim", "diffusion-ddpm", "hybrid", "rrtconnect", "aorrtc"}
-    assert report["shootout"]["hybrid"]["success"] == 1.0  # the numeric backup solves what diffusion cannot
+    assert set(report["shootout"]) == {"diffusion-ddim", "diffusion-ddpm", "hybrid", "hybrid-no-direct", "rrtconnect",
+                                       "aorrtc"}
+    for name in ("hybrid", "hybrid-no-direct"):  # the numeric backup solves what diffusion cannot
+        assert report["shootout"][name]["success"] == 1.0
+        assert sum(report["shootout"][name]["made_by"].values()) == 2
+        assert "time_median_vs_rrtconnect" in report["shootout"][name]
+    assert "direct" not in report["shootout"]["hybrid-no-direct"]["made_by"]
     assert report["shootout"]["rrtconnect"]["success"] == 1.0
     md = (out / "report.md").read_text()
     assert "| variant |" in md and "| planner |" in md
@@ -102,3 +107,24 @@ def test_training_cli_and_pretrain(tiny, tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"modle": {}}))
     assert main(["train", "--data", str(data), "--out", str(tmp_path / "r2"), "--config", str(bad)]) == 2
+
+
+def test_shootout_metrics_by_hand():
+    from nicol_drake.evaluation import shootout_metrics
+
+    def row(ok, length, t, planner):
+        return {"success": ok, "length": length, "times": {"total": t}, "planner": planner}
+
+    rows = {"hybrid": [row(True, 1.0, 0.01, "direct"), row(True, 3.0, 0.5, "diffusion"), row(True, 4.0, 0.9, "rrtconnect")],
+            "rrtconnect": [row(True, 1.2, 0.02, "rrtconnect"), row(True, 3.3, 0.1, "rrtconnect"), row(False, 0, 1.0, "rrtconnect")],
+            "aorrtc": [row(True, 1.0, 1.0, "aorrtc"), row(True, 2.0, 1.0, "aorrtc"), row(True, 4.0, 1.0, "aorrtc")]}
+    m = shootout_metrics(rows, [False, True, True], "ckpt")
+    h = m["hybrid"]
+    assert h["made_by"] == {"diffusion": 1, "direct": 1, "rrtconnect": 1} and h["numeric_fallbacks"] == 1
+    assert h["time_median"] == 0.5 and h["time_median_blocked"] == pytest.approx(0.7)
+    assert h["time_median_vs_rrtconnect"] == pytest.approx(0.5 / 0.1)
+    assert h["time_median_blocked_vs_rrtconnect"] == pytest.approx(0.7 / 0.55)
+    assert h["length_median_vs_aorrtc"] == pytest.approx(1.0)  # ratios 1.0, 1.5, 1.0
+    assert m["rrtconnect"]["success"] == pytest.approx(2 / 3)
+    assert m["aorrtc"]["length_ratio_median"] == pytest.approx(1.0) and m["aorrtc"]["checkpoint"] is None
+    assert m["rrtconnect"]["length_ratio_median"] == pytest.approx(np.median([1.2, 1.65]))

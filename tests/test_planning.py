@@ -31,24 +31,30 @@ def wall_query():
     return checker, a, b
 
 
-def _hybrid(model, checker, **kw):
+def _hybrid(model, checker, direct_first=True, **kw):
     from nicol_drake.numeric_planners import NumericPlanner, PlannerSettings
     from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
     from nicol_drake.planning.hybrid import HybridPlanner
 
     diffusion = DiffusionPlanner(model, checker, DiffusionSettings(batch_size=4, steps=2, max_rounds=1, **kw))
-    return HybridPlanner(diffusion, NumericPlanner(checker, PlannerSettings(seed=1)))
+    return HybridPlanner(diffusion, NumericPlanner(checker, PlannerSettings(seed=1)), direct_first=direct_first)
 
 
-def test_easy_query_succeeds(tiny_model):
+@pytest.mark.parametrize("direct_first", [True, False])
+def test_easy_query_succeeds(tiny_model, direct_first):
     checker = CollisionChecker()
     q_goal = HOME.copy()
     q_goal[3] = 0.5
-    res = _hybrid(tiny_model, checker).plan(HOME, q_goal)
+    res = _hybrid(tiny_model, checker, direct_first).plan(HOME, q_goal)
     assert res.success
     np.testing.assert_allclose(res.keypoints[0], HOME)
     np.testing.assert_allclose(res.keypoints[-1], q_goal)
     assert checker.check_path(res.keypoints, 0.005)
+    if direct_first:  # the free straight line, no network call
+        assert res.planner == "direct" and len(res.keypoints) == 2
+        assert res.times["inference"] == 0 and res.times["collision"] > 0
+    else:
+        assert res.planner in ("diffusion", "rrtconnect")
 
 
 def test_blocked_query_falls_back_to_numeric(tiny_model, wall_query):

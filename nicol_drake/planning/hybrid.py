@@ -1,10 +1,12 @@
-"""The hybrid planner: diffusion first, a numeric planner as the backup (the paper's proposal),
-optionally shortcut-smoothed, every returned plan checked by Drake."""
+"""The hybrid planner: the straight line when it is free, then diffusion, then a numeric planner
+as the backup (the paper's proposal), optionally shortcut-smoothed, every returned plan checked
+by Drake."""
 
 from __future__ import annotations
 
 import time
 
+import numpy as np
 
 from ..collision import interpolate_path
 from ..robot import validate_q
@@ -50,17 +52,21 @@ def _smooth(checker, res: PlanResult, step: float, final_step: float = 0.005) ->
 
 
 class HybridPlanner:
-    """Diffusion planner first; when none of its candidates succeeds, the numeric planner.
+    """The straight line when it is free, else the diffusion planner; when none of its candidates
+    succeeds, the numeric planner.
 
     Args:
         diffusion: a :class:`~nicol_drake.planning.diffusion.DiffusionPlanner`.
         numeric: a :class:`~nicol_drake.numeric_planners.NumericPlanner` on the same checker.
         smooth: shortcut the chosen plan (re-checked) before returning it.
+        direct_first: check the straight segment start -> goal at the final check step first and
+            return it (``planner == "direct"``) when it is free: no plan is shorter, and about half
+            of the tabletop queries are direct. ``False`` gives the paper's loop.
     """
 
     name = "hybrid"
 
-    def __init__(self, diffusion, numeric, *, smooth: bool = True):
+    def __init__(self, diffusion, numeric, *, smooth: bool = True, direct_first: bool = True):
         if diffusion.checker is not numeric.checker:
             from ..errors import ConfigError
 
@@ -69,13 +75,24 @@ class HybridPlanner:
         self.numeric = numeric
         self.checker = diffusion.checker
         self.smooth = smooth
+        self.direct_first = direct_first
 
     def plan(self, q_start, q_goal) -> PlanResult:
         t0 = time.perf_counter()
         q_start = validate_q(q_start, "q_start")
         q_goal = validate_q(q_goal, "q_goal")
-        res = self.diffusion.plan(q_start, q_goal)
         step = self.diffusion.settings.check_step
+        if self.direct_first:
+            # an invalid start or goal fails this check too; the diffusion planner names which
+            line = np.array([q_start, q_goal])
+            free = self.checker.check_path(line, self.diffusion.settings.final_check_step)
+            elapsed = time.perf_counter() - t0
+            if free:
+                return PlanResult(status="success", keypoints=line, path=interpolate_path(line, step),
+                                  planner="direct", times={"collision": elapsed, "total": elapsed})
+        res = self.diffusion.plan(q_start, q_goal)
+        if self.direct_first:
+            res.times["collision"] += elapsed
         if res.status == "no_plan_found":
             backup = from_numeric(self.numeric.plan(q_start, q_goal), step)
             backup.times.update(inference=res.times["inference"], collision=res.times["collision"])
@@ -89,7 +106,7 @@ class HybridPlanner:
 
 
 def make_planner(name: str, checker, *, checkpoint: str | None = None, diffusion_settings=None,
-                 numeric_settings=None, smooth: bool = True):
+                 numeric_settings=None, smooth: bool = True, direct_first: bool = True):
     """A planner by name: ``diffusion``, ``hybrid`` (need ``checkpoint``) or a numeric planner's
     name (``rrtconnect``, ``prmstar``, ``bitstar``, ``aorrtc``, ``informedrrtstar``)."""
     from ..errors import ConfigError
@@ -112,4 +129,4 @@ def make_planner(name: str, checker, *, checkpoint: str | None = None, diffusion
     if name == "diffusion":
         return diffusion
     numeric = NumericPlanner(checker, numeric_settings or PlannerSettings(planner="rrtconnect"))
-    return HybridPlanner(diffusion, numeric, smooth=smooth)
+    return HybridPlanner(diffusion, numeric, smooth=smooth, direct_first=direct_first)
