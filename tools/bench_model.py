@@ -2,7 +2,8 @@
 
 Prints Markdown tables. "forward" is one denoising evaluation (condition incl. the PointNet
 embedding, plus one U-Net call); the sampling columns time a whole ``model.sample`` call.
-Weights are random: latency does not depend on them.
+Weights are random: latency does not depend on them. As in planning, a batch shares one scene:
+its cloud (4,096 points) is encoded once per call and the embedding broadcast.
 
     python tools/bench_model.py                                  # the full grid (minutes)
     python tools/bench_model.py --batches 32 --samplers ddim10   # quick
@@ -38,7 +39,8 @@ def _inputs(batch: int, num_points: int, use_point_cloud: bool, generator: torch
     upper = torch.tensor(ARM_UPPER, dtype=torch.float32)
     start = lower + (upper - lower) * torch.rand(batch, 8, generator=generator)
     goal = lower + (upper - lower) * torch.rand(batch, 8, generator=generator)
-    cloud = torch.rand(batch, num_points, 3, generator=generator) if use_point_cloud else None
+    # one scene for the whole batch, as in planning: the cloud is encoded once and broadcast
+    cloud = torch.rand(1, num_points, 3, generator=generator) if use_point_cloud else None
     return start, goal, cloud
 
 

@@ -4,7 +4,8 @@ trajectory-generation loop), on top of a trained :class:`KeypointDiffusionModel`
 One query: sample ``batch_size`` 16-step sequences conditioned on (start, goal[, scene]); each
 candidate is its start followed by the sequence, cut at the first point within
 ``goal_tolerance`` of the goal (which is then replaced by the goal itself). All candidates are
-interpolated at ``check_step`` and checked in one batched Drake call. Candidates that collide are
+interpolated at ``check_step`` and checked together in batched Drake calls (coarse to fine, exact:
+see :meth:`CollisionChecker.check_paths`). Candidates that collide are
 dropped; those that do not reach the goal continue from their last point in the next round (up to
 ``max_rounds``). The shortest collision-free candidate that reaches the goal is returned.
 """
