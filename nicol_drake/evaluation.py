@@ -198,6 +198,10 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
     return report
 
 
+def _median(x) -> float | None:
+    return float(np.median(x)) if len(x) else None
+
+
 def shootout_metrics(shoot_rows: dict, blocked, checkpoint: str | None) -> dict:
     """Per planner: success, time (all queries and the blocked ones), path length relative to the
     shortest plan any planner found; for the hybrids, how their plans were made and the issue's
@@ -220,7 +224,10 @@ def shootout_metrics(shoot_rows: dict, blocked, checkpoint: str | None) -> dict:
             "time_median": float(np.median(times[k])), "time_p90": float(np.percentile(times[k], 90)),
             "time_median_blocked": float(np.median(times[k][blocked])) if blocked.any() else None,
             "length_ratio_median": float(np.median(ratio)) if ok.any() else None,
+            "length_ratio_median_blocked": _median(lengths[k][ok & blocked] / np.maximum(best[ok & blocked], 1e-9)),
             "length_median": float(np.median(lengths[k][ok])) if ok.any() else None,
+            "queries": [{"status": r["status"], "success": bool(r["success"]), "planner": r["planner"],
+                         "length": float(r["length"]), "time": float(r["times"]["total"])} for r in rows],
         }
         if name.startswith("hybrid"):
             made_by = [r["planner"] for r in rows if r["success"]]
@@ -237,8 +244,9 @@ def shootout_metrics(shoot_rows: dict, blocked, checkpoint: str | None) -> dict:
                             np.median(times[k][blocked]) / np.median(times[j][blocked]))
                 else:
                     both = ok & np.isfinite(lengths[j])
-                    entry["length_median_vs_aorrtc"] = (
-                        float(np.median(lengths[k][both] / np.maximum(lengths[j][both], 1e-9))) if both.any() else None)
+                    rel = lengths[k] / np.maximum(lengths[j], 1e-9)
+                    entry["length_median_vs_aorrtc"] = _median(rel[both])
+                    entry["length_median_vs_aorrtc_blocked"] = _median(rel[both & blocked])
         out[name] = entry
     return out
 
@@ -268,17 +276,19 @@ def format_markdown(report: dict) -> str:
         lines += ["", f"Planner shoot-out on the first {first['n']} of those queries ({first.get('n_blocked', '-')} "
                   "blocked), one after another in one process:", "",
                   "| planner | success | median time (s) | p90 time (s) | median time, blocked (s) | "
-                  "median length / best |",
-                  "| --- | ---: | ---: | ---: | ---: | ---: |"]
+                  "median length / best | same, blocked |",
+                  "| --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
         for name, s in report["shootout"].items():
             lines.append(f"| {name} | {_fmt(s['success'], True)} | {_fmt(s['time_median'])} | {_fmt(s['time_p90'])} | "
-                         f"{_fmt(s.get('time_median_blocked'))} | {_fmt(s['length_ratio_median'])} |")
+                         f"{_fmt(s.get('time_median_blocked'))} | {_fmt(s['length_ratio_median'])} | "
+                         f"{_fmt(s.get('length_ratio_median_blocked'))} |")
         for name, s in report["shootout"].items():
             if "made_by" in s:
                 made = ", ".join(f"{k} {v}" for k, v in s["made_by"].items())
                 lines.append(f"\n{name}: plans made by {made}; median time {_fmt(s.get('time_median_vs_rrtconnect'))}x "
                              f"RRTConnect's (blocked queries: {_fmt(s.get('time_median_blocked_vs_rrtconnect'))}x); "
-                             f"median length {_fmt(s.get('length_median_vs_aorrtc'))}x AORRTC's on the queries both solved.")
+                             f"median length {_fmt(s.get('length_median_vs_aorrtc'))}x AORRTC's on the queries both solved "
+                             f"(blocked queries: {_fmt(s.get('length_median_vs_aorrtc_blocked'))}x).")
     return "\n".join(lines) + "\n"
 
 

@@ -113,7 +113,8 @@ def test_shootout_metrics_by_hand():
     from nicol_drake.evaluation import shootout_metrics
 
     def row(ok, length, t, planner):
-        return {"success": ok, "length": length, "times": {"total": t}, "planner": planner}
+        return {"success": ok, "status": "success" if ok else "no_plan_found", "length": length,
+                "times": {"total": t}, "planner": planner}
 
     rows = {"hybrid": [row(True, 1.0, 0.01, "direct"), row(True, 3.0, 0.5, "diffusion"), row(True, 4.0, 0.9, "rrtconnect")],
             "rrtconnect": [row(True, 1.2, 0.02, "rrtconnect"), row(True, 3.3, 0.1, "rrtconnect"), row(False, 0, 1.0, "rrtconnect")],
@@ -125,6 +126,9 @@ def test_shootout_metrics_by_hand():
     assert h["time_median_vs_rrtconnect"] == pytest.approx(0.5 / 0.1)
     assert h["time_median_blocked_vs_rrtconnect"] == pytest.approx(0.7 / 0.55)
     assert h["length_median_vs_aorrtc"] == pytest.approx(1.0)  # ratios 1.0, 1.5, 1.0
+    assert h["length_median_vs_aorrtc_blocked"] == pytest.approx(1.25)
+    assert h["length_ratio_median_blocked"] == pytest.approx(1.25)  # 3 / 2 and 4 / 4
+    assert [q["planner"] for q in h["queries"]] == ["direct", "diffusion", "rrtconnect"]
     assert m["rrtconnect"]["success"] == pytest.approx(2 / 3)
     assert m["aorrtc"]["length_ratio_median"] == pytest.approx(1.0) and m["aorrtc"]["checkpoint"] is None
     assert m["rrtconnect"]["length_ratio_median"] == pytest.approx(np.median([1.2, 1.65]))
