@@ -1,0 +1,64 @@
+"""Success / latency trade-off of the diffusion planner (network only, no backup) on test queries.
+
+For each (batch size, DDIM steps) setting, the shipped checkpoint plans the same test queries
+(a seeded random sample of the test split, as in ``nicol-drake evaluate``) and the table gives
+success on all and on blocked queries, median inference time of a query and median total time,
+with the default setting (batch 32, DDIM-10) as the baseline of the ratios. Every success passed
+the 0.005 rad re-check (the planner's own final check).
+
+    python tools/bench_sampling.py --data data/nicol_2000x10 [--checkpoint keypoints] [--queries 100]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from nicol_drake.collision import CollisionChecker
+from nicol_drake.evaluation import EvalConfig, select_queries
+from nicol_drake.learning.checkpoint import load_checkpoint
+from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
+
+SETTINGS = ((32, 10), (32, 5), (32, 3), (16, 10), (16, 5), (64, 10))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--data", required=True)
+    ap.add_argument("--checkpoint", default="keypoints")
+    ap.add_argument("--queries", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    queries = select_queries(args.data, EvalConfig(max_queries=args.queries, seed=args.seed))
+    n = int(queries["random"].sum())
+    blocked = queries["blocked"][:n]
+    model = load_checkpoint(args.checkpoint)
+    checker = CollisionChecker()
+    rows = []
+    for batch, steps in SETTINGS:
+        planner = DiffusionPlanner(model, checker, DiffusionSettings(batch_size=batch, steps=steps, seed=args.seed))
+        ok, inference, total = [], [], []
+        t = time.perf_counter()
+        for i in range(n):
+            checker.set_scene(queries["scenes"][int(queries["scene_index"][i])])
+            res = planner.plan(queries["start"][i], queries["goal"][i])
+            ok.append(res.success)
+            inference.append(res.times["inference"])
+            total.append(res.times["total"])
+        ok = np.array(ok)
+        rows.append((batch, steps, ok.mean(), ok[blocked].mean() if blocked.any() else float("nan"),
+                     float(np.median(inference)), float(np.median(total)), time.perf_counter() - t))
+    base = rows[0]
+    print(f"checkpoint {args.checkpoint}, {n} test queries ({int(blocked.sum())} blocked), 3 rounds at most")
+    print("| batch | DDIM steps | success all | success blocked | median inference (s) | x default | "
+          "median total (s) | x default |")
+    print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    for batch, steps, s_all, s_blk, inf, tot, _ in rows:
+        print(f"| {batch} | {steps} | {100 * s_all:.1f}% | {100 * s_blk:.1f}% | {inf:.3f} | {inf / base[4]:.2f} | "
+              f"{tot:.3f} | {tot / base[5]:.2f} |")
+
+
+if __name__ == "__main__":
+    main()
