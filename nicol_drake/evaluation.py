@@ -222,10 +222,10 @@ def shootout_metrics(shoot_rows: dict, blocked, checkpoint: str | None) -> dict:
             "checkpoint": checkpoint if name.startswith(("diffusion", "hybrid")) else None,
             "success": float(ok.mean()), "n": len(rows), "n_blocked": int(blocked.sum()),
             "time_median": float(np.median(times[k])), "time_p90": float(np.percentile(times[k], 90)),
-            "time_median_blocked": float(np.median(times[k][blocked])) if blocked.any() else None,
-            "length_ratio_median": float(np.median(ratio)) if ok.any() else None,
-            "length_ratio_median_blocked": _median(lengths[k][ok & blocked] / np.maximum(best[ok & blocked], 1e-9)),
-            "length_median": float(np.median(lengths[k][ok])) if ok.any() else None,
+            "time_median_blocked": _median(times[k][blocked]),
+            "length_ratio_median": _median(ratio),
+            "length_ratio_median_blocked": _median(ratio[blocked[ok]]),
+            "length_median": _median(lengths[k][ok]),
             "queries": [{"status": r["status"], "success": bool(r["success"]), "planner": r["planner"],
                          "length": float(r["length"]), "time": float(r["times"]["total"])} for r in rows],
         }
@@ -240,8 +240,8 @@ def shootout_metrics(shoot_rows: dict, blocked, checkpoint: str | None) -> dict:
                 if key == "time":
                     entry["time_median_vs_rrtconnect"] = float(np.median(times[k]) / np.median(times[j]))
                     if blocked.any():
-                        entry["time_median_blocked_vs_rrtconnect"] = float(
-                            np.median(times[k][blocked]) / np.median(times[j][blocked]))
+                        entry["time_median_blocked_vs_rrtconnect"] = (
+                            entry["time_median_blocked"] / float(np.median(times[j][blocked])))
                 else:
                     both = ok & np.isfinite(lengths[j])
                     rel = lengths[k] / np.maximum(lengths[j], 1e-9)
