@@ -104,6 +104,23 @@ def markdown(table: list[dict], n: int, blocked: int, time_budget: float) -> str
     return "\n".join(lines)
 
 
+def dataset_plan(checker, q_start, q_goal, planner: str, args, i: int, restarts: int) -> dict:
+    """One query planned as the dataset generator plans it (straight line when free, else the
+    shortest of ``restarts`` seeded plans that passes the 0.005 rad check), with this budget."""
+    from nicol_drake.data.generate import DatasetConfig, plan_query, straight_line_free
+
+    config = DatasetConfig(planner=planner, time_budget=args.time_budget, restarts=restarts)
+    t = time.perf_counter()
+    direct = straight_line_free(checker, q_start, q_goal, config.check_step)
+    seeds = [(args.seed + i + 1_000_003 * r) % (2**31 - 2) for r in range(restarts)]
+    best, stats = plan_query(checker, config, q_start, q_goal, direct, seeds)
+    total = time.perf_counter() - t
+    return {"status": "success" if best is not None else "no_plan_found", "success": best is not None,
+            "length": best.length if best is not None else float("nan"), "total_time": total,
+            "planning_time": stats["planning_time"], "num_collision_checks": stats["num_collision_checks"],
+            "waypoints": len(best.path) if best is not None else 0}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, default=100, help="number of queries (default 100)")
@@ -132,21 +149,16 @@ def main() -> None:
         row = {"query": i, "blocked": is_blocked, "scene": scene.to_dict(),
                "q_start": q_start.tolist(), "q_goal": q_goal.tolist()}
         for label, name, simplify, restarts in PLANNER_SPECS:
-            results = []
-            for r in range(restarts):
-                settings = PlannerSettings(planner=name, time_budget=args.time_budget,
-                                           simplify=simplify or args.simplify_all,
-                                           seed=(args.seed + i + 1_000_003 * r) % (2**31 - 2))
-                results.append(NumericPlanner(checker, settings).plan(q_start, q_goal))
-                if not results[-1].success or results[-1].straight_line:
-                    break
-            ok = [x for x in results if x.success]
-            res = min(ok, key=lambda x: x.length) if ok else results[-1]
+            if restarts > 1:  # the dataset's own planning of a query (generate.plan_query)
+                row[label] = dataset_plan(checker, q_start, q_goal, name, args, i, restarts)
+                continue
+            settings = PlannerSettings(planner=name, time_budget=args.time_budget,
+                                       simplify=simplify or args.simplify_all,
+                                       seed=(args.seed + i) % (2**31 - 2))
+            res = NumericPlanner(checker, settings).plan(q_start, q_goal)
             row[label] = {"status": res.status, "success": res.success, "length": res.length,
-                          "total_time": sum(x.total_time for x in results),
-                          "planning_time": sum(x.planning_time for x in results),
-                          "num_collision_checks": sum(x.num_collision_checks for x in results),
-                          "waypoints": len(res.path)}
+                          "total_time": res.total_time, "planning_time": res.planning_time,
+                          "num_collision_checks": res.num_collision_checks, "waypoints": len(res.path)}
         rows.append(row)
         logger.info("query %d/%d (%s): %s", i + 1, args.n, "blocked" if is_blocked else "free",
                     ", ".join(f"{lab} {row[lab]['status']}" for lab in labels))

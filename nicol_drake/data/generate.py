@@ -143,7 +143,7 @@ def _worker_tools(config: DatasetConfig):
     return _worker_cache["checker"], _worker_cache["sampler"], _worker_cache["scene_config"]
 
 
-def _plan_query(checker, config: DatasetConfig, q_start, q_goal, direct: bool, seeds):
+def plan_query(checker, config: DatasetConfig, q_start, q_goal, direct: bool, seeds):
     """The straight line when it is free; else the shortest of ``len(seeds)`` seeded plans
     (each re-checked by the planner at 0.05 rad) that passes the fine check at ``check_step``."""
     from ..numeric_planners import NumericPlanner, PlanResult, PlannerSettings
@@ -209,7 +209,7 @@ def generate_shard(config: DatasetConfig, shard_index: int) -> tuple[dict[str, n
                     direct = straight_line_free(checker, start, goal, config.check_step)
                     redraws += 1
                 seeds = rng.integers(0, 2**31 - 2, size=config.restarts)
-                best, stats = _plan_query(checker, config, start, goal, direct, seeds)
+                best, stats = plan_query(checker, config, start, goal, direct, seeds)
                 if best is not None:
                     break
                 failures += 1

@@ -82,17 +82,17 @@ class HybridPlanner:
         q_start = validate_q(q_start, "q_start")
         q_goal = validate_q(q_goal, "q_goal")
         step = self.diffusion.settings.check_step
+        direct_time = 0.0
         if self.direct_first:
             # an invalid start or goal fails this check too; the diffusion planner names which
             line = np.array([q_start, q_goal])
             free = self.checker.check_path(line, self.diffusion.settings.final_check_step)
-            elapsed = time.perf_counter() - t0
+            direct_time = time.perf_counter() - t0
             if free:
                 return PlanResult(status="success", keypoints=line, path=interpolate_path(line, step),
-                                  planner="direct", times={"collision": elapsed, "total": elapsed})
+                                  planner="direct", times={"collision": direct_time, "total": direct_time})
         res = self.diffusion.plan(q_start, q_goal)
-        if self.direct_first:
-            res.times["collision"] += elapsed
+        res.times["collision"] += direct_time
         if res.status == "no_plan_found":
             backup = from_numeric(self.numeric.plan(q_start, q_goal), step)
             backup.times.update(inference=res.times["inference"], collision=res.times["collision"])
