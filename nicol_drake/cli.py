@@ -156,7 +156,7 @@ def cmd_evaluate(args) -> int:
     report = evaluate(args.data, args.out, variants=variants, shootout=shootout,
                       shootout_checkpoint=args.shootout_checkpoint, config=config)
     print((Path(args.out) / "report.md").read_text())
-    return 0 if report["dense_recheck_failures"] == 0 else 1
+    return 0 if report["dense_recheck_failures"] == 0 and report["uncertified_successes"] == 0 else 1
 
 
 def cmd_demo(args) -> int:

@@ -1,16 +1,32 @@
-"""Collision checking of right-arm configurations and paths, over Drake's
-``SceneGraphCollisionChecker``.
+"""Collision checking of right-arm configurations and paths: two tiers, certified paths.
 
-A :class:`CollisionChecker` holds one NICOL diagram; a scene's cuboids are added to it as checker
-shapes on the world body, so switching scenes (:meth:`CollisionChecker.set_scene`) reuses the
-diagram (see ``tools/bench_collision.py`` for the cost of each). A configuration is *valid* when it is inside the joint
-limits and collision-free; paths are checked at a joint step (Euclidean norm in joint space,
-default 0.05 rad) by interpolating linearly and checking every sample in one batched call.
+A :class:`CollisionChecker` holds one NICOL diagram and Drake's ``SceneGraphCollisionChecker``
+over it; a scene's cuboids are added as checker shapes on the world body, so switching scenes
+(:meth:`CollisionChecker.set_scene`) reuses the diagram. A configuration is *valid* when it is
+inside the joint limits and collision-free.
+
+**Configurations** are decided in two tiers (``tier="two-tier"``, the default): the sphere tier
+(:mod:`nicol_drake.spheres`) answers where it can prove the answer -- free with a margin, or an
+inner sphere overlapping an obstacle -- and Drake answers the rest, so :meth:`check_configs`
+equals Drake's own answer on every configuration. ``tier="drake"`` asks Drake for everything.
+
+**Paths** (keypoints joined by straight joint-space segments) are *certified*, not sampled:
+:meth:`certify_paths` advances along each segment by ``(clearance - floor) / b``, where ``b``
+bounds how fast any point of the arm moves (:attr:`nicol_drake.spheres.SphereModel.reach`), from
+the sphere tier's clearance lower bound, and where that bound is too loose, from Drake's exact
+distances (``CalcRobotClearance``). A certified path keeps at least ``clearance_floor`` (default
+1 mm) from every obstacle and between every checked pair of the robot's bodies, at every point
+of every segment -- for the project's collision model (the primitives of ``nicol.urdf`` and the
+scene's cuboids, plus ``padding`` for the scene). :meth:`check_path` / :meth:`check_paths` return
+that certificate as a bool. The old sampled check (every ``step`` rad) stays as
+``check_paths(paths, step=...)`` for comparisons; it proves nothing between samples.
 """
 
 from __future__ import annotations
 
+import math
 import os
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -19,6 +35,14 @@ from .robot import HOME, NUM_JOINTS, build_robot_diagram, validate_configs, vali
 
 DEFAULT_STEP = 0.05
 SCENE_GROUP = "scene"
+#: Clearance (m) a certified path keeps everywhere.
+DEFAULT_FLOOR = 1e-3
+TIERS = ("two-tier", "drake")
+#: Outcomes of a path's certification.
+CERT_STATUSES = ("certified", "collision", "near_contact", "joint_limits", "undecided")
+#: Coarse screening step (rad) of candidate paths before certification: a sample that the sphere
+#: tier proves colliding ends a path's certification at once.
+SCREEN_STEP = 0.05
 
 
 def default_threads() -> int:
@@ -46,33 +70,78 @@ def path_length(path) -> float:
     return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()) if len(path) > 1 else 0.0
 
 
+@dataclass
+class PathCertificate:
+    """What :meth:`CollisionChecker.certify_path` proved about one path.
+
+    Attributes:
+        status: one of :data:`CERT_STATUSES`: ``certified`` (clearance >= ``floor`` everywhere on
+            every segment), ``collision`` (a configuration on the path collides, by Drake or by
+            an inner sphere), ``near_contact`` (Drake's exact clearance fell below ``floor`` at
+            ``q_fail`` without a collision), ``joint_limits`` (a vertex outside the limits),
+            ``undecided`` (the step budget ran out; not certified).
+        floor: the clearance floor (m) of the proof.
+        q_fail: where the proof stopped (``None`` when certified).
+        sphere_steps / drake_steps: clearance evaluations of each tier.
+    """
+
+    status: str
+    floor: float
+    q_fail: np.ndarray | None = None
+    sphere_steps: int = 0
+    drake_steps: int = 0
+
+    @property
+    def certified(self) -> bool:
+        return self.status == "certified"
+
+
 class CollisionChecker:
     """Batched, parallel collision checking for NICOL's right arm in a scene.
 
     Args:
         scene: the obstacles (a :class:`nicol_drake.scene.Scene`), or ``None`` for the robot alone.
-        edge_step: step (rad) of Drake's own edge checks (:meth:`check_edge`) and the default of
-            the path checks.
-        threads: OpenMP threads for the batched calls (default: up to 2).
-        padding: extra distance (m) required between the arm and the environment.
+        edge_step: step (rad) of Drake's own edge checks (:meth:`check_edge_sampled`) and of the
+            sampled path checks when no step is given to them.
+        threads: threads for the batched calls (default: up to 2).
+        padding: extra distance (m) required between the arm and the scene's cuboids.
+        tier: ``"two-tier"`` (sphere tier, then Drake) or ``"drake"`` (Drake only, for
+            benchmarks and tests); both give the same answers.
+        clearance_floor: the clearance (m) a certified path keeps everywhere.
     """
 
     def __init__(self, scene=None, *, edge_step: float = DEFAULT_STEP, threads: int | None = None,
-                 padding: float = 0.0):
+                 padding: float = 0.0, tier: str = "two-tier", clearance_floor: float = DEFAULT_FLOOR):
         from pydrake.common import Parallelism
         from pydrake.planning import SceneGraphCollisionChecker
 
         if not edge_step > 0:
             raise InputError(f"edge_step: expected > 0, got {edge_step}")
+        if tier not in TIERS:
+            raise InputError(f"tier: expected one of {list(TIERS)}, got {tier!r}")
+        if not (isinstance(clearance_floor, (int, float)) and math.isfinite(clearance_floor) and clearance_floor > 0):
+            raise InputError(f"clearance_floor: expected a finite number > 0 (m), got {clearance_floor!r}")
+        if not (isinstance(padding, (int, float)) and math.isfinite(padding) and padding >= 0):
+            raise InputError(f"padding: expected a finite number >= 0 (m), got {padding!r}")
         self.threads = threads or default_threads()
         self.edge_step = float(edge_step)
+        self.padding = float(padding)
+        self.tier = tier
+        self.clearance_floor = float(clearance_floor)
         self.model = build_robot_diagram(None)
         self._parallel = Parallelism(self.threads)
         self._checker = SceneGraphCollisionChecker(
             model=self.model.diagram, robot_model_instances=[self.model.instance],
             edge_step_size=self.edge_step, env_collision_padding=float(padding),
             self_collision_padding=0.0, implicit_context_parallelism=self._parallel)
+        self.spheres = None
+        if tier == "two-tier":
+            from .spheres import SphereTier
+
+            self.spheres = SphereTier(padding=self.padding, threads=self.threads)
+        #: configurations decided, and of those the ones Drake decided
         self.num_checks = 0
+        self.num_drake_checks = 0
         self.scene = None
         self.set_scene(scene)
 
@@ -80,6 +149,13 @@ class CollisionChecker:
     def drake_checker(self):
         """The underlying ``SceneGraphCollisionChecker``."""
         return self._checker
+
+    @property
+    def reach(self) -> np.ndarray:
+        """(8,) the per-joint bound ``R_i`` (m) of the certified checks."""
+        from .spheres import SphereModel
+
+        return self.spheres.reach if self.spheres is not None else SphereModel.load().reach
 
     def set_scene(self, scene) -> None:
         """Replace the obstacles with the cuboids of ``scene`` (or none)."""
@@ -90,37 +166,259 @@ class CollisionChecker:
         if scene is not None:
             for cuboid in scene.cuboids:
                 self._checker.AddCollisionShapeToBody(SCENE_GROUP, world, Box(*cuboid.size), cuboid.pose())
+        if self.spheres is not None:
+            self.spheres.set_scene(scene)
         self.scene = scene
 
     # --- configurations ------------------------------------------------------------------
     def check_config(self, q) -> bool:
         """True when ``q`` (8,) is inside the limits and collision-free."""
         q = validate_q(q)
-        self.num_checks += 1
-        return bool(within_limits(q)[0]) and bool(self._checker.CheckConfigCollisionFree(q))
+        return bool(self.check_configs(q[None])[0])
 
     def check_configs(self, Q) -> np.ndarray:
-        """bool (N,): each row of ``Q`` (N, 8) inside the limits and collision-free (one parallel call)."""
+        """bool (N,): each row of ``Q`` (N, 8) inside the limits and collision-free.
+
+        Equal to Drake's answer on every row: the sphere tier decides the rows it can prove,
+        Drake the others (one parallel call)."""
         Q = validate_configs(Q)
         ok = within_limits(Q)
         idx = np.flatnonzero(ok)
+        if not idx.size:
+            return ok
+        self.num_checks += int(idx.size)
+        if self.spheres is not None:
+            from .spheres import UNKNOWN
+
+            verdict = self.spheres.classify(Q[idx])
+            ok[idx] = verdict == 1
+            idx = idx[verdict == UNKNOWN]
         if idx.size:
             res = self._checker.CheckConfigsCollisionFree(list(Q[idx]), self._parallel)
             ok[idx] = np.asarray(res, dtype=bool)
-            self.num_checks += int(idx.size)
+            self.num_drake_checks += int(idx.size)
         return ok
 
-    # --- paths ---------------------------------------------------------------------------
+    def drake_clearance(self, q) -> tuple[float, bool]:
+        """Drake's exact clearance (m, capped at the sphere tier's cap; padding subtracted for the
+        scene) at ``q``, and whether ``q`` is collision-free by Drake."""
+        from .spheres import CLEARANCE_CAP
+
+        self.num_drake_checks += 1
+        d = np.asarray(self._checker.CalcRobotClearance(q, CLEARANCE_CAP).distances())
+        value = float(d.min()) if d.size else CLEARANCE_CAP
+        free = value > 0 or bool(self._checker.CheckConfigCollisionFree(q))
+        return value, free
+
+    def clearance_bounds(self, Q) -> np.ndarray:
+        """(N,) lower bounds (m) on the clearance of each row of ``Q``: the sphere tier's where it
+        has one, Drake's exact clearance with ``tier="drake"``."""
+        Q = validate_configs(Q)
+        if self.spheres is not None:
+            return self.spheres.clearance(Q)
+        return np.array([self.drake_clearance(q)[0] for q in Q])
+
+    # --- certified paths -----------------------------------------------------------------
+    def certify_paths(self, paths, *, screen: bool = True, max_drake_steps: int = 400) -> list[PathCertificate]:
+        """Certify each path (K, 8) of ``paths``: see the module docstring.
+
+        With ``screen`` (default), each path is first sampled every :data:`SCREEN_STEP` rad and
+        a sample the sphere tier proves colliding ends it at once (a fast exit for batches of
+        mostly colliding candidates; a sample it cannot decide is left to the certification).
+        Then all segments advance together in the sphere tier; where a segment's bound reaches
+        the floor, Drake's exact clearance takes over for that step, and the segment goes back
+        to the sphere tier after it. ``max_drake_steps`` caps Drake's steps per segment.
+        """
+        floor = self.clearance_floor
+        paths = [validate_configs(p, f"paths[{i}]") for i, p in enumerate(paths)]
+        certs = [PathCertificate("certified", floor) for _ in paths]
+        # vertices: limits and (exact) collisions
+        for i, p in enumerate(paths):
+            if len(p) == 0:
+                raise InputError(f"paths[{i}]: expected at least one configuration, got 0")
+            bad = np.flatnonzero(~within_limits(p))
+            if bad.size:
+                certs[i] = PathCertificate("joint_limits", floor, p[bad[0]].copy())
+        live = [i for i, c in enumerate(certs) if c.certified]
+        if live:
+            verts = np.vstack([paths[i] for i in live])
+            owner = np.concatenate([np.full(len(paths[i]), i) for i in live])
+            ok = self.check_configs(verts)
+            for r in np.flatnonzero(~ok):
+                i = int(owner[r])
+                if certs[i].certified:
+                    certs[i] = PathCertificate("collision", floor, verts[r].copy())
+        live = [i for i, c in enumerate(certs) if c.certified]
+        if screen and self.spheres is not None and live:
+            dense = [interpolate_path(paths[i], SCREEN_STEP) for i in live]
+            offsets = np.concatenate([[0], np.cumsum([len(d) for d in dense])])
+            verdict = self.spheres.classify_paths(np.vstack(dense), offsets)
+            for i, v in zip(live, verdict):
+                if v == 0:
+                    certs[i] = PathCertificate("collision", floor, None)
+        live = [i for i, c in enumerate(certs) if c.certified]
+        # segments of the live paths
+        seg_owner, A, B = [], [], []
+        for i in live:
+            p = paths[i]
+            for k in range(len(p) - 1):
+                if np.any(p[k + 1] != p[k]):
+                    seg_owner.append(i)
+                    A.append(p[k])
+                    B.append(p[k + 1])
+        if not A:
+            return certs
+        seg_owner = np.array(seg_owner)
+        A, B = np.array(A), np.array(B)
+        bounds = np.abs(B - A) @ self.reach
+        t = np.zeros(len(A))
+        active = np.ones(len(A), bool)
+        drake_steps = np.zeros(len(A), int)
+        # after a Drake step this close to the floor, the sphere bound (up to ``excess`` looser)
+        # would be stuck again: the segment stays with Drake for its next step
+        stay = floor + 1.5 * self.spheres.model.excess if self.spheres is not None else math.inf
+        with_drake = np.full(len(A), self.spheres is None)
+        while active.any():
+            idx = np.flatnonzero(active & ~with_drake)
+            if self.spheres is not None and idx.size:
+                t_new, status, steps = self.spheres.advance(A[idx], B[idx], t[idx], floor)
+                t[idx] = t_new
+                for i, n in zip(seg_owner[idx], steps):
+                    certs[i].sphere_steps += int(n)
+                done = status == 1
+                active[idx[done]] = False
+                with_drake[idx[~done]] = True
+            for j in np.flatnonzero(active & with_drake):  # stuck in the sphere tier (or no sphere tier): Drake's exact step
+                i = int(seg_owner[j])
+                if not certs[i].certified:
+                    active[j] = False
+                    continue
+                q = A[j] + t[j] * (B[j] - A[j])
+                d, free = self.drake_clearance(q)
+                certs[i].drake_steps += 1
+                drake_steps[j] += 1
+                if d <= floor:
+                    certs[i] = PathCertificate("near_contact" if free else "collision", floor, q,
+                                               certs[i].sphere_steps, certs[i].drake_steps)
+                    active[seg_owner == i] = False
+                    continue
+                if drake_steps[j] >= max_drake_steps:
+                    certs[i] = PathCertificate("undecided", floor, q, certs[i].sphere_steps, certs[i].drake_steps)
+                    active[seg_owner == i] = False
+                    continue
+                t[j] += (d - floor) / bounds[j]
+                with_drake[j] = d <= stay
+                if t[j] >= 1.0:
+                    active[j] = False
+            # a path that failed stops all of its segments
+            failed = np.array([not certs[i].certified for i in seg_owner])
+            active &= ~failed
+        return certs
+
+    def certify_trajectory(self, trajectory, *, max_drake_steps: int = 400) -> PathCertificate:
+        """Certify a piecewise-cubic Drake trajectory ``q(s)`` (e.g. the spline that
+        :func:`nicol_drake.timing.time_parameterize` times): inside the joint limits (each cubic's
+        extremes) and clearance >= ``clearance_floor`` for every ``s``.
+
+        On each piece ``[s_a, s_b]``, ``|dq_i/ds|`` is a quadratic whose largest value ``M_i`` is
+        found exactly, so no point moves faster than ``b = sum_i M_i R_i`` per unit ``s``;
+        advancement then steps ``s += (d - floor) / b`` as for segments. A timed trajectory
+        ``q(s(t))`` visits exactly these configurations, so this certifies it too."""
+        from .robot import ARM_LOWER, ARM_UPPER
+
+        floor = self.clearance_floor
+        breaks = np.asarray(trajectory.get_segment_times(), float)
+        for k in range(len(breaks) - 1):
+            if trajectory.getSegmentPolynomialDegree(k) > 3:
+                raise InputError("trajectory: expected pieces of degree <= 3")
+        a, b = breaks[:-1], breaks[1:]
+        h = b - a
+        d1 = trajectory.MakeDerivative(1)
+        f0 = d1.vector_values(a).T
+        fm = d1.vector_values((a + b) / 2).T
+        f1 = d1.vector_values(b).T
+        gamma = 2 * (f1 - 2 * fm + f0)
+        beta = f1 - f0 - gamma
+        # largest |dq/du| (u in [0, 1]) per piece and joint: the ends or the parabola's vertex
+        speed = np.maximum(np.abs(f0), np.abs(f1))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u_star = np.where(np.abs(gamma) > 1e-15, -beta / (2 * gamma), -1.0)
+        inside = (u_star > 0) & (u_star < 1)
+        speed = np.where(inside, np.maximum(speed, np.abs(f0 + beta * u_star + gamma * u_star ** 2)), speed)
+        speed = speed * (1 + 1e-9) + 1e-12
+        # joint limits: the cubic's values at the ends and where dq/ds = 0
+        cands = [a[:, None] + 0 * f0, b[:, None] + 0 * f0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            disc = beta ** 2 - 4 * gamma * f0
+            for sign in (1.0, -1.0):
+                u = np.where(np.abs(gamma) > 1e-15, (-beta + sign * np.sqrt(np.maximum(disc, 0))) / (2 * gamma),
+                             np.where(np.abs(beta) > 1e-15, -f0 / beta, -1.0))
+                u = np.where((disc >= 0) & (u > 0) & (u < 1), u, 0.0)
+                cands.append(a[:, None] + u * h[:, None])
+        for s_vals in cands:  # (pieces, 8): the parameter to look at, per joint
+            q = trajectory.vector_values(np.unique(s_vals.ravel())).T
+            bad = np.flatnonzero(~within_limits(q))
+            if bad.size:
+                return PathCertificate("joint_limits", floor, q[bad[0]].copy())
+        bounds = speed @ self.reach  # per unit u of each piece (ds = h du, |dq/du| = h |dq/ds|)
+        bounds = bounds * h
+        t = np.zeros(len(a))
+        active = bounds > 0
+        cert = PathCertificate("certified", floor)
+        start = trajectory.vector_values(a[:1]).T
+        if not self.check_configs(start)[0]:
+            return PathCertificate("collision", floor, start[0])
+        stay = floor + 1.5 * self.spheres.model.excess if self.spheres is not None else math.inf
+        with_drake = np.full(len(a), self.spheres is None)
+        for _ in range(100000):
+            idx = np.flatnonzero(active & ~with_drake)
+            if idx.size:
+                Q = trajectory.vector_values(a[idx] + t[idx] * h[idx]).T
+                d = self.spheres.clearance(Q)
+                cert.sphere_steps += int(idx.size)
+                ok = d > floor + 1e-9
+                t[idx[ok]] += (d[ok] - floor) / bounds[idx[ok]]
+                with_drake[idx[~ok]] = True
+            for j in np.flatnonzero(active & with_drake):
+                q = trajectory.value(a[j] + t[j] * h[j]).ravel()
+                d, free = self.drake_clearance(q)
+                cert.drake_steps += 1
+                if d <= floor:
+                    return PathCertificate("near_contact" if free else "collision", floor, q,
+                                           cert.sphere_steps, cert.drake_steps)
+                if cert.drake_steps >= max_drake_steps:
+                    return PathCertificate("undecided", floor, q, cert.sphere_steps, cert.drake_steps)
+                t[j] += (d - floor) / bounds[j]
+                with_drake[j] = d <= stay
+            active &= t < 1.0
+            if not active.any():
+                return cert
+        return PathCertificate("undecided", floor, None, cert.sphere_steps, cert.drake_steps)  # pragma: no cover
+
+    def certify_path(self, path, **kw) -> PathCertificate:
+        """The :class:`PathCertificate` of one path (K, 8)."""
+        return self.certify_paths([path], **kw)[0]
+
     def check_path(self, path, step: float | None = None) -> bool:
-        """True when every sample of ``path`` (K, 8) interpolated at ``step`` rad is valid."""
+        """True when ``path`` (K, 8) is certified (``step`` None) or, with ``step``, when every
+        sample of it interpolated at ``step`` rad is valid (sampled: proves nothing between
+        samples)."""
         return bool(self.check_paths([path], step)[0])
 
     def check_paths(self, paths, step: float | None = None, strides=(16, 4, 1)) -> np.ndarray:
+        """bool (P,): each path certified (``step`` None, the default) or, with ``step``, every
+        sample of it at ``step`` rad valid (see :meth:`check_paths_sampled`)."""
+        if step is not None:
+            return self.check_paths_sampled(paths, step, strides)
+        return np.array([c.certified for c in self.certify_paths(paths)], bool)
+
+    def check_paths_sampled(self, paths, step: float | None = None, strides=(16, 4, 1)) -> np.ndarray:
         """bool (P,) for a list of paths: every sample of each path interpolated at ``step``.
 
-        Exact, and coarse to fine: pass ``k`` checks every ``strides[k]``-th sample not yet
-        checked, of all paths still free, in one batched call, so a colliding path usually
-        drops out after a sixteenth of its samples. ``strides=(1,)`` checks all at once.
+        Exact at the samples, and coarse to fine: pass ``k`` checks every ``strides[k]``-th
+        sample not yet checked, of all paths still free, in one batched call, so a colliding path
+        usually drops out after a sixteenth of its samples. ``strides=(1,)`` checks all at once.
+        A sampled check says nothing about the motion between samples: use :meth:`check_paths`.
         """
         step = self.edge_step if step is None else step
         dense = [interpolate_path(p, step) for p in paths]
@@ -155,24 +453,33 @@ class CollisionChecker:
         return int(bad[0]) if bad.size else -1
 
     def check_edge(self, q1, q2) -> bool:
-        """Drake's own edge check (steps of ``edge_step``), with joint limits at the ends."""
+        """True when the straight segment ``q1 -> q2`` is certified (see :meth:`certify_paths`)."""
+        q1, q2 = validate_q(q1, "q1"), validate_q(q2, "q2")
+        if self.spheres is not None and within_limits(np.vstack([q1, q2])).all():
+            # fast path: advancement from t = 0 to 1 in the sphere tier alone proves the whole
+            # segment, its ends included (clearance >= floor at t = 0, then on every step)
+            if np.array_equal(q1, q2):
+                return self.check_config(q1)
+            _, status, _ = self.spheres.advance(q1[None], q2[None], np.zeros(1), self.clearance_floor)
+            self.num_checks += 1
+            if status[0] == 1:
+                return True
+        return self.certify_paths([np.vstack([q1, q2])], screen=False)[0].certified
+
+    def check_edges(self, Q1, Q2) -> np.ndarray:
+        """bool (N,): edges ``Q1[i] -> Q2[i]`` certified."""
+        Q1, Q2 = validate_configs(Q1, "Q1"), validate_configs(Q2, "Q2")
+        if Q1.shape != Q2.shape:
+            raise InputError(f"Q2: shape {Q2.shape} differs from Q1's {Q1.shape}")
+        return self.check_paths([np.vstack([a, b]) for a, b in zip(Q1, Q2)])
+
+    def check_edge_sampled(self, q1, q2) -> bool:
+        """Drake's own edge check (samples every ``edge_step``), with joint limits at the ends."""
         q1, q2 = validate_q(q1, "q1"), validate_q(q2, "q2")
         if not (within_limits(q1)[0] and within_limits(q2)[0]):
             return False
         self.num_checks += 1 + int(np.ceil(np.linalg.norm(q2 - q1) / self.edge_step))
         return bool(self._checker.CheckEdgeCollisionFree(q1, q2))
-
-    def check_edges(self, Q1, Q2) -> np.ndarray:
-        """bool (N,) for edges ``Q1[i] -> Q2[i]`` (parallel)."""
-        Q1, Q2 = validate_configs(Q1, "Q1"), validate_configs(Q2, "Q2")
-        if Q1.shape != Q2.shape:
-            raise InputError(f"Q2: shape {Q2.shape} differs from Q1's {Q1.shape}")
-        ok = within_limits(Q1) & within_limits(Q2)
-        idx = np.flatnonzero(ok)
-        if idx.size:
-            res = self._checker.CheckEdgesCollisionFree([(Q1[i], Q2[i]) for i in idx], self._parallel)
-            ok[idx] = np.asarray(res, dtype=bool)
-        return ok
 
     # --- diagnostics ---------------------------------------------------------------------
     def clearance(self, q, influence_distance: float = 1.0) -> float:
@@ -212,4 +519,5 @@ def home_is_free(scene) -> bool:
     return _home_checker.check_config(HOME)
 
 
-__all__ = ["CollisionChecker", "interpolate_path", "path_length", "home_is_free", "DEFAULT_STEP", "NUM_JOINTS"]
+__all__ = ["CollisionChecker", "PathCertificate", "interpolate_path", "path_length", "home_is_free", "DEFAULT_STEP",
+           "DEFAULT_FLOOR", "CERT_STATUSES", "TIERS", "NUM_JOINTS"]

@@ -1,8 +1,10 @@
 """Offline evaluation on the held-out test scenes: the paper's tables for each model variant,
 and the planners side by side on the same queries.
 
-Every plan counted as a success is re-checked densely (``recheck_step``, 0.005 rad) by Drake; the
-report states how many failed that check (it must be 0: such a plan is counted as a failure).
+Every plan counted as a success must be certified (clearance >= the checker's floor along every
+segment) and is then re-checked, independently, by Drake alone at ``recheck_step`` (0.0005 rad);
+the report states how many successes were not certified or failed that check (both must be 0:
+such a plan is counted as a failure).
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ class EvalConfig:
     max_rounds: int = 3
     goal_tolerance: float = 0.1
     numeric_time_budget: float = 1.0
-    recheck_step: float = 0.005
+    recheck_step: float = 0.0005
     seed: int = 0
 
     @classmethod
@@ -79,13 +81,19 @@ def select_queries(data_dir, config: EvalConfig) -> dict:
 
 
 class _Recheck:
+    """An independent check of every success: it must be certified, and Drake alone (no sphere
+    tier) must find every sample of it free at ``step`` rad."""
+
     def __init__(self, checker, step):
-        self.checker, self.step, self.failed = checker, step, 0
+        self.checker, self.step, self.failed, self.uncertified = checker, step, 0, 0
 
     def ok(self, res) -> bool:
         if not res.success:
             return False
-        if self.checker.check_path(res.keypoints, self.step):
+        if not res.certified:
+            self.uncertified += 1
+            return False
+        if self.checker.check_paths_sampled([res.keypoints], self.step)[0]:
             return True
         self.failed += 1
         return False
@@ -139,12 +147,11 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
     out.mkdir(parents=True, exist_ok=True)
     queries = select_queries(data_dir, config)
     n = len(queries["start"])
-    # OMPL's edges are Drake's edge checks at 0.02 rad; every returned plan is checked at 0.005
-    checker = CollisionChecker(edge_step=0.02)
-    recheck = _Recheck(CollisionChecker(threads=2), config.recheck_step)
+    # every edge and every returned plan is certified; successes are re-checked by Drake alone
+    checker = CollisionChecker()
+    recheck = _Recheck(CollisionChecker(threads=2, tier="drake"), config.recheck_step)
     ddim = DiffusionSettings(batch_size=config.batch_size, sampler="ddim", steps=config.ddim_steps,
-                             max_rounds=config.max_rounds, goal_tolerance=config.goal_tolerance, seed=config.seed,
-                             final_check_step=config.recheck_step)
+                             max_rounds=config.max_rounds, goal_tolerance=config.goal_tolerance, seed=config.seed)
     rnd = queries["random"]
     report = {"config": asdict(config), "data": str(data_dir), "queries": int(rnd.sum()),
               "queries_hard": int(queries["hard"].sum()), "queries_blocked": int((queries["blocked"] & rnd).sum()),
@@ -172,7 +179,7 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
         ckpt = shootout_checkpoint or next(iter(variants.values()), None)
         model = load_checkpoint(ckpt) if ckpt else None
         numeric = lambda name: NumericPlanner(checker, PlannerSettings(  # noqa: E731
-            planner=name, time_budget=config.numeric_time_budget, check_step=config.recheck_step))
+            planner=name, time_budget=config.numeric_time_budget))
         for name in shootout:
             if name.startswith(("diffusion", "hybrid")):
                 if model is None:
@@ -192,6 +199,7 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
         report["shootout"] = shootout_metrics(shoot_rows, queries["blocked"][:m],
                                               str(ckpt) if model is not None else None)
     report["dense_recheck_failures"] = recheck.failed
+    report["uncertified_successes"] = recheck.uncertified
     (out / "report.json").write_text(json.dumps(report, indent=1))
     (out / "report.md").write_text(format_markdown(report))
     _plots(report, example, out)
@@ -260,8 +268,9 @@ def _fmt(v, pct=False):
 def format_markdown(report: dict) -> str:
     lines = [f"Queries: {report['queries']} random test queries ({report['queries_blocked']} blocked, "
              f"{report['queries_direct']} direct) plus every hard test plan ({report['queries_hard']} hard, "
-             f"more than four keypoints) for the hard column. Dense re-check "
-             f"failures (0.005 rad): {report['dense_recheck_failures']}.", "",
+             f"more than four keypoints) for the hard column. Successes not certified: "
+             f"{report.get('uncertified_successes', 0)}; failing Drake's re-check at "
+             f"{report['config']['recheck_step']:g} rad: {report['dense_recheck_failures']}.", "",
              "| variant | success all | success hard | success blocked | length diff mean | var | max | min | "
              "inference mean (s) | collision mean (s) | full mean (s) |",
              "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]

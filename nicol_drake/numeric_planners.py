@@ -1,18 +1,17 @@
 """Sampling-based motion planning for NICOL's right arm: OMPL planners over the Drake checker.
 
 The planners run in OMPL's ``RealVectorStateSpace(8)`` bounded by the arm's joint limits. A state
-is valid when :meth:`CollisionChecker.check_config` says so, and an edge is valid when Drake's
-own edge check (:meth:`CollisionChecker.check_edge`, steps of ``checker.edge_step``) says so:
-OMPL's own discrete motion checks are replaced by a :class:`ompl.base.MotionValidator`, so every
-edge a planner or the path simplifier accepts is one Drake accepted.
+is valid when :meth:`CollisionChecker.check_config` says so (equal to Drake's answer), and an
+edge is valid when it is *certified* (:meth:`CollisionChecker.check_edge`: conservative
+advancement, clearance >= ``checker.clearance_floor`` all along it): OMPL's own discrete motion
+checks are replaced by a :class:`ompl.base.MotionValidator`, so every edge a planner or the path
+simplifier accepts is a certified one.
 
-Every path that comes back is checked again, densely, with
-:meth:`CollisionChecker.check_path` at ``PlannerSettings.check_step``; a path that fails is
-reported as ``"path_invalid"``, never as a success (when the simplified path fails, the planner's
-own path is tried first). Paths start exactly at ``q_start`` and end exactly at ``q_goal``.
-A ``check_step`` finer than ``checker.edge_step`` finds contacts between Drake's edge samples:
-with the default 0.05 rad edge step, about one path in six grazed an obstacle or the robot by
-0.1-4 mm at a 0.005 rad re-check; plan with ``CollisionChecker(padding=...)`` for a margin.
+Every path that comes back is certified again as a whole (:meth:`CollisionChecker.certify_path`);
+a path that fails is reported as ``"path_invalid"``, never as a success (when the simplified path
+fails, the planner's own path is tried first). Paths start exactly at ``q_start`` and end exactly
+at ``q_goal``. (Sampled edge checks, even at 0.005 rad, let about one path in six of an
+optimising planner graze an obstacle by 0.1-4 mm between samples; certified edges cannot.)
 
 Expected failures (start or goal invalid, no plan within the time budget) come back as a
 :class:`PlanResult` with a status; misuse (a configuration of the wrong shape or with NaN, an
@@ -91,8 +90,6 @@ class PlannerSettings:
         simplify: shorten the planner's path with OMPL's ``PathSimplifier`` (``reduceVertices`` and
             ``partialShortcutPath`` rounds, every edge checked by Drake) within ``simplify_time``.
         simplify_time: seconds for the simplification.
-        check_step: joint step (rad) of the final dense re-check of every returned path, and of
-            the straight-line check.
         try_straight_line: check the straight segment ``q_start -> q_goal`` first and return it
             (2 points) when it is free, without calling OMPL.
     """
@@ -102,14 +99,13 @@ class PlannerSettings:
     seed: int | None = None
     simplify: bool = True
     simplify_time: float = 0.25
-    check_step: float = 0.005
     try_straight_line: bool = True
 
     def __post_init__(self):
         if not isinstance(self.planner, str) or self.planner.lower() not in PLANNER_CLASSES:
             raise ConfigError(f"planner: unknown planner {self.planner!r}; expected one of {list(PLANNERS)}")
         object.__setattr__(self, "planner", self.planner.lower())
-        for name in ("time_budget", "simplify_time", "check_step"):
+        for name in ("time_budget", "simplify_time"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
                 raise ConfigError(f"{name}: expected a number, got {value!r}")
@@ -155,6 +151,9 @@ class PlanResult:
             ``CollisionChecker.num_checks``; an edge counts its samples).
         planner: the planner name of the settings used.
         straight_line: True when the path is the straight segment ``q_start -> q_goal``.
+        certified: True when the path is certified: clearance >= ``clearance_floor`` (m) at every
+            point of every segment, for the project's collision model (every success is).
+        clearance_floor: the floor of that certificate (m).
     """
 
     status: str
@@ -165,6 +164,8 @@ class PlanResult:
     num_collision_checks: int = 0
     planner: str = ""
     straight_line: bool = False
+    certified: bool = False
+    clearance_floor: float = 0.0
 
     def __post_init__(self):
         if self.status not in STATUSES:
@@ -188,7 +189,8 @@ class PlanResult:
                 "simplification_time": float(self.simplification_time),
                 "total_time": float(self.total_time),
                 "num_collision_checks": int(self.num_collision_checks),
-                "planner": self.planner, "straight_line": bool(self.straight_line)}
+                "planner": self.planner, "straight_line": bool(self.straight_line),
+                "certified": bool(self.certified), "clearance_floor": float(self.clearance_floor)}
 
     @classmethod
     def from_dict(cls, d) -> "PlanResult":
@@ -243,7 +245,7 @@ def _make_motion_validator_class():
     ob, _, _ = _ompl()
 
     class DrakeMotionValidator(ob.MotionValidator):
-        """OMPL motion validator backed by :meth:`CollisionChecker.check_edge` (Drake's edge check)."""
+        """OMPL motion validator backed by :meth:`CollisionChecker.check_edge` (certified edges)."""
 
         def __init__(self, si, to_q, checker):
             super().__init__(si)
@@ -410,7 +412,8 @@ class NumericPlanner:
             res = PlanResult(status=status, path=_empty_path() if path is None else path,
                              total_time=time.perf_counter() - t_begin,
                              num_collision_checks=checker.num_checks - checks_begin,
-                             planner=settings.planner, **kw)
+                             planner=settings.planner, certified=status == "success",
+                             clearance_floor=checker.clearance_floor, **kw)
             logger.debug("%s: %s in %.3f s (%d checks, %d waypoints)", res.planner, res.status,
                          res.total_time, res.num_collision_checks, len(res.path))
             return res
@@ -422,7 +425,7 @@ class NumericPlanner:
         straight = np.vstack([q_start, q_goal])
         if np.array_equal(q_start, q_goal):
             return result("success", straight, straight_line=True)
-        if settings.try_straight_line and checker.check_path(straight, settings.check_step):
+        if settings.try_straight_line and checker.check_path(straight):
             return result("success", straight, straight_line=True)
 
         ob, og, _ = _ompl()
@@ -449,7 +452,7 @@ class NumericPlanner:
                 logger.warning("%s: OMPL status %r, exact=%s, with a path of %d states that does "
                                "not join start and goal; checking the straight segment instead",
                                settings.planner, status.asString(), claims_exact, len(path))
-                if checker.check_path(straight, settings.check_step):
+                if checker.check_path(straight):
                     return result("success", straight, planning_time=planning_time, straight_line=True)
             logger.debug("%s: OMPL status %r", settings.planner, status.asString())
             return result("no_plan_found", planning_time=planning_time)
@@ -464,19 +467,18 @@ class NumericPlanner:
             path = self._path_array(ompl_path)
             if _joins(path, q_start, q_goal):
                 path[0], path[-1] = q_start, q_goal
-                if checker.check_path(path, settings.check_step):
+                if checker.check_path(path):
                     return result("success", path, planning_time=planning_time,
                                   simplification_time=simplification_time)
-                logger.warning("%s: the simplified path failed the re-check at %.3g rad; "
-                               "trying the planner's own path", settings.planner, settings.check_step)
+                logger.warning("%s: the simplified path failed its certification; trying the planner's "
+                               "own path", settings.planner)
             else:
                 logger.warning("%s: the simplifier moved the path's ends; trying the planner's own "
                                "path", settings.planner)
-        if checker.check_path(raw, settings.check_step):
+        if checker.check_path(raw):
             return result("success", raw, planning_time=planning_time,
                           simplification_time=simplification_time)
-        logger.warning("%s: the planned path failed the re-check at %.3g rad", settings.planner,
-                       settings.check_step)
+        logger.warning("%s: the planned path failed its certification", settings.planner)
         return result("path_invalid", planning_time=planning_time,
                       simplification_time=simplification_time)
 

@@ -8,21 +8,23 @@ C2 cubic spline through the dense knots (Drake's
 length ``s``, end tangents along the first and last segments) stays on the straight parts and
 only rounds the corners a little. The spline is sampled along ``s`` so that consecutive samples
 are at most ``check_step`` rad apart; each sample's distance to the polyline gives the maximum
-deviation, and every sample is checked with the :class:`~nicol_drake.collision.CollisionChecker`
-(joint limits and collisions). While a check fails, or the deviation is above
+deviation. The spline itself -- every ``s``, not samples -- is certified with the
+:class:`~nicol_drake.collision.CollisionChecker` (joint limits and a clearance of at least its
+``clearance_floor``: :meth:`~nicol_drake.collision.CollisionChecker.certify_trajectory`). While a
+certification fails, or the deviation is above
 ``max_deviation``, the knot step is halved (up to ``max_tries`` geometric paths); when the
-keypoint polyline itself fails the same dense check, no knot step can help and the result is
-``"collision"`` at once. (A planner that checked its edges more coarsely than ``check_step``,
-or with no clearance, can return such paths: plan with a little padding, see
-:class:`~nicol_drake.collision.CollisionChecker`, and check the timing without it.)
+keypoint polyline itself is not certified, no knot step can help and the result is
+``"collision"`` at once. (The spline rounds the corners a little, so a plan that is certified
+with no room to spare can fail here: plan with a little padding, see
+:class:`~nicol_drake.collision.CollisionChecker`, and time it without.)
 
 The accepted path is time-parameterised by the ``toppra`` package (``TOPPRA`` with joint
 velocity and acceleration constraints, constant path acceleration between its grid points, at
 rest at both ends). The result is exact in Drake: the time scaling ``s(t)`` is piecewise
 quadratic and stored as a cubic Hermite ``PiecewisePolynomial`` through toppra's grid, and the
 trajectory is a ``PathParameterizedTrajectory(path, s(t))`` whose derivatives follow by the
-chain rule. The timed trajectory visits exactly the checked samples' path, so the dense check
-of the path along ``s`` is the dense check of the timed trajectory.
+chain rule. The timed trajectory visits exactly the certified path ``q(s)``, so it is certified
+too.
 
 Expected failures come back as a :class:`TimedPlan` status (:data:`TIMING_STATUSES`): toppra
 found no parameterisation (it returns ``None``) or raised, or the path still collides after the
@@ -149,7 +151,11 @@ class TimedPlan:
         duration: seconds (0 for a single configuration, ``nan`` on failure).
         max_deviation: largest distance (rad) of the smoothed path from the keypoint polyline,
             over the dense samples (``nan`` when toppra was not reached).
-        collision_free: result of the dense check, ``None`` without a checker.
+        collision_free: whether the smoothed path ``q(s)`` is certified (clearance >= the
+            checker's ``clearance_floor`` for every ``s``, inside the joint limits:
+            :meth:`~nicol_drake.collision.CollisionChecker.certify_trajectory`); ``None`` without
+            a checker. The timed trajectory visits exactly that path.
+        certified: ``collision_free is True``; clearance_floor: the floor of that proof (m).
         knot_step: knot spacing (rad) of the accepted path (or the last one tried).
         num_tries: geometric paths built.
         num_knots: knots of the accepted path.
@@ -173,6 +179,11 @@ class TimedPlan:
     toppra_time: float = 0.0
     compute_time: float = 0.0
     message: str = ""
+    clearance_floor: float = 0.0
+
+    @property
+    def certified(self) -> bool:
+        return self.collision_free is True
 
     def __post_init__(self):
         if self.status not in TIMING_STATUSES:
@@ -421,7 +432,8 @@ def time_parameterize(path, settings: TimingSettings | None = None, *, checker=N
     keypoints.setflags(write=False)
 
     def done(status, **kw) -> TimedPlan:
-        plan = TimedPlan(status=status, keypoints=keypoints, compute_time=time.perf_counter() - t_begin, **kw)
+        plan = TimedPlan(status=status, keypoints=keypoints, compute_time=time.perf_counter() - t_begin,
+                         clearance_floor=0.0 if checker is None else checker.clearance_floor, **kw)
         logger.debug("timing: %s, duration %.3f s, deviation %.4f rad, %d tries, %.1f ms", plan.status,
                      plan.duration, plan.max_deviation, plan.num_tries, 1e3 * plan.compute_time)
         return plan
@@ -446,21 +458,22 @@ def time_parameterize(path, settings: TimingSettings | None = None, *, checker=N
         path_s = _spline_through(knots)
         samples = _dense_samples(path_s, settings.check_step)
         deviation = float(_distance_to_polyline(samples, keypoints).max())
-        free = None if checker is None else bool(checker.check_configs(samples).all())
+        free = None if checker is None else checker.certify_trajectory(path_s).certified
         close = settings.max_deviation is None or deviation <= settings.max_deviation
         if free is not False and close:
             break
-        if free is False and tries == 1 and not checker.check_path(keypoints, settings.check_step):
+        if free is False and tries == 1 and not checker.check_path(keypoints):
             return done("collision", collision_free=False, max_deviation=deviation, knot_step=step, num_tries=tries,
-                        num_knots=len(knots), message=f"the keypoint polyline itself is invalid at a "
-                                                      f"{settings.check_step:g} rad check (joint limits or "
-                                                      f"collision); more knots cannot help")
+                        num_knots=len(knots), message="the keypoint polyline itself is not certified (joint "
+                                                      "limits, collision or closer than the clearance floor); "
+                                                      "more knots cannot help")
         logger.debug("timing: knot step %.4f rad: deviation %.4f rad, collision-free %s; tightening",
                      step, deviation, free)
     if free is False:
         return done("collision", collision_free=False, max_deviation=deviation, knot_step=step, num_tries=tries,
-                    num_knots=len(knots), message=f"the smoothed path is invalid at every knot step down to "
-                                                  f"{step:.4g} rad (joint limits or collision)")
+                    num_knots=len(knots), message=f"the smoothed path is not certified at any knot step down "
+                                                  f"to {step:.4g} rad (joint limits, collision or closer "
+                                                  f"than the clearance floor)")
     if settings.max_deviation is not None and deviation > settings.max_deviation:
         logger.warning("timing: deviation %.4f rad above the target %.4f rad after %d tries (path checked %s)",
                        deviation, settings.max_deviation, tries, "free" if free else "without a checker")

@@ -111,7 +111,7 @@ def dataset_plan(checker, q_start, q_goal, planner: str, args, i: int, restarts:
 
     config = DatasetConfig(planner=planner, time_budget=args.time_budget, restarts=restarts)
     t = time.perf_counter()
-    direct = straight_line_free(checker, q_start, q_goal, config.check_step)
+    direct = straight_line_free(checker, q_start, q_goal)
     seeds = [(args.seed + i + 1_000_003 * r) % (2**31 - 2) for r in range(restarts)]
     best, stats = plan_query(checker, config, q_start, q_goal, direct, seeds)
     total = time.perf_counter() - t

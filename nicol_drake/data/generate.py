@@ -67,7 +67,7 @@ class DatasetConfig:
     simplify_time: float = 5.0  # a safety net: simplification normally stops when it converges
     restarts: int = 3  # best (shortest) of this many seeded plans for a non-direct query
     dense_step: float = 0.05  # step of the stored dense path
-    check_step: float = 0.005  # every stored plan (and the straight-line test) is checked at this step
+    clearance_floor: float = 1e-3  # every stored plan (and the straight line) is certified at this clearance (m)
     keypoint_threshold: float = rep.KEYPOINT_THRESHOLD
     fixed_step: float = rep.FIXED_STEP
     scene_config: dict = field(default_factory=dict)
@@ -88,6 +88,9 @@ class DatasetConfig:
                 and self.test_fraction + self.val_fraction < 1):
             raise ConfigError(f"test_fraction/val_fraction: need 0 <= test, val and test + val < 1, got "
                               f"{self.test_fraction}, {self.val_fraction}")
+        cf = self.clearance_floor
+        if isinstance(cf, bool) or not isinstance(cf, (int, float)) or not (math.isfinite(cf) and cf > 0):
+            raise ConfigError(f"clearance_floor: expected a finite number > 0 (m), got {cf!r}")
         from ..numeric_planners import PlannerSettings
         from ..scene import SceneSamplingConfig
         from ..ik import SideGraspConfig
@@ -135,7 +138,7 @@ def _worker_tools(config: DatasetConfig):
         from ..ik import SideGraspConfig, SideGraspSampler
         from ..scene import SceneSamplingConfig
 
-        checker = CollisionChecker(threads=1)
+        checker = CollisionChecker(threads=1, clearance_floor=config.clearance_floor)
         _worker_cache.update(
             key=key, checker=checker,
             sampler=SideGraspSampler(checker, SideGraspConfig.from_dict(config.ik_config)),
@@ -145,7 +148,7 @@ def _worker_tools(config: DatasetConfig):
 
 def plan_query(checker, config: DatasetConfig, q_start, q_goal, direct: bool, seeds):
     """The straight line when it is free; else the shortest of ``len(seeds)`` seeded plans
-    (each re-checked by the planner at 0.05 rad) that passes the fine check at ``check_step``."""
+    (each certified by the planner's checker), the shortest first."""
     from ..numeric_planners import NumericPlanner, PlanResult, PlannerSettings
 
     stats = {"planning_time": 0.0, "simplification_time": 0.0, "total_time": 0.0,
@@ -156,8 +159,7 @@ def plan_query(checker, config: DatasetConfig, q_start, q_goal, direct: bool, se
     for seed in seeds:
         settings = PlannerSettings(planner=config.planner, time_budget=config.time_budget,
                                    simplify=config.simplify, simplify_time=config.simplify_time,
-                                   seed=int(seed), check_step=max(config.check_step, 0.05),
-                                   try_straight_line=False)
+                                   seed=int(seed), try_straight_line=False)
         res = NumericPlanner(checker, settings).plan(q_start, q_goal)
         stats["attempts"] += 1
         for name in ("planning_time", "simplification_time", "total_time", "num_collision_checks"):
@@ -168,18 +170,16 @@ def plan_query(checker, config: DatasetConfig, q_start, q_goal, direct: bool, se
     t = time.perf_counter()
     best = None
     for res in sorted(found, key=lambda r: r.length):
-        if checker.check_path(res.path, config.check_step):
+        if checker.check_path(res.path):
             best = res
             break
     stats["total_time"] += time.perf_counter() - t
     return best, stats
 
 
-def straight_line_free(checker, q_a, q_b, step: float) -> bool:
-    """Whether the straight segment is free at ``step``; a coarse 0.05 rad pass first (a
-    collision found there is a collision), the fine pass only when the coarse one is free."""
-    coarse = max(step, 0.05)
-    return checker.check_path([q_a, q_b], coarse) and (coarse == step or checker.check_path([q_a, q_b], step))
+def straight_line_free(checker, q_a, q_b) -> bool:
+    """Whether the straight segment is certified free (see :meth:`CollisionChecker.certify_paths`)."""
+    return checker.check_path(np.array([q_a, q_b]))
 
 
 def generate_shard(config: DatasetConfig, shard_index: int) -> tuple[dict[str, np.ndarray], dict]:
@@ -202,11 +202,11 @@ def generate_shard(config: DatasetConfig, shard_index: int) -> tuple[dict[str, n
                 want_blocked = bool(rng.random() < blocked_fraction)
                 start = sampler.sample(rng, 1)[0].q
                 goal = sampler.sample(rng, 1)[0].q
-                direct = straight_line_free(checker, start, goal, config.check_step)
+                direct = straight_line_free(checker, start, goal)
                 redraws = 0
                 while want_blocked and direct and redraws < config.max_goal_redraws:
                     goal = sampler.sample(rng, 1)[0].q
-                    direct = straight_line_free(checker, start, goal, config.check_step)
+                    direct = straight_line_free(checker, start, goal)
                     redraws += 1
                 seeds = rng.integers(0, 2**31 - 2, size=config.restarts)
                 best, stats = plan_query(checker, config, start, goal, direct, seeds)

@@ -4,10 +4,11 @@ trajectory-generation loop), on top of a trained :class:`KeypointDiffusionModel`
 One query: sample ``batch_size`` 16-step sequences conditioned on (start, goal[, scene]); each
 candidate is its start followed by the sequence, cut at the first point within
 ``goal_tolerance`` of the goal (which is then replaced by the goal itself). All candidates are
-interpolated at ``check_step`` and checked together in batched Drake calls (coarse to fine, exact:
-see :meth:`CollisionChecker.check_paths`). Candidates that collide are
-dropped; those that do not reach the goal continue from their last point in the next round (up to
-``max_rounds``). The shortest collision-free candidate that reaches the goal is returned.
+certified together (:meth:`CollisionChecker.certify_paths`: a coarse screen in the sphere tier
+drops the ones it proves colliding, then conservative advancement proves the rest free or not).
+Candidates that are not certified are dropped; those that do not reach the goal continue from
+their last point in the next round (up to ``max_rounds``). The shortest certified candidate that
+reaches the goal is returned.
 """
 
 from __future__ import annotations
@@ -29,9 +30,8 @@ class DiffusionSettings:
     batch_size: plans sampled per round. sampler: ``ddim`` (``steps`` denoising steps) or
     ``ddpm`` (the training schedule's 100 steps, the paper). max_rounds: continuation rounds.
     goal_tolerance: joint-space distance (rad) at which a plan has reached the goal.
-    check_step: interpolation step (rad) of the batched collision check of all candidates.
-    final_check_step: step (rad) at which the returned plan is checked again (the shortest
-    candidate that passes wins). seed: sampling seed (None: a fresh generator per query).
+    seed: sampling seed (None: a fresh generator per query). Every candidate segment is
+    certified by the checker (its ``clearance_floor``); the shortest certified candidate wins.
     """
 
     batch_size: int = 32
@@ -39,8 +39,6 @@ class DiffusionSettings:
     steps: int = 10
     max_rounds: int = 3
     goal_tolerance: float = 0.1
-    check_step: float = 0.05
-    final_check_step: float = 0.005
     seed: int | None = 0
 
     def __post_init__(self):
@@ -50,9 +48,8 @@ class DiffusionSettings:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ConfigError(f"{name}: expected an integer >= 1, got {v!r}")
-        for name in ("goal_tolerance", "check_step", "final_check_step"):
-            if not getattr(self, name) > 0:
-                raise ConfigError(f"{name}: expected > 0, got {getattr(self, name)!r}")
+        if not self.goal_tolerance > 0:
+            raise ConfigError(f"goal_tolerance: expected > 0, got {self.goal_tolerance!r}")
 
     @classmethod
     def from_dict(cls, d: dict) -> "DiffusionSettings":
@@ -121,7 +118,8 @@ class DiffusionPlanner:
             path = np.zeros((0, 8)) if keypoints is None else self.checker_dense(kp)
             times["total"] = time.perf_counter() - t0
             return PlanResult(status=status, keypoints=kp, path=path, planner=self.name,
-                              in_batch_success_rate=rate, rounds=rounds, times=dict(times))
+                              in_batch_success_rate=rate, rounds=rounds, times=dict(times),
+                              certified=status == "success", clearance_floor=self.checker.clearance_floor)
 
         if not self.checker.check_config(q_start):
             return done("start_invalid")
@@ -162,7 +160,7 @@ class DiffusionPlanner:
                     reached[b] = True
                 segments.append(_dedupe(seq))
             t = time.perf_counter()
-            ok = self.checker.check_paths(segments, s.check_step)
+            ok = self.checker.check_paths(segments)
             times["collision"] += time.perf_counter() - t
             for k, b in enumerate(active):
                 self.last_candidates.append((segments[k], rounds, bool(ok[k])))
@@ -181,7 +179,7 @@ class DiffusionPlanner:
         for k in np.argsort(lengths):
             cand = _dedupe(prefixes[success[k]])
             cand[0], cand[-1] = q_start, q_goal
-            if self.checker.check_path(cand, s.final_check_step):
+            if self.checker.check_path(cand):  # its segments were certified; the whole once more
                 chosen = cand
                 break
         times["collision"] += time.perf_counter() - t
@@ -192,4 +190,4 @@ class DiffusionPlanner:
     def checker_dense(self, keypoints: np.ndarray) -> np.ndarray:
         from ..collision import interpolate_path
 
-        return interpolate_path(keypoints, self.settings.check_step) if len(keypoints) else keypoints
+        return interpolate_path(keypoints) if len(keypoints) else keypoints

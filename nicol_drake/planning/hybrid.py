@@ -1,6 +1,6 @@
 """The hybrid planner: the straight line when it is free, then diffusion, then a numeric planner
-as the backup (the paper's proposal), optionally shortcut-smoothed, every returned plan checked
-by Drake."""
+as the backup (the paper's proposal), optionally shortcut-smoothed, every returned plan certified
+by the checker (:meth:`~nicol_drake.collision.CollisionChecker.certify_paths`)."""
 
 from __future__ import annotations
 
@@ -14,40 +14,40 @@ from .result import PlanResult
 from .smoothing import shortcut
 
 
-def from_numeric(res, check_step: float) -> PlanResult:
+def from_numeric(res) -> PlanResult:
     """A :class:`PlanResult` from a numeric planner's result."""
     path = res.path
     return PlanResult(status=res.status, keypoints=path,
-                      path=interpolate_path(path, check_step) if len(path) else path,
-                      planner=res.planner, times={"numeric": res.total_time, "total": res.total_time})
+                      path=interpolate_path(path) if len(path) else path,
+                      planner=res.planner, times={"numeric": res.total_time, "total": res.total_time},
+                      certified=res.certified, clearance_floor=res.clearance_floor)
 
 
 class NumericAdapter:
     """A numeric planner with the planning call shape: ``plan(q_start, q_goal) -> PlanResult``."""
 
-    def __init__(self, numeric, check_step: float = 0.05, smooth: bool = False):
+    def __init__(self, numeric, smooth: bool = False):
         self.numeric = numeric
         self.checker = numeric.checker
-        self.check_step = check_step
         self.smooth = smooth
         self.name = numeric.settings.planner
 
     def plan(self, q_start, q_goal) -> PlanResult:
         t0 = time.perf_counter()
-        res = from_numeric(self.numeric.plan(q_start, q_goal), self.check_step)
+        res = from_numeric(self.numeric.plan(q_start, q_goal))
         if res.success and self.smooth:
-            _smooth(self.checker, res, self.check_step)
+            _smooth(self.checker, res)
         res.times["total"] = time.perf_counter() - t0
         return res
 
 
-def _smooth(checker, res: PlanResult, step: float, final_step: float = 0.005) -> None:
-    """Shortcut ``res`` in place: candidate segments checked at ``step``, the whole smoothed plan
-    again at ``final_step``; the unsmoothed plan stays when that check fails."""
+def _smooth(checker, res: PlanResult) -> None:
+    """Shortcut ``res`` in place: every new segment certified, the whole smoothed plan certified
+    again; the unsmoothed plan stays when that fails."""
     t = time.perf_counter()
-    kp = shortcut(checker, res.keypoints, step)
-    if len(kp) < len(res.keypoints) and checker.check_path(kp, final_step):
-        res.keypoints, res.path = kp, interpolate_path(kp, step)
+    kp = shortcut(checker, res.keypoints)
+    if len(kp) < len(res.keypoints) and checker.check_path(kp):
+        res.keypoints, res.path = kp, interpolate_path(kp)
     res.times["smoothing"] = res.times.get("smoothing", 0.0) + time.perf_counter() - t
 
 
@@ -81,26 +81,26 @@ class HybridPlanner:
         t0 = time.perf_counter()
         q_start = validate_q(q_start, "q_start")
         q_goal = validate_q(q_goal, "q_goal")
-        step = self.diffusion.settings.check_step
         direct_time = 0.0
         if self.direct_first:
             # an invalid start or goal fails this check too; the diffusion planner names which
             line = np.array([q_start, q_goal])
-            free = self.checker.check_path(line, self.diffusion.settings.final_check_step)
+            free = self.checker.check_path(line)
             direct_time = time.perf_counter() - t0
             if free:
-                return PlanResult(status="success", keypoints=line, path=interpolate_path(line, step),
-                                  planner="direct", times={"collision": direct_time, "total": direct_time})
+                return PlanResult(status="success", keypoints=line, path=interpolate_path(line),
+                                  planner="direct", times={"collision": direct_time, "total": direct_time},
+                                  certified=True, clearance_floor=self.checker.clearance_floor)
         res = self.diffusion.plan(q_start, q_goal)
         res.times["collision"] += direct_time
         if res.status == "no_plan_found":
-            backup = from_numeric(self.numeric.plan(q_start, q_goal), step)
+            backup = from_numeric(self.numeric.plan(q_start, q_goal))
             backup.times.update(inference=res.times["inference"], collision=res.times["collision"])
             backup.in_batch_success_rate = res.in_batch_success_rate
             backup.rounds = res.rounds
             res = backup
         if res.success and self.smooth:
-            _smooth(self.checker, res, step, self.diffusion.settings.final_check_step)
+            _smooth(self.checker, res)
         res.times["total"] = time.perf_counter() - t0
         return res
 

@@ -28,6 +28,10 @@ class PlanResult:
             (``nan`` when no diffusion ran).
         rounds: diffusion planning rounds used (0 when none ran).
         times: seconds: ``inference``, ``collision``, ``numeric``, ``smoothing``, ``total``.
+        certified: True when ``keypoints`` is certified: clearance >= ``clearance_floor`` (m) at
+            every point of every straight segment between them, for the project's collision model
+            (see :meth:`nicol_drake.collision.CollisionChecker.certify_paths`). Every success is.
+        clearance_floor: the floor of that certificate (m).
     """
 
     status: str
@@ -37,6 +41,8 @@ class PlanResult:
     in_batch_success_rate: float = float("nan")
     rounds: int = 0
     times: dict = field(default_factory=dict)
+    certified: bool = False
+    clearance_floor: float = 0.0
 
     def __post_init__(self):
         if self.status not in STATUSES:
@@ -60,4 +66,5 @@ class PlanResult:
         return {"status": self.status, "planner": self.planner, "keypoints": self.keypoints.tolist(),
                 "path": self.path.tolist(), "length": self.length,
                 "in_batch_success_rate": None if rate != rate else float(rate), "rounds": self.rounds,
-                "times": {k: float(v) for k, v in self.times.items()}}
+                "times": {k: float(v) for k, v in self.times.items()},
+                "certified": bool(self.certified), "clearance_floor": float(self.clearance_floor)}

@@ -32,7 +32,7 @@ def pick_query(checker, rng, tries: int = 30):
     for _ in range(tries):
         a, b = (s.q for s in sampler.sample(rng, 2))
         first = first or (a, b)
-        if not checker.check_path([a, b], 0.01):
+        if not checker.check_path(np.array([a, b])):
             return a, b, True
     return first[0], first[1], False
 

@@ -5,9 +5,10 @@ hybrid planners of ``nicol_drake.planning`` later): an object with ``plan(q_star
 returning a result with ``.status``, ``.success`` and ``.path`` (K, 8) (see :class:`Planner`).
 The planner is bound to a :class:`~nicol_drake.collision.CollisionChecker`; the system passes
 the ``scene`` input to that checker (``checker.set_scene``) before it plans, and times the path
-with :func:`nicol_drake.timing.time_parameterize`, densely checked by ``timing_checker`` (by
-default the same checker; a planner checker with some padding and an unpadded timing checker
-keep grazing paths out, see :mod:`nicol_drake.timing`).
+with :func:`nicol_drake.timing.time_parameterize`, whose spline is certified by
+``timing_checker`` (by default the same checker; a planner checker with some padding and an
+unpadded timing checker leave the padding as a margin, see :mod:`nicol_drake.timing`). A plan's
+``certified`` says the timed motion keeps the checker's clearance floor everywhere.
 
 Planning happens in events, never in output calculations: an initialization event plans from
 the ``state`` input to the ``goal`` input, and a periodic event re-plans, from the current
@@ -105,6 +106,11 @@ class ExecutionPlan:
     timing_time: float = 0.0
     planner_status: str = ""
     scene: object = None
+
+    @property
+    def certified(self) -> bool:
+        """The timed motion is certified: clearance >= the timing checker's floor for all ``t``."""
+        return self.timed is not None and self.timed.certified
 
     def __deepcopy__(self, memo):  # immutable: Drake's abstract-value copies may share it
         return self

@@ -70,10 +70,9 @@ class PlannerConfig:
     """Which planner: a numeric one (:data:`NUMERIC_PLANNER_NAMES`) with its OMPL settings, or
     later a learned one (:data:`LEARNED_PLANNER_NAMES`) with its ``checkpoint`` name.
 
-    The planner's collision checker steps edges at ``edge_step`` (rad) and keeps ``padding`` (m)
-    from the environment; the timed trajectory is then checked without padding at
-    ``timing.check_step``, so paths that only graze an obstacle between the planner's samples
-    do not fail that check.
+    The planner's collision checker certifies every edge with ``padding`` (m) kept from the
+    scene's cuboids (``edge_step`` is only the step of its sampled checks); the timed trajectory
+    is then certified without the padding, so the padding is a margin on top of the proof.
     """
 
     name: str = "rrtconnect"
@@ -373,14 +372,13 @@ def make_planner(config: PlannerConfig, checker):
         from ..numeric_planners import NumericPlanner, PlannerSettings
 
         return NumericPlanner(checker, PlannerSettings(planner=name, time_budget=config.time_budget,
-                                                       seed=config.seed, simplify=config.simplify,
-                                                       check_step=checker.edge_step))
+                                                       seed=config.seed, simplify=config.simplify))
     if name in LEARNED_PLANNER_NAMES:
         from ..numeric_planners import PlannerSettings
         from ..planning.hybrid import make_planner as make_learned
 
         backup = PlannerSettings(planner="rrtconnect", time_budget=config.time_budget, seed=config.seed,
-                                 simplify=config.simplify, check_step=checker.edge_step)
+                                 simplify=config.simplify)
         return make_learned(name, checker, checkpoint=config.checkpoint or "keypoints", numeric_settings=backup)
     raise ConfigError(f"planner.name: unknown planner {config.name!r}")
 

@@ -1,0 +1,212 @@
+"""The sphere tier and the certified checks: containment, exactness, certification."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nicol_drake.collision import CollisionChecker
+from nicol_drake.robot import ARM_LOWER, ARM_UPPER, HOME
+from nicol_drake.scene import Cuboid, Scene, sample_scene
+from nicol_drake.spheres import SphereModel
+
+
+@pytest.fixture(scope="module")
+def model():
+    return SphereModel.load()
+
+
+def _primitive_points(part, rng, n=4000):
+    """Points on the surface and inside a primitive of ``spheres.json`` (body frame)."""
+    if part["type"] == "box":
+        h = np.asarray(part["half"])
+        pts = rng.uniform(-h, h, size=(n, 3))
+        face = rng.integers(0, 3, size=n)
+        pts[np.arange(n), face] = np.where(rng.random(n) < 0.5, -1, 1) * h[face]
+        corners = np.array(np.meshgrid(*[[-x, x] for x in h])).reshape(3, -1).T
+        pts = np.vstack([pts, corners, rng.uniform(-h, h, size=(n, 3))])
+    elif part["type"] == "cylinder":
+        r, hz = part["radius"], part["half_length"]
+        a = rng.uniform(0, 2 * np.pi, n)
+        rim = np.column_stack([r * np.cos(a), r * np.sin(a), rng.uniform(-hz, hz, n)])
+        rr = r * np.sqrt(rng.random(n))
+        caps = np.column_stack([rr * np.cos(a), rr * np.sin(a), np.where(rng.random(n) < 0.5, -hz, hz)])
+        edge = np.column_stack([r * np.cos(a), r * np.sin(a), np.where(rng.random(n) < 0.5, -hz, hz)])
+        pts = np.vstack([rim, caps, edge])
+    else:
+        u = rng.normal(size=(n, 3))
+        pts = part["radius"] * u / np.linalg.norm(u, axis=1, keepdims=True)
+    X = np.asarray(part["X_BG"])
+    return pts @ X[:3, :3].T + X[:3, 3]
+
+
+def test_outer_spheres_contain_every_primitive_and_inner_spheres_lie_inside(model, rng):
+    import json
+
+    from nicol_drake.resources import models_dir
+
+    data = json.loads((models_dir() / "nicol" / "spheres.json").read_text())
+    index = {b: k for k, b in enumerate(model.bodies)}
+    for g, part in enumerate(data["moving_primitives"]):
+        k = index[part["body"]]
+        own = model.outer_primitive == g
+        assert own.any() and np.all(model.outer_body[own] == k)
+        pts = _primitive_points(part, rng)
+        c, r = model.outer_center[own], model.outer_radius[own]
+        inside = (np.linalg.norm(pts[:, None, :] - c[None], axis=2) <= r[None] + 1e-12).any(axis=1)
+        assert inside.all(), f"primitive {g} of {part['body']}: {np.count_nonzero(~inside)} points outside"
+        # inner spheres: their farthest points stay inside the primitive
+        inner = model.inner_primitive == g
+        X = np.asarray(part["X_BG"])
+        local = (model.inner_center[inner] - X[:3, 3]) @ X[:3, :3]
+        ri = model.inner_radius[inner]
+        if part["type"] == "box":
+            assert np.all(np.abs(local) + ri[:, None] <= np.asarray(part["half"]) + 1e-9)
+        elif part["type"] == "cylinder":
+            assert np.all(np.hypot(local[:, 0], local[:, 1]) + ri <= part["radius"] + 1e-9)
+            assert np.all(np.abs(local[:, 2]) + ri <= part["half_length"] + 1e-9)
+
+
+def test_sphere_model_kinematics_match_drake(model, rng):
+    checker = CollisionChecker(threads=1)
+    plant = checker.model.plant
+    context = plant.CreateDefaultContext()
+    for q in rng.uniform(ARM_LOWER, ARM_UPPER, size=(10, 8)):
+        plant.SetPositions(context, q)
+        poses = model.body_poses(q)
+        for k, name in enumerate(model.bodies):
+            X = plant.EvalBodyPoseInWorld(context, plant.GetBodyByName(name)).GetAsMatrix4()
+            np.testing.assert_allclose(poses[k], X, atol=1e-12)
+
+
+def test_reach_bounds_every_sphere_point_from_each_joint_axis(model, rng):
+    reach = model.reach
+    for q in rng.uniform(ARM_LOWER, ARM_UPPER, size=(50, 8)):
+        T = model.body_poses(q)
+        body, c, r = model.world_spheres(q)
+        for i in range(8):
+            o, axis = T[i][:3, 3], T[i][:3, :3] @ model.axes[i]
+            beyond = body >= i
+            rel = c[beyond] - o
+            dist_axis = np.linalg.norm(rel - np.outer(rel @ axis, axis), axis=1) + r[beyond]
+            assert dist_axis.max() <= reach[i]
+
+
+def test_two_tier_equals_drake_on_random_configurations(rng):
+    scenes = [None] + [sample_scene(np.random.default_rng(s)) for s in range(3)]
+    two, drake = CollisionChecker(), CollisionChecker(tier="drake")
+    decided = 0
+    for scene in scenes:
+        two.set_scene(scene)
+        drake.set_scene(scene)
+        Q = rng.uniform(ARM_LOWER, ARM_UPPER, size=(1500, 8))
+        before = two.num_drake_checks
+        np.testing.assert_array_equal(two.check_configs(Q), drake.check_configs(Q))
+        decided += len(Q) - (two.num_drake_checks - before)
+    assert decided > 0.7 * 4 * 1500  # the sphere tier decides most of them
+
+
+def test_sphere_tier_never_calls_a_colliding_configuration_free(rng):
+    from nicol_drake.spheres import COLLIDING, FREE
+
+    two = CollisionChecker(sample_scene(np.random.default_rng(7)))
+    Q = rng.uniform(ARM_LOWER, ARM_UPPER, size=(3000, 8))
+    verdict = two.spheres.classify(Q)
+    truth = np.asarray(two.drake_checker.CheckConfigsCollisionFree(list(Q)), bool)
+    assert not np.any((verdict == FREE) & ~truth)
+    assert not np.any((verdict == COLLIDING) & truth)
+
+
+def _grazing_board(L: float = 0.005):
+    """A 2 cm board and a segment of ``L`` rad about joint 1, centred at HOME, whose middle
+    penetrates the board by about rho L^2 / 32 (under a micrometre) while both ends clear it:
+    the palm's farthest corner from joint 1's axis swings through the board's face and back."""
+    import json
+
+    from pydrake.math import RollPitchYaw, RotationMatrix
+
+    from nicol_drake.resources import models_dir
+
+    model = SphereModel.load()
+    data = json.loads((models_dir() / "nicol" / "spheres.json").read_text())
+    palm = next(p for p in data["moving_primitives"] if p["body"] == "r_palm")
+    T = model.body_poses(HOME)
+    o, axis = T[0][:3, 3], T[0][:3, :3] @ model.axes[0]
+    h = np.asarray(palm["half"])
+    corners = np.array(np.meshgrid(*[[-x, x] for x in h])).reshape(3, -1).T
+    X = T[7] @ np.asarray(palm["X_BG"])
+    world = corners @ X[:3, :3].T + X[:3, 3]
+    rel = world - o
+    along = rel @ axis
+    radial = rel - np.outer(along, axis)
+    k = int(np.argmax(np.linalg.norm(radial, axis=1)))
+    rho = float(np.linalg.norm(radial[k]))
+    n = radial[k] / rho
+    face = rho * np.cos(L / 4)  # the board's face, this far from the axis
+    thickness = 0.02
+    centre = o + along[k] * axis + n * (face + thickness / 2)
+    # board frame: x along n (thin), y along the axis
+    y = axis
+    z = np.cross(n, y)
+    R = RotationMatrix(np.column_stack([n, y, z]))
+    rpy = RollPitchYaw(R).vector()
+    scene = Scene(cuboids=[Cuboid("board", (thickness, 0.25, 0.25), tuple(centre), tuple(rpy))])
+    qa, qb = HOME.copy(), HOME.copy()
+    qa[0] -= L / 2
+    qb[0] += L / 2
+    return scene, qa, qb
+
+
+def test_grazing_segment_is_rejected_by_certification_but_passes_sampled_checks():
+    scene, qa, qb = _grazing_board()
+    two, drake = CollisionChecker(scene), CollisionChecker(scene, tier="drake")
+    qm = (qa + qb) / 2
+    assert drake.check_config(qa) and drake.check_config(qb)
+    assert not drake.check_config(qm)  # the middle touches the board
+    path = np.array([qa, qb])
+    assert drake.check_path(path, step=0.005)  # samples every 0.005 rad: only the ends, both free
+    assert not two.check_path(path)
+    assert not drake.check_path(path)
+    cert = two.certify_path(path)
+    assert cert.status in ("collision", "near_contact") and cert.q_fail is not None
+
+
+def test_free_segment_is_certified_in_few_steps():
+    checker = CollisionChecker()
+    qa = HOME.copy()
+    qb = HOME + np.array([0.3, -0.2, 0.1, 0.0, 0.0, 0.2, 0.0, 0.0])
+    cert = checker.certify_path(np.array([qa, qb]))
+    assert cert.certified
+    assert cert.sphere_steps + cert.drake_steps < 200
+
+
+def test_drake_only_switch_gives_the_same_answers(rng):
+    scene = sample_scene(np.random.default_rng(2))
+    two, drake = CollisionChecker(scene), CollisionChecker(scene, tier="drake")
+    free = [q for q in HOME + rng.normal(0, 0.25, size=(60, 8)) if two.check_config(q)]
+    paths = [np.array([free[i], free[i + 1]]) for i in range(0, len(free) - 1, 2)][:15]
+    a = [c.status for c in two.certify_paths(paths)]
+    b = [c.status for c in drake.certify_paths(paths)]
+    # both tiers prove the same facts; a path one certifies the other certifies
+    assert [s == "certified" for s in a] == [s == "certified" for s in b]
+
+
+def test_certified_trajectory_and_timing(rng):
+    from nicol_drake.timing import time_parameterize
+
+    checker = CollisionChecker()
+    path = np.array([HOME, HOME + np.array([0.3, -0.2, 0.1, 0.0, 0.0, 0.2, 0.0, 0.0]),
+                     HOME + np.array([0.5, -0.1, 0.2, 0.1, 0.0, 0.1, 0.0, 0.0])])
+    timed = time_parameterize(path, checker=checker)
+    assert timed.success and timed.certified and timed.clearance_floor == checker.clearance_floor
+
+
+def test_bad_settings_are_clear_errors():
+    from nicol_drake.errors import InputError
+
+    with pytest.raises(InputError, match="tier"):
+        CollisionChecker(tier="spheres-only")
+    with pytest.raises(InputError, match="clearance_floor"):
+        CollisionChecker(clearance_floor=float("nan"))
+    with pytest.raises(InputError, match="padding"):
+        CollisionChecker(padding=-1.0)
