@@ -30,7 +30,7 @@ def test_evaluation_produces_every_table_and_plot(tiny):
     root, data, ckpt = tiny
     out = root / "report"
     config = EvalConfig(max_queries=4, shootout_queries=2, batch_size=4, ddim_steps=2, max_rounds=1,
-                        numeric_time_budget=0.3)
+                        numeric_time_budget=1.0)  # certified edges cost more than sampled ones
     report = evaluate(data, out, variants={"ablation": str(ckpt), "keypoints": str(ckpt)},
                       shootout=("diffusion-ddim", "diffusion-ddpm", "hybrid", "hybrid-no-direct", "rrtconnect", "aorrtc"),
                       shootout_checkpoint=str(ckpt), config=config, progress=False)
