@@ -12,7 +12,7 @@ equals Drake's own answer on every configuration. ``tier="drake"`` asks Drake fo
 
 **Paths** (keypoints joined by straight joint-space segments) are *certified*, not sampled:
 :meth:`certify_paths` advances along each segment by ``(clearance - floor) / b``, where ``b``
-bounds how fast any point of the arm moves (:attr:`nicol_drake.spheres.SphereModel.reach`), from
+bounds how fast each body's points move (:attr:`nicol_drake.spheres.SphereModel.reach_matrix`), from
 the sphere tier's clearance lower bound, and where that bound is too loose, from Drake's exact
 distances (``CalcRobotClearance``). A certified path keeps at least ``clearance_floor`` (default
 1 mm) from every obstacle and between every checked pair of the robot's bodies, at every point
@@ -151,11 +151,45 @@ class CollisionChecker:
         return self._checker
 
     @property
-    def reach(self) -> np.ndarray:
-        """(8,) the per-joint bound ``R_i`` (m) of the certified checks."""
+    def reach_matrix(self) -> np.ndarray:
+        """(8, 8) the bound ``rho[i, k]`` (m) of the certified checks
+        (:attr:`nicol_drake.spheres.SphereModel.reach_matrix`)."""
         from .spheres import SphereModel
 
-        return self.spheres.reach if self.spheres is not None else SphereModel.load().reach
+        return self.spheres.reach_matrix if self.spheres is not None else SphereModel.load().reach_matrix
+
+    def _moving_index(self) -> np.ndarray:
+        """(num_bodies,) the moving-body index (0..7) of each plant body, -1 for the others."""
+        if not hasattr(self, "_moving_cache"):
+            from pydrake.multibody.tree import BodyIndex
+
+            from .spheres import SphereModel
+
+            names = {b: k for k, b in enumerate(SphereModel.load().bodies)}
+            plant = self.model.plant
+            self._moving_cache = np.array([names.get(plant.get_body(BodyIndex(i)).name(), -1)
+                                           for i in range(plant.num_bodies())], int)
+        return self._moving_cache
+
+    def drake_body_clearance(self, q) -> tuple[np.ndarray, bool]:
+        """Drake's exact clearance per moving body (8,) at ``q`` (capped at the sphere tier's cap;
+        a pair of moving bodies counts for the later one, the one whose bound covers their
+        relative motion), and whether ``q`` is collision-free by Drake."""
+        from .spheres import CLEARANCE_CAP
+
+        self.num_drake_checks += 1
+        clearance = self._checker.CalcRobotClearance(q, CLEARANCE_CAP)
+        index = self._moving_index()
+        out = np.full(8, CLEARANCE_CAP)
+        d = np.asarray(clearance.distances())
+        if d.size:
+            r = np.asarray(clearance.robot_indices(), int)
+            o = np.asarray(clearance.other_indices(), int)
+            k = np.maximum(index[r], index[o])
+            keep = k >= 0
+            np.minimum.at(out, k[keep], d[keep])
+        free = out.min() > 0 or bool(self._checker.CheckConfigCollisionFree(q))
+        return out, free
 
     def set_scene(self, scene) -> None:
         """Replace the obstacles with the cuboids of ``scene`` (or none)."""
@@ -270,7 +304,7 @@ class CollisionChecker:
             return certs
         seg_owner = np.array(seg_owner)
         A, B = np.array(A), np.array(B)
-        bounds = np.abs(B - A) @ self.reach
+        bounds = np.abs(B - A) @ self.reach_matrix  # (n, 8) per moving body
         t = np.zeros(len(A))
         active = np.ones(len(A), bool)
         drake_steps = np.zeros(len(A), int)
@@ -294,7 +328,8 @@ class CollisionChecker:
                     active[j] = False
                     continue
                 q = A[j] + t[j] * (B[j] - A[j])
-                d, free = self.drake_clearance(q)
+                dk, free = self.drake_body_clearance(q)
+                d = float(dk.min())
                 certs[i].drake_steps += 1
                 drake_steps[j] += 1
                 if d <= floor:
@@ -306,7 +341,8 @@ class CollisionChecker:
                     certs[i] = PathCertificate("undecided", floor, q, certs[i].sphere_steps, certs[i].drake_steps)
                     active[seg_owner == i] = False
                     continue
-                t[j] += (d - floor) / bounds[j]
+                moving = bounds[j] > 0
+                t[j] += float(np.min((dk[moving] - floor) / bounds[j][moving]))
                 with_drake[j] = d <= stay
                 if t[j] >= 1.0:
                     active[j] = False
@@ -360,35 +396,42 @@ class CollisionChecker:
             bad = np.flatnonzero(~within_limits(q))
             if bad.size:
                 return PathCertificate("joint_limits", floor, q[bad[0]].copy())
-        bounds = speed @ self.reach  # per unit u of each piece (ds = h du, |dq/du| = h |dq/ds|)
-        bounds = bounds * h
+        # per unit u of each piece and moving body (ds = h du, |dq/du| = h |dq/ds|)
+        bounds = (speed @ self.reach_matrix) * h[:, None]
         t = np.zeros(len(a))
-        active = bounds > 0
+        active = bounds.max(axis=1) > 0
         cert = PathCertificate("certified", floor)
         start = trajectory.vector_values(a[:1]).T
         if not self.check_configs(start)[0]:
             return PathCertificate("collision", floor, start[0])
         stay = floor + 1.5 * self.spheres.model.excess if self.spheres is not None else math.inf
         with_drake = np.full(len(a), self.spheres is None)
+        piece_steps = np.zeros(len(a), int)
         for _ in range(100000):
             idx = np.flatnonzero(active & ~with_drake)
             if idx.size:
                 Q = trajectory.vector_values(a[idx] + t[idx] * h[idx]).T
-                d = self.spheres.clearance(Q)
+                caps = floor + bounds[idx] * (1.0 - t[idx])[:, None] * (1 + 1e-9) + 1e-9
+                dk = self.spheres.body_clearance(Q, np.minimum(caps, 0.3))
                 cert.sphere_steps += int(idx.size)
-                ok = d > floor + 1e-9
-                t[idx[ok]] += (d[ok] - floor) / bounds[idx[ok]]
+                ok = dk.min(axis=1) > floor + 1e-9
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    steps = np.where(bounds[idx] > 0, (dk - floor) / bounds[idx], np.inf).min(axis=1)
+                t[idx[ok]] += steps[ok]
                 with_drake[idx[~ok]] = True
             for j in np.flatnonzero(active & with_drake):
                 q = trajectory.value(a[j] + t[j] * h[j]).ravel()
-                d, free = self.drake_clearance(q)
+                dk, free = self.drake_body_clearance(q)
+                d = float(dk.min())
                 cert.drake_steps += 1
                 if d <= floor:
                     return PathCertificate("near_contact" if free else "collision", floor, q,
                                            cert.sphere_steps, cert.drake_steps)
-                if cert.drake_steps >= max_drake_steps:
+                piece_steps[j] += 1
+                if piece_steps[j] >= max_drake_steps:
                     return PathCertificate("undecided", floor, q, cert.sphere_steps, cert.drake_steps)
-                t[j] += (d - floor) / bounds[j]
+                moving = bounds[j] > 0
+                t[j] += float(np.min((dk[moving] - floor) / bounds[j][moving]))
                 with_drake[j] = d <= stay
             active &= t < 1.0
             if not active.any():
@@ -464,7 +507,7 @@ class CollisionChecker:
             self.num_checks += 1
             if status[0] == 1:
                 return True
-        return self.certify_paths([np.vstack([q1, q2])], screen=False)[0].certified
+        return self.certify_paths([np.vstack([q1, q2])])[0].certified
 
     def check_edges(self, Q1, Q2) -> np.ndarray:
         """bool (N,): edges ``Q1[i] -> Q2[i]`` certified."""

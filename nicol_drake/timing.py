@@ -179,11 +179,8 @@ class TimedPlan:
     toppra_time: float = 0.0
     compute_time: float = 0.0
     message: str = ""
+    certified: bool = False
     clearance_floor: float = 0.0
-
-    @property
-    def certified(self) -> bool:
-        return self.collision_free is True
 
     def __post_init__(self):
         if self.status not in TIMING_STATUSES:
@@ -405,6 +402,14 @@ def _constant_trajectory(q: np.ndarray):
     return PiecewisePolynomial.ZeroOrderHold([0.0, 1.0], np.column_stack([q, q]))
 
 
+def _polyline_ok(checker, keypoints, step: float) -> bool:
+    """The keypoint polyline certified (a CollisionChecker), or its samples at ``step`` valid
+    (a checker of configurations only)."""
+    if hasattr(checker, "certify_paths"):
+        return bool(checker.check_path(keypoints))
+    return bool(checker.check_path(keypoints, step))
+
+
 def time_parameterize(path, settings: TimingSettings | None = None, *, checker=None) -> TimedPlan:
     """Time ``path`` (K, 8) under the joint limits of ``settings``; check it with ``checker``.
 
@@ -433,7 +438,7 @@ def time_parameterize(path, settings: TimingSettings | None = None, *, checker=N
 
     def done(status, **kw) -> TimedPlan:
         plan = TimedPlan(status=status, keypoints=keypoints, compute_time=time.perf_counter() - t_begin,
-                         clearance_floor=0.0 if checker is None else checker.clearance_floor, **kw)
+                         clearance_floor=float(getattr(checker, "clearance_floor", 0.0)), **kw)
         logger.debug("timing: %s, duration %.3f s, deviation %.4f rad, %d tries, %.1f ms", plan.status,
                      plan.duration, plan.max_deviation, plan.num_tries, 1e3 * plan.compute_time)
         return plan
@@ -458,11 +463,17 @@ def time_parameterize(path, settings: TimingSettings | None = None, *, checker=N
         path_s = _spline_through(knots)
         samples = _dense_samples(path_s, settings.check_step)
         deviation = float(_distance_to_polyline(samples, keypoints).max())
-        free = None if checker is None else checker.certify_trajectory(path_s).certified
+        certified = False
+        if checker is None:
+            free = None
+        elif hasattr(checker, "certify_trajectory"):
+            free = certified = checker.certify_trajectory(path_s).certified
+        else:  # a checker of configurations only: the samples are checked, nothing is proven
+            free = bool(checker.check_configs(samples).all())
         close = settings.max_deviation is None or deviation <= settings.max_deviation
         if free is not False and close:
             break
-        if free is False and tries == 1 and not checker.check_path(keypoints):
+        if free is False and tries == 1 and not _polyline_ok(checker, keypoints, settings.check_step):
             return done("collision", collision_free=False, max_deviation=deviation, knot_step=step, num_tries=tries,
                         num_knots=len(knots), message="the keypoint polyline itself is not certified (joint "
                                                       "limits, collision or closer than the clearance floor); "
@@ -481,7 +492,7 @@ def time_parameterize(path, settings: TimingSettings | None = None, *, checker=N
     t_toppra = time.perf_counter()
     s_of_t, stretch, message = _run_toppra(path_s, settings)
     toppra_time = time.perf_counter() - t_toppra
-    common = dict(max_deviation=deviation, collision_free=free, knot_step=step, num_tries=tries,
+    common = dict(max_deviation=deviation, collision_free=free, certified=certified, knot_step=step, num_tries=tries,
                   num_knots=len(knots), toppra_time=toppra_time, time_stretch=stretch)
     if s_of_t is None:
         return done("toppra_failed", message=message, **common)

@@ -79,17 +79,18 @@ def test_sphere_model_kinematics_match_drake(model, rng):
             np.testing.assert_allclose(poses[k], X, atol=1e-12)
 
 
-def test_reach_bounds_every_sphere_point_from_each_joint_axis(model, rng):
-    reach = model.reach
+def test_reach_matrix_bounds_every_sphere_point_from_each_joint_axis(model, rng):
+    rho = model.reach_matrix
     for q in rng.uniform(ARM_LOWER, ARM_UPPER, size=(50, 8)):
         T = model.body_poses(q)
         body, c, r = model.world_spheres(q)
         for i in range(8):
             o, axis = T[i][:3, 3], T[i][:3, :3] @ model.axes[i]
-            beyond = body >= i
-            rel = c[beyond] - o
-            dist_axis = np.linalg.norm(rel - np.outer(rel @ axis, axis), axis=1) + r[beyond]
-            assert dist_axis.max() <= reach[i]
+            for k in range(i, 8):
+                rel = c[body == k] - o
+                dist_axis = np.linalg.norm(rel - np.outer(rel @ axis, axis), axis=1) + r[body == k]
+                assert dist_axis.max() <= rho[i, k]
+    assert np.all(np.tril(rho, -1) == 0) and np.all(model.reach == rho.max(axis=1))
 
 
 def test_two_tier_equals_drake_on_random_configurations(rng):

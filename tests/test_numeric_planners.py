@@ -80,8 +80,8 @@ def test_import_does_not_load_ompl():
 # --- settings -------------------------------------------------------------------------------
 def test_settings_defaults_and_from_dict():
     s = PlannerSettings()
-    assert (s.planner, s.time_budget, s.simplify, s.seed, s.check_step, s.try_straight_line) == \
-        ("rrtconnect", 1.0, True, None, 0.005, True)
+    assert (s.planner, s.time_budget, s.simplify, s.seed, s.try_straight_line) == \
+        ("rrtconnect", 1.0, True, None, True)
     t = PlannerSettings.from_dict({"planner": "PRMstar", "time_budget": 2, "seed": 3})
     assert t.planner == "prmstar" and t.time_budget == 2.0 and t.seed == 3
     assert PlannerSettings.from_dict(t.to_dict()) == t
@@ -97,7 +97,6 @@ def test_settings_unknown_key_is_config_error():
     ({"time_budget": 0.0}, "time_budget"),
     ({"time_budget": -1.0}, "time_budget"),
     ({"simplify_time": 0}, "simplify_time"),
-    ({"check_step": float("nan")}, "check_step"),
     ({"seed": -1}, "seed"),
     ({"seed": 1.5}, "seed"),
     ({"simplify": "yes"}, "simplify"),
@@ -122,15 +121,16 @@ def test_straight_line_query_has_two_points(checker, free_pair):
 @pytest.mark.parametrize("name", PLANNERS)
 def test_blocked_query_every_planner(checker, verifier, blocked_pair, name):
     q_start, q_goal = blocked_pair
-    # planned with 1 cm padding and re-checked by the planner at 0.05 rad on that padded geometry;
-    # the independent verifier then checks the unpadded model at 0.005 rad
-    settings = PlannerSettings(planner=name, time_budget=1.0, seed=0, check_step=0.05)
+    # planned with 1 cm padding, every edge certified on that padded geometry; the independent
+    # verifier then checks the unpadded model at 0.005 rad
+    settings = PlannerSettings(planner=name, time_budget=2.0, seed=0)
     result = plan(checker, q_start, q_goal, settings)
     assert result.status == "success", result.status
     assert not result.straight_line and len(result.path) >= 3
     assert_joins(result.path, q_start, q_goal)
     assert verifier.check_path(result.path, 0.005)
-    assert checker.check_path(result.path, settings.check_step)
+    assert checker.check_path(result.path) and result.certified
+    assert result.clearance_floor == checker.clearance_floor
     assert result.planner == name
     assert 0 < result.planning_time <= result.total_time < settings.time_budget + 1.0
     assert result.num_collision_checks > 0

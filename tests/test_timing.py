@@ -77,10 +77,10 @@ def test_timed_planner_path_is_collision_free_under_a_dense_check():
 
     planning = CollisionChecker(WALL, edge_step=0.02, padding=0.01)
     checker = CollisionChecker(WALL)
-    result = NumericPlanner(planning, PlannerSettings(seed=0, time_budget=2.0, check_step=0.02)).plan(HOME, WALL_GOAL)
-    assert result.success and not result.straight_line
+    result = NumericPlanner(planning, PlannerSettings(seed=0, time_budget=2.0)).plan(HOME, WALL_GOAL)
+    assert result.success and not result.straight_line and result.certified
     timed = time_parameterize(result.path, checker=checker)
-    assert timed.success and timed.collision_free
+    assert timed.success and timed.collision_free and timed.certified
     q, _, _ = timed.sample(_dense_times(timed, 0.005))
     assert np.linalg.norm(np.diff(q, axis=0), axis=1).max() <= 0.005
     assert checker.check_configs(q).all()
