@@ -253,7 +253,13 @@ class CollisionChecker:
         return np.array([self.drake_clearance(q)[0] for q in Q])
 
     # --- certified paths -----------------------------------------------------------------
-    def certify_paths(self, paths, *, screen: bool = True, max_drake_steps: int = 400) -> list[PathCertificate]:
+    #: Work allowed per segment (or spline piece) before its certification gives up as
+    #: ``undecided`` (not certified): conservative advancement crawls where a motion slides along
+    #: an obstacle just above the floor, and such a motion is rejected rather than proven slowly.
+    SPHERE_STEPS = 2000
+    DRAKE_STEPS = 64  # Drake's steps where the sphere tier is stuck (with tier="drake": SPHERE_STEPS)
+
+    def certify_paths(self, paths, *, screen: bool = True) -> list[PathCertificate]:
         """Certify each path (K, 8) of ``paths``: see the module docstring.
 
         With ``screen`` (default), each path is first sampled every :data:`SCREEN_STEP` rad and
@@ -261,7 +267,8 @@ class CollisionChecker:
         mostly colliding candidates; a sample it cannot decide is left to the certification).
         Then all segments advance together in the sphere tier; where a segment's bound reaches
         the floor, Drake's exact clearance takes over for that step, and the segment goes back
-        to the sphere tier after it. ``max_drake_steps`` caps Drake's steps per segment.
+        to the sphere tier after it. :attr:`SPHERE_STEPS` and :attr:`DRAKE_STEPS` cap the work per
+        segment; a segment that needs more is ``undecided`` (not certified).
         """
         floor = self.clearance_floor
         paths = [validate_configs(p, f"paths[{i}]") for i, p in enumerate(paths)]
@@ -308,19 +315,24 @@ class CollisionChecker:
         t = np.zeros(len(A))
         active = np.ones(len(A), bool)
         drake_steps = np.zeros(len(A), int)
-        # after a Drake step this close to the floor, the sphere bound (up to ``excess`` looser)
-        # would be stuck again: the segment stays with Drake for its next step
-        stay = floor + 1.5 * self.spheres.model.excess if self.spheres is not None else math.inf
+        sphere_steps = np.zeros(len(A), int)
         with_drake = np.full(len(A), self.spheres is None)
         while active.any():
             idx = np.flatnonzero(active & ~with_drake)
             if self.spheres is not None and idx.size:
-                t_new, status, steps = self.spheres.advance(A[idx], B[idx], t[idx], floor)
+                t_new, status, steps = self.spheres.advance(A[idx], B[idx], t[idx], floor,
+                                                            max_steps=self.SPHERE_STEPS)
                 t[idx] = t_new
+                sphere_steps[idx] += steps
                 for i, n in zip(seg_owner[idx], steps):
                     certs[i].sphere_steps += int(n)
                 done = status == 1
                 active[idx[done]] = False
+                for j in idx[~done & (sphere_steps[idx] >= self.SPHERE_STEPS)]:
+                    i = int(seg_owner[j])
+                    if certs[i].certified:
+                        certs[i] = PathCertificate("undecided", floor, A[j] + t[j] * (B[j] - A[j]),
+                                                   certs[i].sphere_steps, certs[i].drake_steps)
                 with_drake[idx[~done]] = True
             for j in np.flatnonzero(active & with_drake):  # stuck in the sphere tier (or no sphere tier): Drake's exact step
                 i = int(seg_owner[j])
@@ -337,13 +349,13 @@ class CollisionChecker:
                                                certs[i].sphere_steps, certs[i].drake_steps)
                     active[seg_owner == i] = False
                     continue
-                if drake_steps[j] >= max_drake_steps:
+                if drake_steps[j] >= (self.DRAKE_STEPS if self.spheres is not None else self.SPHERE_STEPS):
                     certs[i] = PathCertificate("undecided", floor, q, certs[i].sphere_steps, certs[i].drake_steps)
                     active[seg_owner == i] = False
                     continue
                 moving = bounds[j] > 0
                 t[j] += float(np.min((dk[moving] - floor) / bounds[j][moving]))
-                with_drake[j] = d <= stay
+                with_drake[j] = self.spheres is None  # back to the sphere tier after each step
                 if t[j] >= 1.0:
                     active[j] = False
             # a path that failed stops all of its segments
@@ -351,7 +363,7 @@ class CollisionChecker:
             active &= ~failed
         return certs
 
-    def certify_trajectory(self, trajectory, *, max_drake_steps: int = 400) -> PathCertificate:
+    def certify_trajectory(self, trajectory) -> PathCertificate:
         """Certify a piecewise-cubic Drake trajectory ``q(s)`` (e.g. the spline that
         :func:`nicol_drake.timing.time_parameterize` times): inside the joint limits (each cubic's
         extremes) and clearance >= ``clearance_floor`` for every ``s``.
@@ -360,7 +372,7 @@ class CollisionChecker:
         found exactly, so no point moves faster than ``b = sum_i M_i R_i`` per unit ``s``;
         advancement then steps ``s += (d - floor) / b`` as for segments. A timed trajectory
         ``q(s(t))`` visits exactly these configurations, so this certifies it too."""
-        from .robot import ARM_LOWER, ARM_UPPER
+        from .spheres import CLEARANCE_CAP
 
         floor = self.clearance_floor
         breaks = np.asarray(trajectory.get_segment_times(), float)
@@ -404,21 +416,26 @@ class CollisionChecker:
         start = trajectory.vector_values(a[:1]).T
         if not self.check_configs(start)[0]:
             return PathCertificate("collision", floor, start[0])
-        stay = floor + 1.5 * self.spheres.model.excess if self.spheres is not None else math.inf
         with_drake = np.full(len(a), self.spheres is None)
         piece_steps = np.zeros(len(a), int)
+        piece_sphere = np.zeros(len(a), int)
         for _ in range(100000):
             idx = np.flatnonzero(active & ~with_drake)
             if idx.size:
                 Q = trajectory.vector_values(a[idx] + t[idx] * h[idx]).T
                 caps = floor + bounds[idx] * (1.0 - t[idx])[:, None] * (1 + 1e-9) + 1e-9
-                dk = self.spheres.body_clearance(Q, np.minimum(caps, 0.3))
+                dk = self.spheres.body_clearance(Q, np.minimum(caps, CLEARANCE_CAP))
                 cert.sphere_steps += int(idx.size)
                 ok = dk.min(axis=1) > floor + 1e-9
                 with np.errstate(divide="ignore", invalid="ignore"):
                     steps = np.where(bounds[idx] > 0, (dk - floor) / bounds[idx], np.inf).min(axis=1)
                 t[idx[ok]] += steps[ok]
                 with_drake[idx[~ok]] = True
+                piece_sphere[idx] += 1
+                slow = idx[piece_sphere[idx] >= self.SPHERE_STEPS]
+                if slow.size:
+                    q = trajectory.value(a[slow[0]] + t[slow[0]] * h[slow[0]]).ravel()
+                    return PathCertificate("undecided", floor, q, cert.sphere_steps, cert.drake_steps)
             for j in np.flatnonzero(active & with_drake):
                 q = trajectory.value(a[j] + t[j] * h[j]).ravel()
                 dk, free = self.drake_body_clearance(q)
@@ -428,11 +445,11 @@ class CollisionChecker:
                     return PathCertificate("near_contact" if free else "collision", floor, q,
                                            cert.sphere_steps, cert.drake_steps)
                 piece_steps[j] += 1
-                if piece_steps[j] >= max_drake_steps:
+                if piece_steps[j] >= (self.DRAKE_STEPS if self.spheres is not None else self.SPHERE_STEPS):
                     return PathCertificate("undecided", floor, q, cert.sphere_steps, cert.drake_steps)
                 moving = bounds[j] > 0
                 t[j] += float(np.min((dk[moving] - floor) / bounds[j][moving]))
-                with_drake[j] = d <= stay
+                with_drake[j] = self.spheres is None
             active &= t < 1.0
             if not active.any():
                 return cert

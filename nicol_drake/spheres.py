@@ -18,14 +18,20 @@ the scene's cuboids), at a configuration ``q``:
   than ``MARGIN``; the primitives then overlap and Drake says colliding;
 * otherwise **unknown**: :class:`nicol_drake.collision.CollisionChecker` asks Drake.
 
-For a straight joint-space segment ``q(t) = q1 + t (q2 - q1)``, ``t`` in [0, 1], no point of the
-arm moves faster than ``b = sum_i |q2_i - q1_i| R_i`` (per unit ``t``), where ``R_i``
-(:attr:`SphereModel.reach`) bounds the distance of any outer sphere's point beyond joint ``i``
-from joint ``i``'s axis over all configurations of the later joints; so the distance between two
-checked bodies, or a body and an obstacle, shrinks no faster than ``b``. The kernel
-:meth:`SphereTier.advance` steps ``t += (d - floor) / b`` from the clearance bound ``d``: on every
-interval so crossed the clearance stays at least ``floor`` (conservative advancement). It stops
-where the bound falls to ``floor`` and hands that ``t`` back, for Drake's exact distances.
+For a straight joint-space segment ``q(t) = q1 + t (q2 - q1)``, ``t`` in [0, 1], no point of
+moving body ``k`` moves faster than ``b_k = sum_i |q2_i - q1_i| rho[i, k]`` per unit ``t``, where
+``rho[i, k]`` (:attr:`SphereModel.reach_matrix`) bounds the distance of body ``k``'s outer spheres
+from joint ``i``'s axis over all configurations; relative to an earlier body only the joints
+between them count, so the distance from body ``k`` to anything it is checked against shrinks no
+faster than ``b_k``. The kernel behind :meth:`SphereTier.advance` steps
+``t += min_k (d_k - floor) / b_k`` from per-body clearance bounds ``d_k``: on every interval so
+crossed the clearance stays at least ``floor`` (conservative advancement). It stops where a bound
+falls to ``floor`` and hands that ``t`` back, for Drake's exact distances.
+
+Besides the spheres, each box primitive (a cylinder's bounding box) is compared with box
+obstacles by the separating-axis test: the largest gap along the 15 candidate axes is a lower
+bound of their distance (used with the spheres' bound, whichever is larger), and two true boxes
+with no separating axis (by more than ``MARGIN``) overlap, a proven collision.
 """
 
 from __future__ import annotations
@@ -44,7 +50,7 @@ from .resources import models_dir
 MARGIN = 5e-5
 FREE, COLLIDING, UNKNOWN = 1, 0, -1
 #: Clearance bounds are computed up to this distance (m); farther pairs are not looked at.
-CLEARANCE_CAP = 0.3
+CLEARANCE_CAP = 0.05
 CERTIFIED, STUCK = 1, 0
 
 _TYPES = {"box": 0, "cylinder": 1, "sphere": 2}

@@ -101,6 +101,7 @@ def rrtconnect_queries(rng, n):
     from nicol_drake.numeric_planners import NumericPlanner, PlannerSettings
 
     times = {"two-tier": [], "drake": []}
+    blocked = []
     plans = []
     for q in range(n):
         scene = sample_scene(np.random.default_rng(100 + q)) if q % 2 else shelf_scene(np.random.default_rng(100 + q))
@@ -111,11 +112,18 @@ def rrtconnect_queries(rng, n):
             t = time.perf_counter()
             res = NumericPlanner(c, PlannerSettings(seed=q, time_budget=10.0)).plan(a, b)
             times[name].append(time.perf_counter() - t)
-            if name == "two-tier" and res.success:
-                plans.append((scene, res.path))
+            if name == "two-tier":
+                blocked.append(not res.straight_line)
+                if res.success:
+                    plans.append((scene, res.path))
     m2, md = np.median(times["two-tier"]), np.median(times["drake"])
     print(f"RRTConnect + simplify, {n} side-grasp queries (half in shelves): median {m2 * 1e3:.1f} ms two-tier, "
           f"{md * 1e3:.1f} ms Drake-only ({md / m2:.1f}x)")
+    blocked = np.array(blocked)
+    if blocked.any():
+        b2, bd = np.median(np.array(times["two-tier"])[blocked]), np.median(np.array(times["drake"])[blocked])
+        print(f"  the {int(blocked.sum())} whose straight line is blocked: median {b2 * 1e3:.1f} ms two-tier, "
+              f"{bd * 1e3:.1f} ms Drake-only ({bd / b2:.1f}x)")
     return plans
 
 
@@ -132,10 +140,10 @@ def free_path_certification():
     c = CollisionChecker()
     rng = np.random.default_rng(0)
     qa = HOME.copy()
-    for _ in range(100):
+    for _ in range(10000):  # a 2.5 rad segment from HOME, inside the limits, certified free
         d = rng.normal(size=8)
-        qb = np.clip(qa + 2.5 * d / np.linalg.norm(d), ARM_LOWER, ARM_UPPER)
-        if c.certify_path(np.array([qa, qb])).certified:
+        qb = qa + 2.5 * d / np.linalg.norm(d)
+        if np.all((qb >= ARM_LOWER) & (qb <= ARM_UPPER)) and c.certify_path(np.array([qa, qb])).certified:
             break
     path = np.array([qa, qb])
     c.certify_path(path)

@@ -1,4 +1,6 @@
-"""Collision-checking throughput for NICOL's right arm in a 4-cuboid scene.
+"""Drake's own collision-checking throughput for NICOL's right arm in a 4-cuboid scene (the
+checker's ``tier="drake"``, sampled paths; ``tools/bench_certified.py`` compares the two tiers
+and the certified checks).
 
 Prints single-call and batched configs/s (1 and 2 threads) and edge checks/s, with the
 single-call rate as the baseline the others are compared with (these machines are shared and
@@ -38,9 +40,9 @@ def main() -> None:
     scene = sample_scene(rng, SceneSamplingConfig(min_cuboids=4, max_cuboids=4))
     Q = rng.uniform(ARM_LOWER, ARM_UPPER, size=(args.n, 8))
     t = time.perf_counter()
-    c1 = CollisionChecker(scene, threads=1)
+    c1 = CollisionChecker(scene, threads=1, tier="drake")
     build = time.perf_counter() - t
-    c2 = CollisionChecker(scene, threads=2)
+    c2 = CollisionChecker(scene, threads=2, tier="drake")
     t = time.perf_counter()
     for _ in range(20):
         c2.set_scene(sample_scene(rng, SceneSamplingConfig(min_cuboids=4, max_cuboids=4), home_checker=lambda s: True))
@@ -56,7 +58,8 @@ def main() -> None:
     Q2 = np.clip(Q + rng.normal(0, 0.1, Q.shape), ARM_LOWER, ARM_UPPER)
     n_edges = min(args.n, 4000)
     rows.append(("edges (~0.28 rad, 0.05 rad step), 2 threads",
-                 rate(lambda: c2.check_edges(Q[:n_edges], Q2[:n_edges]), n_edges)))
+                 rate(lambda: c2.drake_checker.CheckEdgesCollisionFree(list(zip(Q[:n_edges], Q2[:n_edges])),
+                                                                       c2._parallel), n_edges)))
     base = rows[0][1]
     print(f"scene: {len(scene.cuboids)} cuboids; checker build {1e3 * build:.0f} ms, scene swap {1e3 * swap:.2f} ms;"
           f" free fraction {c2.check_configs(Q).mean():.3f}")

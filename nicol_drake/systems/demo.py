@@ -62,6 +62,8 @@ def run_demo(seed: int = 0, out_dir="demo", *, planner: str = "hybrid", checkpoi
         "seed": seed, "scene": scene.to_dict(), "q_start": q_start.tolist(), "q_goal": q_goal.tolist(),
         "straight_line_blocked": blocked, "planner": planner, "checkpoint": checkpoint,
         "plan_status": first.status if first else "none",
+        "certified": bool(first.certified) if first else False,
+        "clearance_floor": float(checker.clearance_floor),
         "answered_by": first.planner if first else None,
         "planning_times": {k: float(v) for k, v in (first.times.items() if first else [])},
         "in_batch_success_rate": None if first is None or first.in_batch_success_rate != first.in_batch_success_rate
