@@ -171,101 +171,15 @@ def obb_world(R, p, k, g, gR, gp, OR, Op, odone):
 
 @njit
 def outer_min(q, M, stop_below, cap, S):
-    """min(cap, clearance lower bound at q); returns early, with a value < stop_below, once
-    the bound falls below stop_below. Pairs whose bounding spheres are >= the current best
-    apart are skipped, so with cap = a threshold this is a threshold test."""
-    (X_WBase, X_PF, axes, bc, br, bprim, pc, pr, pout, pin, oc, orad, ic, irad,
-     etype, eR, ep, eprm, emask, epad, pairs, cc, cr, cstart, cmask, cpad,
-     gR, gp, gh, eh, gobb, eobb) = M
-    R, p, B, P, pdone, W, wdone, Wi, OR, Op, odone = S
-    fk(q, X_WBase, X_PF, axes, R, p)
+    """min(cap, clearance lower bound at q) over all moving bodies; returns early, with a value
+    < stop_below, once a bound falls below stop_below. Pairs whose bounding spheres are at least
+    the current bound apart are skipped, so with cap = a threshold this is a threshold test."""
+    caps, best = S[11], S[12]
     for k in range(8):
-        put(R, p, k, bc[k], B, k)
-    pdone[:] = False
-    wdone[:] = False
-    odone[:] = False
-    best = cap
-    for k in range(7, -1, -1):
-        for cl in range(cc.shape[0]):
-            if not cmask[cl, k]:
-                continue
-            if math.sqrt((B[k, 0] - cc[cl, 0]) ** 2 + (B[k, 1] - cc[cl, 1]) ** 2 + (B[k, 2] - cc[cl, 2]) ** 2) \
-                    - cr[cl] - br[k] - cpad[cl] >= best:
-                continue
-            for e in range(cstart[cl], cstart[cl + 1]):
-                if not emask[e, k]:
-                    continue
-                if sdf(etype[e], eR[e], ep[e], eprm[e], B[k, 0], B[k, 1], B[k, 2]) - br[k] - epad[e] >= best:
-                    continue
-                for g in range(bprim[k], bprim[k + 1]):
-                    if not pdone[g]:
-                        put(R, p, k, pc[g], P, g)
-                        pdone[g] = True
-                    if sdf(etype[e], eR[e], ep[e], eprm[e], P[g, 0], P[g, 1], P[g, 2]) - pr[g] - epad[e] >= best:
-                        continue
-                    gap = -1e300
-                    if gobb[g] and eobb[e]:  # two boxes: the separating-axis gap bounds them too
-                        obb_world(R, p, k, g, gR, gp, OR, Op, odone)
-                        gap = sat_gap(OR[g], Op[g], gh[g], eR[e], ep[e], eh[e]) - epad[e]
-                        if gap >= best:
-                            continue
-                    if not wdone[g]:
-                        for s in range(pout[g], pout[g + 1]):
-                            put(R, p, k, oc[s], W, s)
-                        wdone[g] = True
-                    local = 1e300
-                    for s in range(pout[g], pout[g + 1]):
-                        d = sdf(etype[e], eR[e], ep[e], eprm[e], W[s, 0], W[s, 1], W[s, 2]) - orad[s] - epad[e]
-                        if d < local:
-                            local = d
-                            if local <= gap:
-                                break
-                    d = max(local, gap)
-                    if d < best:
-                        best = d
-                        if best < stop_below:
-                            return best
-    for j in range(pairs.shape[0]):
-        a, b = pairs[j, 0], pairs[j, 1]
-        if math.sqrt((B[a, 0] - B[b, 0]) ** 2 + (B[a, 1] - B[b, 1]) ** 2 + (B[a, 2] - B[b, 2]) ** 2) - br[a] - br[b] >= best:
-            continue
-        for g in range(bprim[a], bprim[a + 1]):
-            if not pdone[g]:
-                put(R, p, a, pc[g], P, g)
-                pdone[g] = True
-            for h in range(bprim[b], bprim[b + 1]):
-                if not pdone[h]:
-                    put(R, p, b, pc[h], P, h)
-                    pdone[h] = True
-                if math.sqrt((P[g, 0] - P[h, 0]) ** 2 + (P[g, 1] - P[h, 1]) ** 2 + (P[g, 2] - P[h, 2]) ** 2) - pr[g] - pr[h] >= best:
-                    continue
-                gap = -1e300
-                if gobb[g] and gobb[h]:
-                    obb_world(R, p, a, g, gR, gp, OR, Op, odone)
-                    obb_world(R, p, b, h, gR, gp, OR, Op, odone)
-                    gap = sat_gap(OR[g], Op[g], gh[g], OR[h], Op[h], gh[h])
-                    if gap >= best:
-                        continue
-                if not wdone[g]:
-                    for s in range(pout[g], pout[g + 1]):
-                        put(R, p, a, oc[s], W, s)
-                    wdone[g] = True
-                if not wdone[h]:
-                    for s in range(pout[h], pout[h + 1]):
-                        put(R, p, b, oc[s], W, s)
-                    wdone[h] = True
-                local = 1e300
-                for s in range(pout[g], pout[g + 1]):
-                    for t in range(pout[h], pout[h + 1]):
-                        d = math.sqrt((W[s, 0] - W[t, 0]) ** 2 + (W[s, 1] - W[t, 1]) ** 2 + (W[s, 2] - W[t, 2]) ** 2) - orad[s] - orad[t]
-                        if d < local:
-                            local = d
-                d = max(local, gap)
-                if d < best:
-                    best = d
-                    if best < stop_below:
-                        return best
-    return best
+        caps[k] = cap
+    outer_min_bodies(q, M, stop_below, caps, S, best)
+    return best.min()
+
 
 @njit
 def outer_min_bodies(q, M, stop_below, caps, S, best):
@@ -274,7 +188,7 @@ def outer_min_bodies(q, M, stop_below, caps, S, best):
     (X_WBase, X_PF, axes, bc, br, bprim, pc, pr, pout, pin, oc, orad, ic, irad,
      etype, eR, ep, eprm, emask, epad, pairs, cc, cr, cstart, cmask, cpad,
      gR, gp, gh, eh, gobb, eobb) = M
-    R, p, B, P, pdone, W, wdone, Wi, OR, Op, odone = S
+    R, p, B, P, pdone, W, wdone, Wi, OR, Op, odone, caps_, best_ = S
     fk(q, X_WBase, X_PF, axes, R, p)
     for k in range(8):
         put(R, p, k, bc[k], B, k)
@@ -372,7 +286,7 @@ def inner_hit(q, M, margin, S):
     (X_WBase, X_PF, axes, bc, br, bprim, pc, pr, pout, pin, oc, orad, ic, irad,
      etype, eR, ep, eprm, emask, epad, pairs, cc, cr, cstart, cmask, cpad,
      gR, gp, gh, eh, gobb, eobb) = M
-    R, p, B, P, pdone, W0, wdone, W, OR, Op, odone = S
+    R, p, B, P, pdone, W0, wdone, W, OR, Op, odone, caps_, best_ = S
     fk(q, X_WBase, X_PF, axes, R, p)
     odone[:] = False
     for k in range(8):
@@ -433,7 +347,7 @@ def scratch(M):
     G = M[6].shape[0]
     return (np.empty((8, 3, 3)), np.empty((8, 3)), np.empty((8, 3)), np.empty((G, 3)), np.zeros(G, np.bool_),
             np.empty((M[10].shape[0], 3)), np.zeros(G, np.bool_), np.empty((M[12].shape[0], 3)),
-            np.empty((G, 3, 3)), np.empty((G, 3)), np.zeros(G, np.bool_))
+            np.empty((G, 3, 3)), np.empty((G, 3)), np.zeros(G, np.bool_), np.empty(8), np.empty(8))
 
 @njit
 def chunks(n, parts):
