@@ -4,8 +4,17 @@ A checkpoint directory holds::
 
     config.json         {"format": "nicol_drake.keypoint_diffusion", "format_version": 1,
                          "model": ModelConfig.to_dict(), "schedule": {...}, "normalizer": {"kind", "dim"},
-                         "weights": "ema" | "model", "extra": {...: dataset hash, command, ...}}
+                         "weights": "ema" | "model", "extra": {...: dataset hash, command, ...},
+                         "files": {name: sha256 of every other file},
+                         "reference_sample": {fixed seed and query, the plans the model made}}
     model.safetensors   the model's state dict: U-Net, encoder, normaliser lower/upper
+
+A checkpoint proves it is intact on load: every file must match its SHA-256 (bit flips, a
+replaced file), and the model must reproduce its reference sample (DDIM-2 from a fixed seed and
+a fixed query, within :data:`REFERENCE_TOLERANCE` rad), so a config that does not describe the
+weights -- a shifted normaliser, another prediction type or horizon, a changed schedule -- is
+refused with a :class:`FormatError` before it plans anything. ``tools/seal_checkpoint.py`` adds
+the hashes and the sample to a checkpoint written before they existed.
 
 Files are written to a temporary name and moved into place with ``os.replace``; a new directory
 is assembled beside the target and renamed, so a reader never sees half a checkpoint.
@@ -26,6 +35,8 @@ from .config import ModelConfig
 from .model import KeypointDiffusionModel
 from .normalizer import NORMALIZER_KINDS, JointNormalizer
 
+#: Largest difference (rad) between a reloaded model's reference sample and the stored one.
+REFERENCE_TOLERANCE = 1e-3
 FORMAT_NAME = "nicol_drake.keypoint_diffusion"
 FORMAT_VERSION = 1
 CONFIG_FILE = "config.json"
@@ -107,6 +118,92 @@ def write_directory(directory: Path, writer) -> Path:
     return directory
 
 
+def file_sha256(path: Path) -> str:
+    import hashlib
+
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def seal(directory: Path, config: dict, model: KeypointDiffusionModel | None = None) -> dict:
+    """``config`` with the SHA-256 of every file in ``directory`` (but ``config.json``) and, with
+    ``model``, its reference sample."""
+    config = dict(config)
+    config["files"] = {p.name: file_sha256(p) for p in sorted(Path(directory).iterdir())
+                       if p.is_file() and p.name != CONFIG_FILE}
+    if model is not None:
+        config["reference_sample"] = reference_sample(model)
+    return config
+
+
+def verify_files(directory: Path, data: dict) -> None:
+    """Every file named in ``data["files"]`` exists and has its SHA-256; raise FormatError if not."""
+    files = data.get("files")
+    where = Path(directory) / CONFIG_FILE
+    if not isinstance(files, dict) or not files:
+        raise FormatError(f"{where}: no file hashes ('files'); seal it with tools/seal_checkpoint.py")
+    for name, digest in files.items():
+        path = Path(directory) / str(name)
+        if not path.is_file():
+            raise FormatError(f"{path}: file missing")
+        if file_sha256(path) != digest:
+            raise FormatError(f"{path}: SHA-256 differs from the one in {where} (the file changed or is corrupt)")
+
+
+def _reference_query(model: KeypointDiffusionModel):
+    """A fixed query inside the normaliser's range and, for point-cloud models, a fixed cloud."""
+    import numpy as np
+
+    lower = model.normalizer.lower.detach().cpu().double()
+    upper = model.normalizer.upper.detach().cpu().double()
+    frac = torch.tensor([[0.3, 0.5, 0.6, 0.5, 0.5, 0.4, 0.5, 0.5], [0.7, 0.4, 0.35, 0.6, 0.45, 0.55, 0.5, 0.6]],
+                        dtype=torch.float64)[:, : lower.numel()]
+    start = lower + frac[0] * (upper - lower)
+    goal = lower + frac[1] * (upper - lower)
+    cloud = None
+    if model.config.use_point_cloud:
+        rng = np.random.default_rng(0)
+        pts = rng.uniform([0.3, -0.6, 0.8], [0.8, 0.2, 1.1], size=(model.config.num_points, 3))
+        cloud = torch.from_numpy(pts).float()[None]
+    return torch.stack([start, goal]).float(), torch.stack([goal, start]).float(), cloud
+
+
+def reference_sample(model: KeypointDiffusionModel) -> dict:
+    """DDIM-2 plans (2, horizon, D) for a fixed query from seed 0: the model's fingerprint."""
+    import copy
+
+    model = copy.deepcopy(model).to("cpu").eval()  # the caller's model keeps its device and mode
+    starts, goals, cloud = _reference_query(model)
+    generator = torch.Generator().manual_seed(0)
+    with torch.no_grad():
+        out = model.sample(starts, goals, cloud, sampler="ddim", steps=2, generator=generator)
+    return {"seed": 0, "sampler": "ddim", "steps": 2, "plans": [[[round(float(v), 6) for v in row] for row in plan]
+                                                                for plan in out.tolist()]}
+
+
+def verify_reference_sample(model: KeypointDiffusionModel, data: dict, where) -> None:
+    """Recompute the reference sample and compare; raise FormatError when it differs."""
+    ref = data.get("reference_sample")
+    if not isinstance(ref, dict) or "plans" not in ref:
+        raise FormatError(f"{where}: no reference sample; seal it with tools/seal_checkpoint.py")
+    try:
+        stored = torch.tensor(ref["plans"], dtype=torch.float64)
+    except (TypeError, ValueError) as exc:
+        raise FormatError(f"{where}: reference sample is not a numeric array ({exc})") from exc
+    now = torch.tensor(reference_sample(model)["plans"], dtype=torch.float64)
+    if stored.shape != now.shape:
+        raise FormatError(f"{where}: reference sample has shape {tuple(stored.shape)}, the config makes "
+                          f"{tuple(now.shape)} (horizon or joint count do not match the weights)")
+    diff = float((stored - now).abs().max())
+    if not diff <= REFERENCE_TOLERANCE:
+        raise FormatError(f"{where}: the model's reference sample differs by {diff:.4g} rad from the stored one "
+                          f"(tolerance {REFERENCE_TOLERANCE:g}): the config (normaliser, schedule, prediction "
+                          f"type) does not describe these weights")
+
+
 def _json_safe(value, where: str):
     """Check that ``value`` survives JSON (finite numbers, string keys); raise InputError if not."""
     try:
@@ -145,7 +242,7 @@ def save_checkpoint(model: KeypointDiffusionModel, directory, extra_config: dict
 
     def writer(tmp: Path) -> None:
         write_tensors(tmp / WEIGHTS_FILE, state)
-        write_json(tmp / CONFIG_FILE, config)
+        write_json(tmp / CONFIG_FILE, seal(tmp, config, source))
 
     return write_directory(Path(directory), writer)
 
@@ -213,14 +310,28 @@ def load_state_strict(module: torch.nn.Module, tensors: dict[str, torch.Tensor],
     module.load_state_dict({name: t.to(expected[name].dtype) for name, t in tensors.items()})
 
 
+def seal_checkpoint(path_or_name) -> Path:
+    """Add (or renew) the file hashes and the reference sample of a checkpoint written without
+    them; the weights are read as they are (shapes and finiteness checked) and not changed."""
+    directory = resolve_checkpoint(path_or_name)
+    config, data = read_checkpoint_config(directory)
+    model = KeypointDiffusionModel(config, normalizer=JointNormalizer.empty(config.action_dim, data["normalizer"]["kind"]))
+    load_state_strict(model, read_tensors(directory / WEIGHTS_FILE), str(directory / WEIGHTS_FILE))
+    write_json(directory / CONFIG_FILE, seal(directory, data, model))
+    return directory
+
+
 def load_checkpoint(path_or_name, device="cpu") -> KeypointDiffusionModel:
     """The model saved in a checkpoint directory (or shipped checkpoint ``name``), in eval mode.
 
     Raises :class:`FormatError` for a missing directory or file, bad JSON, an unknown format,
-    an invalid config, a corrupt safetensors file, missing/unexpected keys or mismatched shapes.
+    an invalid config, a file whose SHA-256 differs from the config's, a corrupt safetensors
+    file, missing/unexpected keys or mismatched shapes, or a reference sample the model no longer
+    reproduces.
     """
     directory = resolve_checkpoint(path_or_name)
     config, data = read_checkpoint_config(directory)
+    verify_files(directory, data)
     tensors = read_tensors(directory / WEIGHTS_FILE)
     kind = data["normalizer"]["kind"]
     normalizer = JointNormalizer.empty(config.action_dim, kind)
@@ -228,4 +339,5 @@ def load_checkpoint(path_or_name, device="cpu") -> KeypointDiffusionModel:
     load_state_strict(model, tensors, str(directory / WEIGHTS_FILE))
     if not (model.normalizer.upper > model.normalizer.lower).all():
         raise FormatError(f"{directory / WEIGHTS_FILE}: normalizer upper must exceed lower")
+    verify_reference_sample(model, data, directory / CONFIG_FILE)
     return model.to(device).eval()

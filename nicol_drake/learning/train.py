@@ -37,7 +37,8 @@ import torch
 
 from ..errors import ConfigError, FormatError
 from .checkpoint import (CONFIG_FILE, WEIGHTS_FILE, checkpoint_config, load_state_strict, read_json,
-                         read_tensors, save_checkpoint, write_directory, write_json, write_tensors)
+                         read_tensors, save_checkpoint, seal, verify_files, write_directory, write_json,
+                         write_tensors)
 from .config import ModelConfig
 from .ema import EMAModel
 from .model import KeypointDiffusionModel
@@ -265,14 +266,16 @@ def _save_training_checkpoint(directory: Path, model, ema, optimizer, step: int,
         write_tensors(tmp / WEIGHTS_FILE, ema_state)
         write_tensors(tmp / STATE_TENSORS_FILE, tensors)
         write_json(tmp / STATE_JSON_FILE, meta)
-        write_json(tmp / CONFIG_FILE, config)
+        write_json(tmp / CONFIG_FILE, seal(tmp, config, ema.averaged))
 
     write_directory(directory, writer)
 
 
 def _load_training_checkpoint(directory: Path, model, ema, optimizer, model_config: ModelConfig) -> int:
-    """Restore model, EMA and optimizer from ``directory``; return its step."""
+    """Restore model, EMA and optimizer from ``directory`` (every file checked against its
+    SHA-256 first); return its step."""
     config = read_json(directory / CONFIG_FILE)
+    verify_files(directory, config)
     if config.get("model") != model_config.to_dict():
         raise ConfigError(f"model_config: differs from the run being resumed in {directory.parent.parent} "
                           f"(saved {config.get('model')}, given {model_config.to_dict()})")
