@@ -117,28 +117,50 @@ def cmd_pretrain_encoder(args) -> int:
 
 
 def cmd_plan(args) -> int:
+    from .io import atomic_write_text
     from .training_cli import run_plan_queries
 
+    out = Path(args.out)
+    if out.is_dir():
+        raise FormatError(f"--out: {out} is a directory, expected a file path")
     if args.queries:
+        path = Path(args.queries)
+        if path.is_dir():
+            raise FormatError(f"--queries: {path} is a directory, expected a JSON file")
         try:
-            queries = json.loads(Path(args.queries).read_text())
-        except json.JSONDecodeError as exc:
-            raise FormatError(f"{args.queries}: not valid JSON ({exc})") from exc
+            queries = json.loads(path.read_text(encoding="utf-8"))
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            raise FormatError(f"--queries: {path} is not valid UTF-8 JSON ({exc})") from exc
         if not isinstance(queries, list):
-            raise FormatError(f"{args.queries}: expected a JSON list of queries")
+            raise FormatError(f"--queries: {path}: expected a JSON list of queries, got {type(queries).__name__}")
     else:
         if not (args.scene and args.start and args.goal):
             raise argparse.ArgumentTypeError("--scene, --start and --goal are needed without --queries")
         queries = [{"scene": args.scene, "q_start": _floats(args.start, "--start").tolist(),
                     "q_goal": _floats(args.goal, "--goal").tolist()}]
-    results = run_plan_queries(queries, args.planner, args.checkpoint)
-    out = results if args.queries else results[0]
-    tmp = Path(args.out + ".tmp")
-    tmp.write_text(json.dumps(out, indent=1))
-    tmp.replace(args.out)
-    for i, r in enumerate(results):
-        print(f"query {i}: {r['status']} ({r['planner']}), {len(r['keypoints'])} keypoints, "
-              f"length {r['length']:.3f} rad, {r['times']['total']:.3f} s")
+    done: list[dict] = []
+    jsonl = out.suffix == ".jsonl"
+    if jsonl:
+        atomic_write_text(out, "")
+
+    def write(i, result):
+        # results stream out as they finish: a killed batch keeps what it finished
+        done.append(result)
+        if jsonl:
+            with open(out, "a", encoding="utf-8") as f:
+                f.write(json.dumps(result) + "\n")
+                f.flush()
+                os.fsync(f.fileno())
+        elif args.queries:
+            atomic_write_text(out, json.dumps(done, indent=1))
+        print(f"query {i}: {result['status']}" + (f" ({result['planner']}), {len(result['keypoints'])} keypoints, "
+              f"length {result['length']:.3f} rad, {result['times']['total']:.3f} s"
+              if "planner" in result else f": {result.get('message', '')}"), flush=True)
+
+    results = run_plan_queries(queries, args.planner, args.checkpoint, on_result=write,
+                               strict=not args.queries)
+    if not args.queries and not jsonl:
+        atomic_write_text(out, json.dumps(results[0], indent=1))
     return 0 if all(r["status"] == "success" for r in results) else 1
 
 
@@ -246,13 +268,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_train)
 
     p = sub.add_parser("plan", help="plan one query or a batch of queries; write JSON results")
-    p.add_argument("--scene")
-    p.add_argument("--start")
-    p.add_argument("--goal")
-    p.add_argument("--queries", help="JSON list of {scene, q_start, q_goal}")
-    p.add_argument("--planner", default="hybrid")
-    p.add_argument("--checkpoint", default="keypoints")
-    p.add_argument("--out", required=True)
+    p.add_argument("--scene", help="scene JSON file (one query)")
+    p.add_argument("--start", help="start configuration: 8 numbers, comma- or space-separated (rad)")
+    p.add_argument("--goal", help="goal configuration: 8 numbers (rad)")
+    p.add_argument("--queries", help="JSON list of {scene, q_start, q_goal}; each query gets its own result "
+                                     "(a malformed one the status invalid_input)")
+    p.add_argument("--planner", default="hybrid", help="planner name (default: %(default)s)")
+    p.add_argument("--checkpoint", default="keypoints", help="checkpoint name or directory (default: %(default)s)")
+    p.add_argument("--out", required=True, help="results file: JSON (rewritten atomically as each query "
+                                                "finishes) or, ending in .jsonl, one line per result")
     p.set_defaults(func=cmd_plan)
 
     p = sub.add_parser("evaluate", help="evaluate planners on a dataset's test split; write a report")

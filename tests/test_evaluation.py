@@ -78,9 +78,26 @@ def test_plan_cli_batch_round_trip(tiny, tmp_path):
     # the numeric planners work in the same form
     code = main(["plan", "--queries", str(qpath), "--planner", "rrtconnect", "--out", str(out)])
     assert code == 0 and all(r["status"] == "success" for r in json.loads(out.read_text()))
-    # a bad query names its field
-    qpath.write_text(json.dumps([{"scene": queries[0]["scene"], "q_start": [0] * 7, "q_goal": queries[0]["q_goal"]}]))
-    assert main(["plan", "--queries", str(qpath), "--planner", "rrtconnect", "--out", str(out)]) == 2
+    # a bad query gets its own status naming its field; the good one is still planned
+    bad = {"scene": queries[0]["scene"], "q_start": [0] * 7, "q_goal": queries[0]["q_goal"]}
+    qpath.write_text(json.dumps([bad, queries[1]]))
+    assert main(["plan", "--queries", str(qpath), "--planner", "rrtconnect", "--out", str(out)]) == 1
+    results = json.loads(out.read_text())
+    assert results[0]["status"] == "invalid_input" and "queries[0].q_start" in results[0]["message"]
+    assert results[1]["status"] == "success" and results[1]["certified"]
+    # JSON Lines: one line per finished query
+    lines = tmp_path / "results.jsonl"
+    assert main(["plan", "--queries", str(qpath), "--planner", "rrtconnect", "--out", str(lines)]) == 1
+    rows = [json.loads(line) for line in lines.read_text().splitlines()]
+    assert [r["index"] for r in rows] == [0, 1] and rows[0]["status"] == "invalid_input"
+    # one query whose start is outside the joint limits: an error naming the joint, exit 2
+    scene_file = tmp_path / "scene.json"
+    scene_file.write_text(json.dumps(queries[0]["scene"]))
+    start = list(queries[0]["q_start"])
+    start[0] = 3.0
+    args = ["plan", "--scene", str(scene_file), "--start", ",".join(map(str, start)),
+            "--goal", ",".join(map(str, queries[0]["q_goal"])), "--planner", "rrtconnect", "--out", str(out)]
+    assert main(args) == 2
 
 
 def test_training_cli_and_pretrain(tiny, tmp_path):
