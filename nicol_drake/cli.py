@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ConfigError, FormatError, NicolDrakeError
+from .io import parse_json_option, read_json
 
 
 def _floats(text: str, name: str, n: int = 8) -> np.ndarray:
@@ -43,7 +44,7 @@ def _content_command(argv: list[str], drop: tuple[str, ...]) -> str:
 def cmd_scene(args) -> int:
     from .scene import SceneSamplingConfig, sample_scene
 
-    config = SceneSamplingConfig.from_dict(json.loads(args.config)) if args.config else None
+    config = SceneSamplingConfig.from_dict(parse_json_option(args.config, "--config")) if args.config else None
     scene = sample_scene(np.random.default_rng(args.seed), config)
     scene.save(args.out)
     print(f"wrote {args.out}: {len(scene.cuboids)} cuboids (seed {args.seed})")
@@ -65,7 +66,9 @@ def cmd_generate_data(args) -> int:
     from .data.generate import DatasetConfig, generate_dataset
     from .data.report import format_report
 
-    overrides = json.loads(args.config) if args.config else {}
+    overrides = parse_json_option(args.config, "--config") if args.config else {}
+    if Path(args.out).exists() and not Path(args.out).is_dir():
+        raise FormatError(f"--out: {args.out} is a file, expected a dataset directory")
     values = dict(scenes=args.scenes, plans_per_scene=args.plans_per_scene, seed=args.seed, mix=args.mix,
                   planner=args.planner, time_budget=args.time_budget, scenes_per_shard=args.scenes_per_shard)
     if args.restarts is not None:
@@ -127,12 +130,7 @@ def cmd_plan(args) -> int:
         path = Path(args.queries)
         if path.is_dir():
             raise FormatError(f"--queries: {path} is a directory, expected a JSON file")
-        try:
-            queries = json.loads(path.read_text(encoding="utf-8"))
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise FormatError(f"--queries: {path} is not valid UTF-8 JSON ({exc})") from exc
-        if not isinstance(queries, list):
-            raise FormatError(f"--queries: {path}: expected a JSON list of queries, got {type(queries).__name__}")
+        queries = read_json(path, "--queries", expect=list)
     else:
         if not (args.scene and args.start and args.goal):
             raise argparse.ArgumentTypeError("--scene, --start and --goal are needed without --queries")
@@ -173,7 +171,7 @@ def cmd_evaluate(args) -> int:
         if name not in VARIANTS and not ckpt:
             raise ConfigError(f"--variants: unknown variant {name!r}; expected {list(VARIANTS)} or NAME=CHECKPOINT")
         variants[name] = ckpt or VARIANTS[name]
-    config = EvalConfig.from_dict(json.loads(args.config) if args.config else {})
+    config = EvalConfig.from_dict(parse_json_option(args.config, "--config") if args.config else {})
     shootout = tuple(args.shootout.split(",")) if args.shootout else SHOOTOUT
     report = evaluate(args.data, args.out, variants=variants, shootout=shootout,
                       shootout_checkpoint=args.shootout_checkpoint, config=config)
@@ -297,6 +295,11 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _printable(exc) -> str:
+    """The message, with what a terminal cannot print (lone surrogates from bad input) escaped."""
+    return str(exc).encode("utf-8", "backslashreplace").decode("utf-8")
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -307,9 +310,15 @@ def main(argv=None) -> int:
         return args.func(args)
     except argparse.ArgumentTypeError as exc:
         parser.error(str(exc))
-    except (NicolDrakeError, FileNotFoundError) as exc:
-        print(f"nicol-drake {args.command}: error: {exc}", file=sys.stderr)
+    except (NicolDrakeError, FileNotFoundError, IsADirectoryError, NotADirectoryError, PermissionError) as exc:
+        print(f"nicol-drake {args.command}: error: {_printable(exc)}", file=sys.stderr)
         return 2
+    except Exception as exc:  # a bug, not bad input: one line, the traceback with -v
+        if args.verbose:
+            raise
+        print(f"nicol-drake {args.command}: unexpected error {type(exc).__name__}: {_printable(exc)} "
+              f"(run with -v for the traceback)", file=sys.stderr)
+        return 1
 
 
 def entry_point() -> None:

@@ -15,3 +15,8 @@ class ConfigError(InputError):
 
 class FormatError(NicolDrakeError):
     """A file is corrupt, truncated or of an unknown format version."""
+
+
+class SamplingError(NicolDrakeError, RuntimeError):
+    """A sampler (scenes, side grasps) found nothing valid within its attempts: its settings
+    probably ask for the impossible."""

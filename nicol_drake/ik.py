@@ -111,7 +111,7 @@ class SideGraspSampler:
         return IKSolution(q=q, target=p_WH, position_error=pos_err, orientation_error=rot_err)
 
     def sample(self, rng, n: int = 1) -> list[IKSolution]:
-        """``n`` accepted solutions for uniformly random hand positions; raises RuntimeError when
+        """``n`` accepted solutions for uniformly random hand positions; raises SamplingError when
         ``max_attempts`` draws per solution are all rejected."""
         rng = np.random.default_rng(rng)
         out = []
@@ -123,5 +123,7 @@ class SideGraspSampler:
                     out.append(sol)
                     break
             else:
-                raise RuntimeError(f"SideGraspSampler: no valid IK solution in {self.config.max_attempts} draws")
+                from .errors import SamplingError
+
+                raise SamplingError(f"SideGraspSampler: no valid IK solution in {self.config.max_attempts} draws")
         return out

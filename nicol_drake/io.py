@@ -46,4 +46,50 @@ def atomic_write_json(path, obj, *, sort_keys: bool = True) -> None:
     atomic_write_text(path, json.dumps(obj, indent=1, sort_keys=sort_keys) + "\n")
 
 
-__all__ = ["atomic_write_bytes", "atomic_write_text", "atomic_write_json"]
+def read_text(path, what: str = "file") -> str:
+    """The UTF-8 text of ``path``; a missing file, a directory or bytes that are not UTF-8 raise
+    :class:`~nicol_drake.errors.FormatError` naming ``what`` and the path."""
+    from .errors import FormatError
+
+    path = Path(path)
+    if path.is_dir():
+        raise FormatError(f"{what}: {path} is a directory, expected a file")
+    if not path.is_file():
+        raise FormatError(f"{what}: {path}: no such file")
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise FormatError(f"{what}: {path} is not UTF-8 text ({exc.reason} at byte {exc.start})") from exc
+    except OSError as exc:
+        raise FormatError(f"{what}: {path}: {exc.strerror}") from exc
+
+
+def read_json(path, what: str = "file", *, expect=dict):
+    """JSON from ``path`` (see :func:`read_text`), of type ``expect`` (``None``: any)."""
+    from .errors import FormatError
+
+    try:
+        data = json.loads(read_text(path, what))
+    except json.JSONDecodeError as exc:
+        raise FormatError(f"{what}: {path} is not valid JSON ({exc})") from exc
+    if expect is not None and not isinstance(data, expect):
+        raise FormatError(f"{what}: {path}: expected a JSON {expect.__name__ if expect is not dict else 'object'}, "
+                          f"got {type(data).__name__}")
+    return data
+
+
+def parse_json_option(text: str, option: str) -> dict:
+    """A JSON object given on the command line (``--config '{...}'``); errors name the option."""
+    from .errors import ConfigError
+
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"{option}: not valid JSON ({exc}): {text!r}") from exc
+    if not isinstance(data, dict):
+        raise ConfigError(f"{option}: expected a JSON object, got {type(data).__name__}: {text!r}")
+    return data
+
+
+__all__ = ["atomic_write_bytes", "atomic_write_text", "atomic_write_json", "read_text", "read_json",
+           "parse_json_option"]

@@ -141,7 +141,9 @@ class Scene:
 
     @classmethod
     def load(cls, path) -> "Scene":
-        return cls.from_json(Path(path).read_text())
+        from .io import read_text
+
+        return cls.from_json(read_text(path, "scene"))
 
     def save(self, path) -> None:
         """Write atomically (temp file + rename)."""
@@ -248,4 +250,7 @@ def sample_scene(rng, config: SceneSamplingConfig | None = None, *, home_checker
         scene = Scene(tuple(cuboids))
         if home_checker(scene):
             return scene
-    raise RuntimeError(f"sample_scene: no valid scene in {config.max_attempts} attempts")
+    from .errors import SamplingError
+
+    raise SamplingError(f"sample_scene: no valid scene in {config.max_attempts} attempts (the scene "
+                        f"settings may ask for the impossible: {config})")

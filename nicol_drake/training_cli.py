@@ -3,21 +3,17 @@
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import numpy as np
 
-from .errors import ConfigError, FormatError
+from .errors import ConfigError
 
 
 def read_config_file(path) -> dict:
     if path is None:
         return {}
-    try:
-        data = json.loads(Path(path).read_text())
-    except json.JSONDecodeError as exc:
-        raise FormatError(f"{path}: not valid JSON ({exc})") from exc
+    from .io import read_json
+
+    data = read_json(path, "--config", expect=None)
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: expected a JSON object with 'model' and/or 'train'")
     unknown = set(data) - {"model", "train", "encoder"}

@@ -284,8 +284,11 @@ def _shard_is_complete(out: Path, i: int) -> dict | None:
     if not (side.is_file() and path.is_file()):
         return None
     try:
-        record = json.loads(side.read_text())
-    except json.JSONDecodeError:
+        record = json.loads(side.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        return None
+    if not isinstance(record, dict):
+        logger.warning("%s: not a shard record, regenerating", side)
         return None
     if sha256_file(path) != record.get("file_sha256"):
         logger.warning("%s: checksum mismatch, regenerating", path)
@@ -320,10 +323,9 @@ def generate_dataset(config: DatasetConfig, out_dir, *, workers: int = 2, ray_ad
     (out / "shards").mkdir(parents=True, exist_ok=True)
     manifest_path = out / "manifest.json"
     if manifest_path.exists():
-        try:
-            old = json.loads(manifest_path.read_text())
-        except json.JSONDecodeError as exc:
-            raise FormatError(f"{manifest_path}: not valid JSON ({exc})") from exc
+        from ..io import read_json
+
+        old = read_json(manifest_path, "manifest")
         if old.get("config") != config.to_dict():
             diff = sorted(k for k in config.to_dict() if old.get("config", {}).get(k) != config.to_dict()[k])
             raise ConfigError(f"{out}: holds a dataset made with another config (differs in {diff}); "
@@ -401,10 +403,9 @@ def load_manifest(data_dir) -> dict:
     path = Path(data_dir) / "manifest.json"
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no dataset manifest (run nicol-drake generate-data first)")
-    try:
-        manifest = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise FormatError(f"{path}: not valid JSON ({exc})") from exc
+    from ..io import read_json
+
+    manifest = read_json(path, "manifest")
     if manifest.get("format_version") != DATASET_FORMAT_VERSION:
         raise FormatError(f"{path}: format_version {manifest.get('format_version')!r}, expected "
                           f"{DATASET_FORMAT_VERSION}")

@@ -10,7 +10,6 @@ Ragged arrays (paths of different lengths) are stored flat with an ``*_offsets``
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 import tempfile
 from pathlib import Path

@@ -354,7 +354,9 @@ def load_scenario(path) -> Scenario:
         if found is None:
             raise FileNotFoundError(f"scenario: no file {path} (nor in {systems_dir()})")
         path = found
-    return scenario_from_yaml(path.read_text(), source=str(path))
+    from ..io import read_text
+
+    return scenario_from_yaml(read_text(path, "scenario"), source=str(path))
 
 
 def make_checker(config: PlannerConfig):
