@@ -165,8 +165,12 @@ def cmd_plan(args) -> int:
 def cmd_evaluate(args) -> int:
     from .evaluation import SHOOTOUT, VARIANTS, EvalConfig, evaluate
 
+    from .learning.checkpoint import resolve_checkpoint
+
     variants = {}
-    for item in args.variants or list(VARIANTS):
+    # by default the variants whose checkpoints are shipped (the others need training first)
+    default = [name for name, ckpt in VARIANTS.items() if resolve_checkpoint(ckpt).is_dir()]
+    for item in args.variants or default:
         name, _, ckpt = item.partition("=")
         if name not in VARIANTS and not ckpt:
             raise ConfigError(f"--variants: unknown variant {name!r}; expected {list(VARIANTS)} or NAME=CHECKPOINT")
@@ -280,7 +284,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("evaluate", help="evaluate planners on a dataset's test split; write a report")
     p.add_argument("--data", required=True)
     p.add_argument("--out", required=True)
-    p.add_argument("--variants", nargs="*", help="variant names or NAME=CHECKPOINT")
+    p.add_argument("--variants", nargs="*", help="variant names (fixed-step, keypoints = checkpoint keypoints_pc, "
+                                                 "ablation = checkpoint keypoints, keypoints-refined, "
+                                                 "ablation-refined) or NAME=CHECKPOINT; default: the shipped ones")
     p.add_argument("--shootout", help="comma-separated planners (default: all)")
     p.add_argument("--shootout-checkpoint")
     p.add_argument("--config", help="JSON object of EvalConfig fields")
@@ -306,6 +312,10 @@ def main(argv=None) -> int:
     args.argv = list(sys.argv[1:] if argv is None else argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
+    # Drake's own INFO lines (context allocation, "Meshcat listening" although nothing listens
+    # for a static HTML file) only with -v
+    if not args.verbose:  # a filter, since pydrake sets the logger's level when it is imported
+        logging.getLogger("drake").addFilter(lambda record: record.levelno >= logging.WARNING)
     try:
         return args.func(args)
     except argparse.ArgumentTypeError as exc:

@@ -200,8 +200,10 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
                                               str(ckpt) if model is not None else None)
     report["dense_recheck_failures"] = recheck.failed
     report["uncertified_successes"] = recheck.uncertified
-    (out / "report.json").write_text(json.dumps(report, indent=1))
-    (out / "report.md").write_text(format_markdown(report))
+    from .io import atomic_write_text
+
+    atomic_write_text(out / "report.json", json.dumps(report, indent=1))
+    atomic_write_text(out / "report.md", format_markdown(report))
     _plots(report, example, out)
     return report
 

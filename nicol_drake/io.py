@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 
@@ -27,6 +28,26 @@ def atomic_write_bytes(path, data: bytes) -> None:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, _umask_mode())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+@contextmanager
+def atomic_path(path, suffix: str = ""):
+    """A temporary path beside ``path`` for a writer that wants a file name (matplotlib,
+    safetensors, csv); on a clean exit the file is fsynced and moved over ``path``, on an error
+    removed. ``suffix`` keeps an extension some writers look at (``".png"``)."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp" + suffix)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        with open(tmp, "rb") as f:
             os.fsync(f.fileno())
         os.chmod(tmp, _umask_mode())
         os.replace(tmp, path)
@@ -91,5 +112,5 @@ def parse_json_option(text: str, option: str) -> dict:
     return data
 
 
-__all__ = ["atomic_write_bytes", "atomic_write_text", "atomic_write_json", "read_text", "read_json",
+__all__ = ["atomic_write_bytes", "atomic_write_text", "atomic_write_json", "atomic_path", "read_text", "read_json",
            "parse_json_option"]

@@ -13,9 +13,7 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -146,11 +144,10 @@ class Scene:
         return cls.from_json(read_text(path, "scene"))
 
     def save(self, path) -> None:
-        """Write atomically (temp file + rename)."""
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(self.to_json())
-        os.replace(tmp, path)
+        """Write atomically (temp file, fsync, rename)."""
+        from .io import atomic_write_text
+
+        atomic_write_text(path, self.to_json())
 
     # --- geometry ------------------------------------------------------------------------
     def point_cloud(self, n: int = 4096, rng=None) -> np.ndarray:

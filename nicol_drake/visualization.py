@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
@@ -52,8 +51,8 @@ def write_scene_html(scene, q=None, out="scene.html", *, trajectory=None) -> Pat
     else:
         model.plant.SetPositions(plant_context, q)
         viz.ForcedPublish(viz_context)
+    from .io import atomic_write_text
+
     out = Path(out)
-    tmp = out.with_name(out.name + ".tmp")
-    tmp.write_text(meshcat.StaticHtml())
-    os.replace(tmp, out)
+    atomic_write_text(out, meshcat.StaticHtml())
     return out

@@ -19,7 +19,10 @@ SCENE = {"version": 1, "cuboids": [{"name": "box", "size": [0.1, 0.1, 0.1], "tra
 
 
 def run(capsys, argv):
-    code = main(argv)
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse's usage errors exit with 2
+        code = exc.code
     err = capsys.readouterr().err
     assert "Traceback" not in err and "unexpected error" not in err, err
     return code, err

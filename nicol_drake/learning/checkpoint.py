@@ -53,18 +53,17 @@ def write_tensors(path: Path, tensors: dict[str, torch.Tensor]) -> None:
     """Write ``tensors`` to ``path`` (safetensors) through a temporary file and ``os.replace``."""
     from safetensors.torch import save_file
 
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    save_file(tensors_for_saving(tensors), str(tmp), metadata={"format": "pt"})
-    os.replace(tmp, path)
+    from ..io import atomic_path
+
+    with atomic_path(path) as tmp:
+        save_file(tensors_for_saving(tensors), str(tmp), metadata={"format": "pt"})
 
 
 def write_json(path: Path, data: dict) -> None:
     """Write ``data`` to ``path`` as indented JSON, atomically."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=True, allow_nan=False) + "\n")
-    os.replace(tmp, path)
+    from ..io import atomic_write_text
+
+    atomic_write_text(path, json.dumps(data, indent=2, sort_keys=True, allow_nan=False) + "\n")
 
 
 def read_tensors(path: Path) -> dict[str, torch.Tensor]:

@@ -318,12 +318,12 @@ def _prepare_log(path: Path, start_step: int) -> None:
         with path.open(newline="") as handle:
             rows = [row for row in csv.DictReader(handle) if row.get("step", "").isdigit()
                     and int(row["step"]) <= start_step]
-    tmp = path.with_name(f".{path.name}.tmp")
-    with tmp.open("w", newline="") as handle:
+    from ..io import atomic_path
+
+    with atomic_path(path) as tmp, tmp.open("w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=LOG_FIELDS)
         writer.writeheader()
         writer.writerows({k: row.get(k, "") for k in LOG_FIELDS} for row in rows)
-    os.replace(tmp, path)
 
 
 def _append_log(path: Path, row: dict) -> None:
@@ -364,11 +364,11 @@ def plot_losses(log_path, png_path) -> None:
         ax.legend()
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
-    png_path = Path(png_path)
-    tmp = png_path.with_name(f".{png_path.name}.tmp")
-    fig.savefig(tmp, format="png", dpi=100)
+    from ..io import atomic_path
+
+    with atomic_path(Path(png_path), ".png") as tmp:
+        fig.savefig(tmp, format="png", dpi=100)
     plt.close(fig)
-    os.replace(tmp, png_path)
 
 
 # -- data ---------------------------------------------------------------------------------------------

@@ -28,7 +28,6 @@ executed joint trajectories into a PNG.
 from __future__ import annotations
 
 import logging
-import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -449,10 +448,9 @@ def run_closed_loop(scenario, *, planner=None, checker=None, timing_checker=None
                                   record=meshcat is not None)
     if meshcat is not None:
         loop.visualizer.PublishRecording()
-        out = Path(meshcat_html)
-        tmp = out.with_name(out.name + ".tmp")
-        tmp.write_text(meshcat.StaticHtml())
-        os.replace(tmp, out)
+        from ..io import atomic_write_text
+
+        atomic_write_text(Path(meshcat_html), meshcat.StaticHtml())
     return report
 
 
@@ -477,10 +475,11 @@ def plot_joint_trajectories(report: ClosedLoopReport, out) -> Path:
     axes[0].legend(loc="best", fontsize="small")
     fig.suptitle(f"final error {report.final_error:.4f} rad, max tracking error {report.max_tracking_error:.4f} rad, "
                  f"{report.num_replans} re-plans")
+    from ..io import atomic_path
+
     out = Path(out)
-    tmp = out.with_name(out.name + ".tmp.png")
-    fig.savefig(tmp, dpi=100)
-    os.replace(tmp, out)
+    with atomic_path(out, ".png") as tmp:
+        fig.savefig(tmp, dpi=100)
     return out
 
 

@@ -73,6 +73,8 @@ def run_demo(seed: int = 0, out_dir="demo", *, planner: str = "hybrid", checkpoi
         "closed_loop": report.to_dict(),
         "files": {"replay": str(out / "demo.html"), "plot": str(out / "joints.png")},
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    from ..io import atomic_write_text
+
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))
     summary["text"] = report.summary()
     return summary
