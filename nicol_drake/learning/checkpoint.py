@@ -102,6 +102,9 @@ def write_directory(directory: Path, writer) -> Path:
     directory = Path(directory)
     directory.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{directory.name}.", dir=directory.parent))
+    mask = os.umask(0)
+    os.umask(mask)
+    os.chmod(tmp, 0o777 & ~mask)  # mkdtemp makes it owner-only; the umask decides
     try:
         writer(tmp)
         if not directory.exists():
