@@ -202,71 +202,88 @@ def cmd_demo(args) -> int:
     return 0 if s["closed_loop"]["goal_reached"] and not s["closed_loop"]["arm_contact"] else 1
 
 
+class _DefaultsFormatter(argparse.HelpFormatter):
+    """Appends "(default: X)" to an option's help when it has a default worth saying."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if ("%(default)" not in text and action.default not in (None, False, argparse.SUPPRESS)
+                and action.option_strings):
+            text += " (default: %(default)s)"
+        return text
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="nicol-drake", description=__doc__)
     parser.add_argument("-v", "--verbose", action="store_true", help="log at INFO level")
     sub = parser.add_subparsers(dest="command", required=True)
+    _add = sub.add_parser
+
+    def add_parser(name, **kw):  # every command's --help shows the defaults
+        return _add(name, formatter_class=_DefaultsFormatter, **kw)
+
+    sub.add_parser = add_parser
 
     p = sub.add_parser("scene", help="sample a random scene and write it as JSON")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", default="scene.json")
+    p.add_argument("--seed", type=int, default=0, help="random seed of the scene")
+    p.add_argument("--out", default="scene.json", help="scene JSON to write")
     p.add_argument("--config", help="JSON object of SceneSamplingConfig fields")
     p.set_defaults(func=cmd_scene)
 
     p = sub.add_parser("demo", help="plan with the shipped checkpoint, run the closed loop, write a replay")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", default="demo")
-    p.add_argument("--planner", default="hybrid")
-    p.add_argument("--checkpoint", default="keypoints")
+    p.add_argument("--seed", type=int, default=0, help="seed of the scene and the query")
+    p.add_argument("--out", default="demo", help="folder for demo.html, joints.png, summary.json")
+    p.add_argument("--planner", default="hybrid", help="planner name")
+    p.add_argument("--checkpoint", default="keypoints", help="checkpoint name or directory")
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("show", help="write a Meshcat HTML of NICOL in a scene")
     p.add_argument("--scene", help="scene JSON (default: a scene sampled with --seed)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="seed of the sampled scene (without --scene)")
     p.add_argument("--q", help="8 joint positions (rad), default home")
-    p.add_argument("--out", default="scene.html")
+    p.add_argument("--out", default="scene.html", help="HTML file to write")
     p.set_defaults(func=cmd_show)
 
     p = sub.add_parser("generate-data", help="plan in random scenes and store a sharded dataset (resumable)")
-    p.add_argument("--scenes", type=int, required=True)
-    p.add_argument("--plans-per-scene", type=int, required=True)
-    p.add_argument("--out", required=True)
+    p.add_argument("--scenes", type=int, required=True, help="number of scenes")
+    p.add_argument("--plans-per-scene", type=int, required=True, help="plans per scene")
+    p.add_argument("--out", required=True, help="dataset directory (resumes when it holds the same config)")
     p.add_argument("--workers", type=int, default=2, help="local Ray CPUs (0: no Ray, this process)")
     p.add_argument("--ray-address", help="join this Ray cluster instead of starting a local one")
-    p.add_argument("--planner", default="rrtconnect")
-    p.add_argument("--time-budget", type=float, default=5.0)
+    p.add_argument("--planner", default="rrtconnect", help="numeric planner of the plans")
+    p.add_argument("--time-budget", type=float, default=5.0, help="seconds per planner call")
     p.add_argument("--restarts", type=int, help="best of this many seeded plans per non-direct query")
     p.add_argument("--mix", default="mixed", help="query mix: paper, mixed or blocked")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--scenes-per-shard", type=int, default=10)
+    p.add_argument("--seed", type=int, default=0, help="dataset seed")
+    p.add_argument("--scenes-per-shard", type=int, default=10, help="scenes per shard file")
     p.add_argument("--config", help="JSON object of further DatasetConfig fields")
-    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--command-line", help=argparse.SUPPRESS)
     p.set_defaults(func=cmd_generate_data)
 
     p = sub.add_parser("pretrain-encoder", help="pre-train the PointNet encoder as an autoencoder (Chamfer)")
     p.add_argument("--data", help="use this dataset's training scenes (default: freshly sampled scenes)")
-    p.add_argument("--out", required=True)
+    p.add_argument("--out", required=True, help="encoder directory to write")
     p.add_argument("--scenes", type=int, default=2000, help="training scenes used (their point clouds)")
-    p.add_argument("--steps", type=int, default=600)
-    p.add_argument("--batch-size", type=int, default=16)
-    p.add_argument("--num-points", type=int, default=4096)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--steps", type=int, default=600, help="training steps")
+    p.add_argument("--batch-size", type=int, default=16, help="clouds per batch")
+    p.add_argument("--num-points", type=int, default=4096, help="points per cloud")
+    p.add_argument("--seed", type=int, default=0, help="random seed")
     p.set_defaults(func=cmd_pretrain_encoder)
 
     p = sub.add_parser("train", help="train the keypoint diffusion model (resumes in --out)")
-    p.add_argument("--data", required=True)
-    p.add_argument("--out", required=True)
-    p.add_argument("--representation", choices=["keypoints", "fixed-step"], default="keypoints")
+    p.add_argument("--data", required=True, help="dataset directory (generate-data --out)")
+    p.add_argument("--out", required=True, help="run directory (resumes from its latest checkpoint)")
+    p.add_argument("--representation", choices=["keypoints", "fixed-step"], default="keypoints", help="plan representation")
     p.add_argument("--refined", action="store_true", help="train on hard plans only (see --refined-min-keypoints)")
     p.add_argument("--refined-min-keypoints", type=int, default=5,
-                   help="keypoints a plan needs to be in the refined subset (default 5: the paper's > 4)")
-    p.add_argument("--point-cloud", action=argparse.BooleanOptionalAction, default=False)
+                   help="keypoints a plan needs to be in the refined subset (5: the paper's > 4)")
+    p.add_argument("--point-cloud", action=argparse.BooleanOptionalAction, default=False, help="condition on the scene point cloud")
     p.add_argument("--encoder", help="pre-trained encoder directory (pretrain-encoder --out)")
     p.add_argument("--config", help="JSON file: {\"model\": {ModelConfig fields}, \"train\": {TrainConfig fields}}")
-    p.add_argument("--steps", type=int)
-    p.add_argument("--seed", type=int)
-    p.add_argument("--device")
+    p.add_argument("--steps", type=int, help="override TrainConfig.steps")
+    p.add_argument("--seed", type=int, help="override TrainConfig.seed")
+    p.add_argument("--device", help="torch device (default: CUDA when present, else CPU)")
     p.set_defaults(func=cmd_train)
 
     p = sub.add_parser("plan", help="plan one query or a batch of queries; write JSON results")
@@ -275,20 +292,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--goal", help="goal configuration: 8 numbers (rad)")
     p.add_argument("--queries", help="JSON list of {scene, q_start, q_goal}; each query gets its own result "
                                      "(a malformed one the status invalid_input)")
-    p.add_argument("--planner", default="hybrid", help="planner name (default: %(default)s)")
-    p.add_argument("--checkpoint", default="keypoints", help="checkpoint name or directory (default: %(default)s)")
+    p.add_argument("--planner", default="hybrid", help="planner name")
+    p.add_argument("--checkpoint", default="keypoints", help="checkpoint name or directory")
     p.add_argument("--out", required=True, help="results file: JSON (rewritten atomically as each query "
                                                 "finishes) or, ending in .jsonl, one line per result")
     p.set_defaults(func=cmd_plan)
 
     p = sub.add_parser("evaluate", help="evaluate planners on a dataset's test split; write a report")
-    p.add_argument("--data", required=True)
-    p.add_argument("--out", required=True)
+    p.add_argument("--data", required=True, help="dataset directory (its test split is evaluated)")
+    p.add_argument("--out", required=True, help="report directory")
     p.add_argument("--variants", nargs="*", help="variant names (fixed-step, keypoints = checkpoint keypoints_pc, "
                                                  "ablation = checkpoint keypoints, keypoints-refined, "
                                                  "ablation-refined) or NAME=CHECKPOINT; default: the shipped ones")
     p.add_argument("--shootout", help="comma-separated planners (default: all)")
-    p.add_argument("--shootout-checkpoint")
+    p.add_argument("--shootout-checkpoint", help="checkpoint of the diffusion and hybrid shoot-out rows (default: the first variant)")
     p.add_argument("--config", help="JSON object of EvalConfig fields")
     p.set_defaults(func=cmd_evaluate)
 

@@ -446,6 +446,10 @@ def _train(model_config, cfg, train_dataset, val_dataset, out_dir, command, extr
     if cfg.batch_size % dist_info.world_size:
         raise ConfigError(f"batch_size: {cfg.batch_size} is not divisible by WORLD_SIZE={dist_info.world_size}")
     per_rank_batch = cfg.batch_size // dist_info.world_size
+    if cfg.warmup_steps >= cfg.steps:
+        logger.warning("warmup_steps (%d) >= steps (%d): the learning rate never leaves its warm-up ramp "
+                       "(it reaches %.2g of lr at the last step)", cfg.warmup_steps, cfg.steps,
+                       lr_factor(cfg.steps - 1, cfg.warmup_steps, cfg.steps))
     device = _resolve_device(cfg.device, dist_info)
     checkpoints_dir = out_dir / "checkpoints"
     log_path = out_dir / "log.csv"

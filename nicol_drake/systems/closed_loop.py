@@ -135,7 +135,7 @@ def build_closed_loop(*, scene, planner, checker, goals, timing_checker=None,
         scene: the :class:`~nicol_drake.scene.Scene` simulated (and fed to the planner system).
         planner: any planner bound to ``checker`` (``plan(q_start, q_goal)``).
         checker: the :class:`~nicol_drake.collision.CollisionChecker` of ``planner``.
-        timing_checker: the checker of the timed plans' dense check (default ``checker``).
+        timing_checker: the checker that certifies the timed plans (default ``checker``).
         goals: ``[(time, q), ...]`` for :class:`GoalSequenceSource` (one pair: a constant goal).
         controller: gains (:class:`~nicol_drake.systems.scenario.ControllerConfig`).
         timing: the planner system's :class:`~nicol_drake.timing.TimingSettings`.
@@ -414,7 +414,7 @@ def run_closed_loop(scenario, *, planner=None, checker=None, timing_checker=None
             ``checker``).
         checker: the planner's :class:`~nicol_drake.collision.CollisionChecker` (default: a
             new one with the scenario's ``planner.edge_step`` and ``planner.padding``).
-        timing_checker: the checker of the timed plans' dense check (default: a new, unpadded
+        timing_checker: the checker that certifies the timed plans (default: a new, unpadded
             one; the scene is set on both by the planner system).
         meshcat_html: write a static Meshcat HTML animation of the run to this path.
         duration: simulate this long instead of ``scenario.duration``.

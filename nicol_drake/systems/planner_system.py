@@ -205,7 +205,7 @@ class DiffusionPlannerSystem(LeafSystem):
     Args (keyword-only):
         planner: a :class:`Planner` bound to ``checker``.
         checker: the :class:`~nicol_drake.collision.CollisionChecker` the planner uses.
-        timing_checker: the checker of the timed trajectory's dense check (default
+        timing_checker: the checker that certifies the timed trajectory (default
             ``checker``); it gets the same scene.
         timing: :class:`~nicol_drake.timing.TimingSettings` (limits, knot step, checks).
         update_period: seconds between the checks for a changed goal or scene.
