@@ -113,7 +113,6 @@ class CollisionChecker:
     def __init__(self, scene=None, *, edge_step: float = DEFAULT_STEP, threads: int | None = None,
                  padding: float = 0.0, tier: str = "two-tier", clearance_floor: float = DEFAULT_FLOOR):
         from pydrake.common import Parallelism
-        from pydrake.planning import SceneGraphCollisionChecker
 
         if not edge_step > 0:
             raise InputError(f"edge_step: expected > 0, got {edge_step}")
@@ -128,12 +127,8 @@ class CollisionChecker:
         self.padding = float(padding)
         self.tier = tier
         self.clearance_floor = float(clearance_floor)
-        self.model = build_robot_diagram(None)
         self._parallel = Parallelism(self.threads)
-        self._checker = SceneGraphCollisionChecker(
-            model=self.model.diagram, robot_model_instances=[self.model.instance],
-            edge_step_size=self.edge_step, env_collision_padding=float(padding),
-            self_collision_padding=0.0, implicit_context_parallelism=self._parallel)
+        self._build_drake(None)
         self.spheres = None
         if tier == "two-tier":
             from .spheres import SphereTier
@@ -191,18 +186,55 @@ class CollisionChecker:
         free = out.min() > 0 or bool(self._checker.CheckConfigCollisionFree(q))
         return out, free
 
-    def set_scene(self, scene) -> None:
-        """Replace the obstacles with the cuboids of ``scene`` (or none)."""
+    #: Scenes with more cuboids than this are built into a new Drake model rather than added to
+    #: the checker one shape at a time (Drake's checker updates every context on each added
+    #: shape: 200 cuboids take 1.6 s that way, 1,000 take minutes; a rebuild takes ~2 s).
+    REBUILD_ABOVE = 64
+
+    def _build_drake(self, scene) -> None:
+        """A new diagram (with ``scene``'s cuboids in its plant, or none) and Drake checker."""
+        from pydrake.planning import SceneGraphCollisionChecker
+
+        self.model = build_robot_diagram(scene)
+        self._drake = SceneGraphCollisionChecker(
+            model=self.model.diagram, robot_model_instances=[self.model.instance],
+            edge_step_size=self.edge_step, env_collision_padding=self.padding,
+            self_collision_padding=0.0, implicit_context_parallelism=self._parallel)
+        self._plant_scene = scene
+        self._drake_scene = scene
+
+    @property
+    def _checker(self):
+        """Drake's checker, brought up to the current scene first (lazily: the sphere tier
+        decides most queries without Drake, so a new scene costs Drake only when it is asked)."""
+        if self._drake_scene is not self.scene:
+            self._sync_drake_scene()
+        return self._drake
+
+    def _sync_drake_scene(self) -> None:
         from pydrake.geometry import Box
 
-        self._checker.RemoveAllAddedCollisionShapes(SCENE_GROUP)
+        scene = self.scene
+        n = len(scene.cuboids) if scene is not None else 0
+        if n > self.REBUILD_ABOVE:
+            self._build_drake(scene)
+            return
+        if self._plant_scene is not None:
+            self._build_drake(None)
+        self._drake.RemoveAllAddedCollisionShapes(SCENE_GROUP)
         world = self.model.plant.world_body()
-        if scene is not None:
-            for cuboid in scene.cuboids:
-                self._checker.AddCollisionShapeToBody(SCENE_GROUP, world, Box(*cuboid.size), cuboid.pose())
+        for cuboid in scene.cuboids if scene is not None else ():
+            self._drake.AddCollisionShapeToBody(SCENE_GROUP, world, Box(*cuboid.size), cuboid.pose())
+        self._drake_scene = scene
+
+    def set_scene(self, scene) -> None:
+        """Replace the obstacles with the cuboids of ``scene`` (or none). The sphere tier takes
+        them at once (linear in the cuboids); Drake when it is next asked (see :attr:`REBUILD_ABOVE`)."""
         if self.spheres is not None:
             self.spheres.set_scene(scene)
         self.scene = scene
+        if self.spheres is None:
+            self._checker  # noqa: B018 (Drake alone: bring it up to date now)
 
     # --- configurations ------------------------------------------------------------------
     def check_config(self, q) -> bool:

@@ -211,3 +211,17 @@ def test_bad_settings_are_clear_errors():
         CollisionChecker(clearance_floor=float("nan"))
     with pytest.raises(InputError, match="padding"):
         CollisionChecker(padding=-1.0)
+
+
+def test_large_scenes_are_rebuilt_and_switching_back_works(rng):
+    many = Scene(cuboids=tuple(Cuboid(f"c{i}", (0.03, 0.03, 0.03), tuple(rng.uniform([0.2, -0.9, 0.8], [0.85, 0.4, 1.4])))
+                               for i in range(CollisionChecker.REBUILD_ABOVE + 16)))
+    small = sample_scene(np.random.default_rng(4))
+    two, drake = CollisionChecker(), CollisionChecker(tier="drake")
+    for scene in (many, small, many, None):
+        two.set_scene(scene)
+        drake.set_scene(scene)
+        Q = rng.uniform(ARM_LOWER, ARM_UPPER, size=(400, 8))
+        np.testing.assert_array_equal(two.check_configs(Q), drake.check_configs(Q))
+        n = 0 if scene is None else len(scene.cuboids)
+        assert (two._plant_scene is not None) == (n > CollisionChecker.REBUILD_ABOVE)
