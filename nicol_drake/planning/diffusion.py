@@ -32,6 +32,10 @@ class DiffusionSettings:
     goal_tolerance: joint-space distance (rad) at which a plan has reached the goal.
     seed: sampling seed (None: a fresh generator per query). Every candidate segment is
     certified by the checker (its ``clearance_floor``); the shortest certified candidate wins.
+    threads: torch's intra-op threads while the network runs (``None``: torch's default, one per
+    core). One thread keeps the planning time flat when other processes load the machine, where
+    torch's default threads wait on each other (``tools/bench_latency.py``); the previous
+    setting is restored after each query.
     """
 
     batch_size: int = 32
@@ -40,6 +44,7 @@ class DiffusionSettings:
     max_rounds: int = 3
     goal_tolerance: float = 0.1
     seed: int | None = 0
+    threads: int | None = 1
 
     def __post_init__(self):
         if self.sampler not in ("ddim", "ddpm"):
@@ -50,6 +55,9 @@ class DiffusionSettings:
                 raise ConfigError(f"{name}: expected an integer >= 1, got {v!r}")
         if not self.goal_tolerance > 0:
             raise ConfigError(f"goal_tolerance: expected > 0, got {self.goal_tolerance!r}")
+        if self.threads is not None and (isinstance(self.threads, bool) or not isinstance(self.threads, int)
+                                         or self.threads < 1):
+            raise ConfigError(f"threads: expected an integer >= 1 or None, got {self.threads!r}")
 
     @classmethod
     def from_dict(cls, d: dict) -> "DiffusionSettings":
@@ -105,6 +113,18 @@ class DiffusionPlanner:
         return self._cloud
 
     def plan(self, q_start, q_goal) -> PlanResult:
+        import torch
+
+        if self.settings.threads is None:
+            return self._plan(q_start, q_goal)
+        previous = torch.get_num_threads()
+        torch.set_num_threads(self.settings.threads)
+        try:
+            return self._plan(q_start, q_goal)
+        finally:
+            torch.set_num_threads(previous)
+
+    def _plan(self, q_start, q_goal) -> PlanResult:
         import torch
 
         s = self.settings
