@@ -29,7 +29,10 @@ VARIANTS = {
     "keypoints-refined": "keypoints_pc_refined",
     "ablation-refined": "keypoints_refined",
 }
-SHOOTOUT = ("diffusion-ddpm", "diffusion-ddim", "hybrid", "hybrid-no-direct", "rrtconnect", "prmstar", "aorrtc")
+SHOOTOUT = ("diffusion-ddpm", "diffusion-ddim", "diffusion-ddim-repair", "hybrid", "hybrid-no-direct", "rrtconnect",
+            "prmstar", "aorrtc")
+#: Gradient steps of the ``*-repair`` rows (see :mod:`nicol_drake.planning.repair`).
+REPAIR_STEPS = 20
 
 
 @dataclass(frozen=True)
@@ -186,6 +189,8 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
                     continue
                 settings = ddim if name != "diffusion-ddpm" else DiffusionSettings(
                     **{**ddim.to_dict(), "sampler": "ddpm"})
+                if name.endswith("-repair"):
+                    settings = DiffusionSettings(**{**settings.to_dict(), "repair_steps": REPAIR_STEPS})
                 planner = DiffusionPlanner(model, checker, settings)
                 if name.startswith("hybrid"):
                     planner = HybridPlanner(planner, numeric("rrtconnect"), smooth=True,

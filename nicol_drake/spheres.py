@@ -315,6 +315,7 @@ class SphereTier:
 
     def set_scene(self, scene) -> None:
         """Add the cuboids of ``scene`` (or none) to the fixed geometry."""
+        self.scene = scene
         m = self.model
         types, Rs, ps, prms, masks, pads = [m.fixed_type], [m.fixed_R], [m.fixed_p], [m.fixed_param], [m.fixed_mask], \
             [np.zeros(len(m.fixed_type))]

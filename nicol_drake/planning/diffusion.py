@@ -36,6 +36,9 @@ class DiffusionSettings:
     core). One thread keeps the planning time flat when other processes load the machine, where
     torch's default threads wait on each other (``tools/bench_latency.py``); the previous
     setting is restored after each query.
+    repair_steps: when no candidate is certified, the ``repair_candidates`` shortest plans that
+    reached the goal get this many gradient steps on the sphere model's penetration cost
+    (:mod:`nicol_drake.planning.repair`; 0: off) and are certified again (``times["repair"]``).
     """
 
     batch_size: int = 32
@@ -45,10 +48,16 @@ class DiffusionSettings:
     goal_tolerance: float = 0.1
     seed: int | None = 0
     threads: int | None = 1
+    repair_steps: int = 0
+    repair_candidates: int = 4
 
     def __post_init__(self):
         if self.sampler not in ("ddim", "ddpm"):
             raise ConfigError(f"sampler: expected 'ddim' or 'ddpm', got {self.sampler!r}")
+        for name in ("repair_steps", "repair_candidates"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise ConfigError(f"{name}: expected an integer >= 0, got {v!r}")
         for name in ("batch_size", "steps", "max_rounds"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
@@ -92,6 +101,8 @@ class DiffusionPlanner:
         self._cloud_scene = None
         self._cloud = None
         self._calls = 0
+        self._repair_cost = None
+        self._repair_scene = None
         #: candidates of the last query: list of (points (K, 8), round, collision-free) for plots
         self.last_candidates: list = []
 
@@ -157,6 +168,7 @@ class DiffusionPlanner:
         reached = np.zeros(B, bool)
         goal = torch.from_numpy(np.repeat(q_goal[None], B, axis=0)).float()
         rounds = 0
+        failed: list[np.ndarray] = []
         self.last_candidates = []
         for rounds in range(1, s.max_rounds + 1):
             active = np.flatnonzero(alive & ~reached)
@@ -187,11 +199,16 @@ class DiffusionPlanner:
                 if ok[k]:
                     prefixes[b] = np.vstack([prefixes[b], segments[k][1:]])
                 else:
+                    if reached[b]:  # a whole plan to the goal that is not certified: repairable
+                        failed.append(_dedupe(np.vstack([prefixes[b], segments[k][1:]])))
                     alive[b] = False
                     reached[b] = False
         success = np.flatnonzero(alive & reached)
         rate = len(success) / B
         if not success.size:
+            repaired = self._repair(failed, q_start, q_goal, times)
+            if repaired is not None:
+                return done("success", repaired, rate=0.0, rounds=rounds)
             return done("no_plan_found", rate=0.0, rounds=rounds)
         lengths = [np.linalg.norm(np.diff(prefixes[b], axis=0), axis=1).sum() for b in success]
         t = time.perf_counter()
@@ -206,6 +223,33 @@ class DiffusionPlanner:
         if chosen is None:
             return done("no_plan_found", rate=rate, rounds=rounds)
         return done("success", chosen, rate=rate, rounds=rounds)
+
+    def _repair(self, failed, q_start, q_goal, times):
+        """Repair the ``repair_candidates`` shortest uncertified plans (when repair is on); the
+        first of them that is then certified, or None."""
+        s = self.settings
+        if s.repair_steps <= 0 or not failed or self.checker.spheres is None:
+            return None
+        from .repair import RepairSettings, SphereCost, repair
+
+        t = time.perf_counter()
+        failed = sorted(failed, key=lambda c: float(np.linalg.norm(np.diff(c, axis=0), axis=1).sum()))
+        if self._repair_cost is None or self._repair_scene is not self.checker.scene:
+            self._repair_cost = SphereCost(self.checker.spheres)
+            self._repair_scene = self.checker.scene
+        proposals = repair(self.checker.spheres, failed[: s.repair_candidates], RepairSettings(steps=s.repair_steps),
+                           self._repair_cost)
+        times["repair"] = time.perf_counter() - t
+        t = time.perf_counter()
+        chosen = None
+        for cand in proposals:
+            cand = _dedupe(cand)
+            cand[0], cand[-1] = q_start, q_goal
+            if self.checker.check_path(cand):
+                chosen = cand
+                break
+        times["collision"] += time.perf_counter() - t
+        return chosen
 
     def checker_dense(self, keypoints: np.ndarray) -> np.ndarray:
         from ..collision import interpolate_path

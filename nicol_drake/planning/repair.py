@@ -1,0 +1,140 @@
+"""Test-time repair of colliding candidates: a few gradient steps on the sphere model.
+
+A candidate is keypoints joined by straight segments. Its cost is the squared penetration of the
+outer spheres (:mod:`nicol_drake.spheres`) into the obstacles the sphere tier knows (the scene's
+cuboids, the table plate, NICOL's fixed boxes; cylinders as their bounding boxes), sampled along
+every segment, plus a small path-length term and a joint-limit term; the inner keypoints move
+(start and goal stay) by Adam steps through a differentiable forward kinematics in torch. The
+repaired candidate is only a proposal: the certified check decides, as for any other candidate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..robot import ARM_LOWER, ARM_UPPER
+
+
+@dataclass(frozen=True)
+class RepairSettings:
+    """steps: Adam steps (0: no repair). lr: step size (rad). margin: clearance (m) the cost asks
+    for beyond contact. length_weight: weight of the squared segment lengths. samples_per_rad:
+    samples of each segment per radian of joint motion (at least 2 per segment)."""
+
+    steps: int = 20
+    lr: float = 0.04
+    margin: float = 0.02
+    length_weight: float = 0.05
+    samples_per_rad: float = 8.0
+
+
+class SphereCost:
+    """Penetration of the outer spheres into the sphere tier's box obstacles, in torch."""
+
+    def __init__(self, tier):
+        import torch
+
+        m = tier.model
+        self.torch = torch
+        self.X_WBase = torch.tensor(m.X_WBase, dtype=torch.float32)
+        self.X_PF = torch.tensor(m.X_PF, dtype=torch.float32)
+        self.axes = torch.tensor(m.axes, dtype=torch.float32)
+        self.body = torch.tensor(m.outer_body, dtype=torch.long)
+        self.centre = torch.tensor(m.outer_center, dtype=torch.float32)
+        self.radius = torch.tensor(m.outer_radius, dtype=torch.float32)
+        self.lower = torch.tensor(ARM_LOWER, dtype=torch.float32)
+        self.upper = torch.tensor(ARM_UPPER, dtype=torch.float32)
+        self.set_obstacles(tier)
+
+    def set_obstacles(self, tier) -> None:
+        """The current boxes of ``tier`` (its fixed boxes and scene cuboids; cylinders boxed)."""
+        torch = self.torch
+        m = tier.model
+        R, p, half, mask = [m.fixed_R], [m.fixed_p], [], [m.fixed_mask]
+        for t, prm in zip(m.fixed_type, m.fixed_param):
+            half.append(prm if t == 0 else ([prm[0], prm[0], prm[1]] if t == 1 else [prm[0]] * 3))
+        scene = getattr(tier, "scene", None)
+        if scene is not None and scene.cuboids:
+            R.append(np.array([c.pose().rotation().matrix() for c in scene.cuboids]))
+            p.append(np.array([c.translation for c in scene.cuboids], float))
+            half += [list(np.asarray(c.size) / 2) for c in scene.cuboids]
+            mask.append(np.repeat(m.scene_mask[None], len(scene.cuboids), axis=0))
+        self.R = torch.tensor(np.concatenate(R), dtype=torch.float32)
+        self.p = torch.tensor(np.concatenate(p), dtype=torch.float32)
+        self.half = torch.tensor(np.array(half, float).reshape(-1, 3), dtype=torch.float32)
+        # (S, E): which sphere is checked against which box
+        self.mask = torch.tensor(np.concatenate(mask)[:, m.outer_body].T, dtype=torch.float32)
+
+    def sphere_centres(self, Q):
+        """(N, S, 3) world centres of the outer spheres at configurations ``Q`` (N, 8)."""
+        torch = self.torch
+        n = Q.shape[0]
+        T = self.X_WBase.expand(n, 4, 4)
+        poses = []
+        for k in range(8):
+            x, y, z = self.axes[k]
+            c, s = torch.cos(Q[:, k]), torch.sin(Q[:, k])
+            C = 1 - c
+            rot = torch.stack([torch.stack([c + x * x * C, x * y * C - z * s, x * z * C + y * s], -1),
+                               torch.stack([y * x * C + z * s, c + y * y * C, y * z * C - x * s], -1),
+                               torch.stack([z * x * C - y * s, z * y * C + x * s, c + z * z * C], -1)], -2)
+            Rk = torch.zeros(n, 4, 4, dtype=Q.dtype)  # noqa: N806
+            Rk[:, :3, :3] = rot
+            Rk[:, 3, 3] = 1
+            T = T @ self.X_PF[k] @ Rk
+            poses.append(T)
+        P = torch.stack(poses, 1)[:, self.body]  # (N, S, 4, 4)
+        return (P[..., :3, :3] @ self.centre[None, :, :, None]).squeeze(-1) + P[..., :3, 3]
+
+    def penetration(self, Q, margin: float):
+        """(N,) sum over checked sphere-box pairs of relu(margin - distance)^2."""
+        torch = self.torch
+        W = self.sphere_centres(Q)  # (N, S, 3)
+        local = torch.einsum("eji,nsej->nsei", self.R, W[:, :, None, :] - self.p[None, None])
+        q = local.abs() - self.half[None, None]
+        outside = torch.linalg.norm(torch.clamp(q, min=0), dim=-1)
+        inside = torch.clamp(q.max(-1).values, max=0)
+        d = outside + inside - self.radius[None, :, None]
+        return (torch.relu(margin - d) ** 2 * self.mask[None]).sum((1, 2))
+
+    def limits(self, Q):
+        torch = self.torch
+        return (torch.relu(self.lower - Q) ** 2 + torch.relu(Q - self.upper) ** 2).sum(-1)
+
+
+def repair(tier, candidates: list[np.ndarray], settings: RepairSettings, cost: SphereCost | None = None) -> list[np.ndarray]:
+    """Move the inner keypoints of each candidate (K_i, 8) out of collision; start and goal stay."""
+    import torch
+
+    if settings.steps <= 0 or not candidates:
+        return [np.asarray(c, float).copy() for c in candidates]
+    cost = cost or SphereCost(tier)
+    out = []
+    for cand in candidates:
+        cand = np.asarray(cand, float)
+        if len(cand) <= 2:  # a straight line has nothing to move: add a midpoint to bend it
+            cand = np.vstack([cand[0], (cand[0] + cand[-1]) / 2, cand[-1]])
+        fixed_a = torch.tensor(cand[:1], dtype=torch.float32)
+        fixed_b = torch.tensor(cand[-1:], dtype=torch.float32)
+        inner = torch.tensor(cand[1:-1], dtype=torch.float32, requires_grad=True)
+        seg = np.linalg.norm(np.diff(cand, axis=0), axis=1)
+        counts = [max(2, int(np.ceil(L * settings.samples_per_rad))) for L in seg]
+        opt = torch.optim.Adam([inner], lr=settings.lr)
+        for _ in range(settings.steps):
+            points = torch.cat([fixed_a, inner, fixed_b])
+            samples = torch.cat([points[i][None] + torch.linspace(0, 1, n, dtype=torch.float32)[:, None]
+                                 * (points[i + 1] - points[i])[None] for i, n in enumerate(counts)])
+            loss = (cost.penetration(samples, settings.margin).sum()
+                    + settings.length_weight * (points[1:] - points[:-1]).pow(2).sum()
+                    + 10.0 * cost.limits(inner).sum())
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+        repaired = np.vstack([cand[:1], inner.detach().numpy(), cand[-1:]])
+        out.append(np.clip(repaired, ARM_LOWER, ARM_UPPER))
+    return out
+
+
+__all__ = ["RepairSettings", "SphereCost", "repair"]

@@ -1,0 +1,35 @@
+"""Test-time repair moves a colliding candidate to a certified free one."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from nicol_drake.collision import CollisionChecker  # noqa: E402
+from nicol_drake.planning.repair import RepairSettings, SphereCost, repair  # noqa: E402
+from nicol_drake.robot import HOME  # noqa: E402
+from nicol_drake.scene import Cuboid, Scene  # noqa: E402
+
+WALL = Scene((Cuboid("wall", (0.2, 0.06, 0.3), (0.6, -0.3, 0.95)),))
+WALL_GOAL = np.array([1.197, 0.544, 0.214, -0.109, -0.158, -0.107, -0.286, -0.626])
+
+
+def test_the_torch_sphere_kinematics_match_the_sphere_model():
+    checker = CollisionChecker(WALL)
+    cost = SphereCost(checker.spheres)
+    _, centres, _ = checker.spheres.model.world_spheres(WALL_GOAL)
+    got = cost.sphere_centres(torch.tensor(WALL_GOAL[None], dtype=torch.float32))[0].numpy()
+    np.testing.assert_allclose(got, centres, atol=1e-5)
+
+
+def test_repair_moves_a_colliding_candidate_to_a_certified_one():
+    checker = CollisionChecker(WALL)
+    candidate = np.array([HOME, (HOME + WALL_GOAL) / 2, WALL_GOAL])
+    assert checker.certify_path(candidate).status == "collision"
+    (repaired,) = repair(checker.spheres, [candidate], RepairSettings(steps=20))
+    np.testing.assert_array_equal(repaired[0], HOME)
+    np.testing.assert_array_equal(repaired[-1], WALL_GOAL)
+    assert checker.certify_path(repaired).certified
+    assert repair(checker.spheres, [candidate], RepairSettings(steps=0))[0].tolist() == candidate.tolist()
