@@ -188,7 +188,7 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
                 if model is None:
                     continue
                 settings = ddim if name != "diffusion-ddpm" else DiffusionSettings(
-                    **{**ddim.to_dict(), "sampler": "ddpm"})
+                    **{**ddim.to_dict(), "sampler": "ddpm", "steps": DiffusionSettings().steps})
                 if name.endswith("-repair"):
                     settings = DiffusionSettings(**{**settings.to_dict(), "repair_steps": REPAIR_STEPS})
                 planner = DiffusionPlanner(model, checker, settings)

@@ -40,3 +40,9 @@ def test_bad_thread_settings_are_config_errors():
     for bad in (0, -1, 1.5, True, "2"):
         with pytest.raises(ConfigError, match="threads"):
             DiffusionSettings(threads=bad)
+
+
+def test_ddpm_does_not_silently_ignore_steps():
+    with pytest.raises(ConfigError, match="steps"):
+        DiffusionSettings(sampler="ddpm", steps=50)
+    DiffusionSettings(sampler="ddpm")  # the schedule's steps

@@ -64,6 +64,9 @@ class DiffusionSettings:
                 raise ConfigError(f"{name}: expected an integer >= 1, got {v!r}")
         if not self.goal_tolerance > 0:
             raise ConfigError(f"goal_tolerance: expected > 0, got {self.goal_tolerance!r}")
+        if self.sampler == "ddpm" and self.steps != DiffusionSettings.steps:
+            raise ConfigError(f"steps: the ddpm sampler runs every step of the training schedule; steps = "
+                              f"{self.steps!r} applies to ddim only (use sampler 'ddim' for fewer steps)")
         if self.threads is not None and (isinstance(self.threads, bool) or not isinstance(self.threads, int)
                                          or self.threads < 1):
             raise ConfigError(f"threads: expected an integer >= 1 or None, got {self.threads!r}")
