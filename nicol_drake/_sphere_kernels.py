@@ -83,6 +83,15 @@ def put(R, p, k, c, out, i):
 #     cc, cr, cstart, cmask, cpad)               obstacle clusters: bounding sphere, item range
 
 @njit
+def place(R, p, k, g, start, c, W, done):
+    """World centres of the spheres start[g]:start[g + 1] (of body k) into W, once per configuration."""
+    if not done[g]:
+        for s in range(start[g], start[g + 1]):
+            put(R, p, k, c[s], W, s)
+        done[g] = True
+
+
+@njit
 def unpack(F, I):
     G, S, Si, E, C, P = I[0], I[1], I[2], I[3], I[4], I[5]
     o = 0
@@ -170,15 +179,13 @@ def obb_world(R, p, k, g, gR, gp, OR, Op, odone):
 
 
 @njit
-def outer_min(q, M, stop_below, cap, S):
-    """min(cap, clearance lower bound at q) over all moving bodies; returns early, with a value
-    < stop_below, once a bound falls below stop_below. Pairs whose bounding spheres are at least
-    the current bound apart are skipped, so with cap = a threshold this is a threshold test."""
+def proven_free(q, M, margin, S):
+    """True when every checked pair at q is at least margin apart by the bounds (a threshold
+    test: pairs whose bounding spheres are margin apart are never looked into)."""
     caps, best = S[11], S[12]
     for k in range(8):
-        caps[k] = cap
-    outer_min_bodies(q, M, stop_below, caps, S, best)
-    return best.min()
+        caps[k] = margin
+    return not outer_min_bodies(q, M, margin, caps, S, best)
 
 
 @njit
@@ -221,10 +228,7 @@ def outer_min_bodies(q, M, stop_below, caps, S, best):
                         gap = sat_gap(OR[g], Op[g], gh[g], eR[e], ep[e], eh[e]) - epad[e]
                         if gap >= best[k]:
                             continue
-                    if not wdone[g]:
-                        for s in range(pout[g], pout[g + 1]):
-                            put(R, p, k, oc[s], W, s)
-                        wdone[g] = True
+                    place(R, p, k, g, pout, oc, W, wdone)
                     local = 1e300
                     for s in range(pout[g], pout[g + 1]):
                         d = sdf(etype[e], eR[e], ep[e], eprm[e], W[s, 0], W[s, 1], W[s, 2]) - orad[s] - epad[e]
@@ -258,14 +262,8 @@ def outer_min_bodies(q, M, stop_below, caps, S, best):
                     gap = sat_gap(OR[g], Op[g], gh[g], OR[h], Op[h], gh[h])
                     if gap >= best[b]:
                         continue
-                if not wdone[g]:
-                    for s in range(pout[g], pout[g + 1]):
-                        put(R, p, a, oc[s], W, s)
-                    wdone[g] = True
-                if not wdone[h]:
-                    for s in range(pout[h], pout[h + 1]):
-                        put(R, p, b, oc[s], W, s)
-                    wdone[h] = True
+                place(R, p, a, g, pout, oc, W, wdone)
+                place(R, p, b, h, pout, oc, W, wdone)
                 local = 1e300
                 for s in range(pout[g], pout[g + 1]):
                     for t in range(pout[h], pout[h + 1]):
@@ -282,19 +280,18 @@ def outer_min_bodies(q, M, stop_below, caps, S, best):
 @njit
 def inner_hit(q, M, margin, S):
     """True when an inner sphere overlaps an obstacle, or another checked body's inner
-    sphere, by more than margin (then the primitives overlap: a proven collision)."""
+    sphere, by more than margin (then the primitives overlap: a proven collision). Called right
+    after proven_free(q, ...) with the same q and S: its kinematics and placed centres are reused."""
     (X_WBase, X_PF, axes, bc, br, bprim, pc, pr, pout, pin, oc, orad, ic, irad,
      etype, eR, ep, eprm, emask, epad, pairs, cc, cr, cstart, cmask, cpad,
      gR, gp, gh, eh, gobb, eobb) = M
     R, p, B, P, pdone, W0, wdone, W, OR, Op, odone, caps_, best_ = S
-    fk(q, X_WBase, X_PF, axes, R, p)
-    odone[:] = False
-    for k in range(8):
-        put(R, p, k, bc[k], B, k)
     for k in range(8):
         for g in range(bprim[k], bprim[k + 1]):
-            put(R, p, k, pc[g], P, g)
-    wdone[:] = False
+            if not pdone[g]:
+                put(R, p, k, pc[g], P, g)
+                pdone[g] = True
+    wdone[:] = False  # the flags now mark placed inner spheres (into W, the inner buffer)
     for k in range(7, -1, -1):
         for cl in range(cc.shape[0]):
             if not cmask[cl, k]:
@@ -314,10 +311,7 @@ def inner_hit(q, M, margin, S):
                         obb_world(R, p, k, g, gR, gp, OR, Op, odone)
                         if sat_gap(OR[g], Op[g], gh[g], eR[e], ep[e], eh[e]) - epad[e] < -margin:
                             return True
-                    if not wdone[g]:
-                        for s in range(pin[g], pin[g + 1]):
-                            put(R, p, k, ic[s], W, s)
-                        wdone[g] = True
+                    place(R, p, k, g, pin, ic, W, wdone)
                     for s in range(pin[g], pin[g + 1]):
                         if sdf(etype[e], eR[e], ep[e], eprm[e], W[s, 0], W[s, 1], W[s, 2]) - irad[s] - epad[e] < -margin:
                             return True
@@ -327,14 +321,8 @@ def inner_hit(q, M, margin, S):
             for h in range(bprim[b], bprim[b + 1]):
                 if math.sqrt((P[g, 0] - P[h, 0]) ** 2 + (P[g, 1] - P[h, 1]) ** 2 + (P[g, 2] - P[h, 2]) ** 2) - pr[g] - pr[h] > -margin:
                     continue
-                if not wdone[g]:
-                    for s in range(pin[g], pin[g + 1]):
-                        put(R, p, a, ic[s], W, s)
-                    wdone[g] = True
-                if not wdone[h]:
-                    for s in range(pin[h], pin[h + 1]):
-                        put(R, p, b, ic[s], W, s)
-                    wdone[h] = True
+                place(R, p, a, g, pin, ic, W, wdone)
+                place(R, p, b, h, pin, ic, W, wdone)
                 for s in range(pin[g], pin[g + 1]):
                     for t in range(pin[h], pin[h + 1]):
                         d = math.sqrt((W[s, 0] - W[t, 0]) ** 2 + (W[s, 1] - W[t, 1]) ** 2 + (W[s, 2] - W[t, 2]) ** 2)
@@ -359,19 +347,12 @@ def chunks(n, parts):
 def _classify_rows(Q, M, margin, lo, hi, out):
     S = scratch(M)
     for i in range(lo, hi):
-        if outer_min(Q[i], M, margin, margin, S) >= margin:
+        if proven_free(Q[i], M, margin, S):
             out[i] = 1
         elif inner_hit(Q[i], M, margin, S):
             out[i] = 0
         else:
             out[i] = -1
-
-
-@njit
-def _clearance_rows(Q, M, cap, lo, hi, out):
-    S = scratch(M)
-    for i in range(lo, hi):
-        out[i] = outer_min(Q[i], M, -1e9, cap, S)
 
 
 @njit
@@ -428,7 +409,7 @@ def _classify_paths_rows(P, offsets, M, margin, first_only, lo, hi, out):
     for i in range(lo, hi):
         res = 1
         for r in range(offsets[i], offsets[i + 1]):
-            if outer_min(P[r], M, margin, margin, S) >= margin:
+            if proven_free(P[r], M, margin, S):
                 continue
             if inner_hit(P[r], M, margin, S):
                 res = 0
@@ -450,14 +431,6 @@ def _entries(parallel: bool):
         ch = chunks(Q.shape[0], parts)
         for c in loop(ch.shape[0] - 1):
             _classify_rows(Q, M, margin, ch[c], ch[c + 1], out)
-        return out
-
-    def clearance(Q, F, I, cap, parts):
-        M = unpack(F, I)
-        out = np.empty(Q.shape[0])
-        ch = chunks(Q.shape[0], parts)
-        for c in loop(ch.shape[0] - 1):
-            _clearance_rows(Q, M, cap, ch[c], ch[c + 1], out)
         return out
 
     def clearance_bodies(Q, caps, F, I, parts):
@@ -489,7 +462,7 @@ def _entries(parallel: bool):
         return out
 
     suffix = "" if parallel else "_serial"
-    return {f.__name__ + suffix: jit(f) for f in (classify, clearance, clearance_bodies, advance, classify_samples)}
+    return {f.__name__ + suffix: jit(f) for f in (classify, clearance_bodies, advance, classify_samples)}
 
 
 KERNELS = {"nb": nb, **_entries(True), **_entries(False)}

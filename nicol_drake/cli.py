@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import logging
 import os
@@ -217,34 +218,29 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="nicol-drake", description=__doc__)
     parser.add_argument("-v", "--verbose", action="store_true", help="log at INFO level")
     sub = parser.add_subparsers(dest="command", required=True)
-    _add = sub.add_parser
+    add = functools.partial(sub.add_parser, formatter_class=_DefaultsFormatter)  # --help shows defaults
 
-    def add_parser(name, **kw):  # every command's --help shows the defaults
-        return _add(name, formatter_class=_DefaultsFormatter, **kw)
-
-    sub.add_parser = add_parser
-
-    p = sub.add_parser("scene", help="sample a random scene and write it as JSON")
+    p = add("scene", help="sample a random scene and write it as JSON")
     p.add_argument("--seed", type=int, default=0, help="random seed of the scene")
     p.add_argument("--out", default="scene.json", help="scene JSON to write")
     p.add_argument("--config", help="JSON object of SceneSamplingConfig fields")
     p.set_defaults(func=cmd_scene)
 
-    p = sub.add_parser("demo", help="plan with the shipped checkpoint, run the closed loop, write a replay")
+    p = add("demo", help="plan with the shipped checkpoint, run the closed loop, write a replay")
     p.add_argument("--seed", type=int, default=0, help="seed of the scene and the query")
     p.add_argument("--out", default="demo", help="folder for demo.html, joints.png, summary.json")
     p.add_argument("--planner", default="hybrid", help="planner name")
     p.add_argument("--checkpoint", default="keypoints", help="checkpoint name or directory")
     p.set_defaults(func=cmd_demo)
 
-    p = sub.add_parser("show", help="write a Meshcat HTML of NICOL in a scene")
+    p = add("show", help="write a Meshcat HTML of NICOL in a scene")
     p.add_argument("--scene", help="scene JSON (default: a scene sampled with --seed)")
     p.add_argument("--seed", type=int, default=0, help="seed of the sampled scene (without --scene)")
     p.add_argument("--q", help="8 joint positions (rad), default home")
     p.add_argument("--out", default="scene.html", help="HTML file to write")
     p.set_defaults(func=cmd_show)
 
-    p = sub.add_parser("generate-data", help="plan in random scenes and store a sharded dataset (resumable)")
+    p = add("generate-data", help="plan in random scenes and store a sharded dataset (resumable)")
     p.add_argument("--scenes", type=int, required=True, help="number of scenes")
     p.add_argument("--plans-per-scene", type=int, required=True, help="plans per scene")
     p.add_argument("--out", required=True, help="dataset directory (resumes when it holds the same config)")
@@ -261,7 +257,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--command-line", help=argparse.SUPPRESS)
     p.set_defaults(func=cmd_generate_data)
 
-    p = sub.add_parser("pretrain-encoder", help="pre-train the PointNet encoder as an autoencoder (Chamfer)")
+    p = add("pretrain-encoder", help="pre-train the PointNet encoder as an autoencoder (Chamfer)")
     p.add_argument("--data", help="use this dataset's training scenes (default: freshly sampled scenes)")
     p.add_argument("--out", required=True, help="encoder directory to write")
     p.add_argument("--scenes", type=int, default=2000, help="training scenes used (their point clouds)")
@@ -271,7 +267,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="random seed")
     p.set_defaults(func=cmd_pretrain_encoder)
 
-    p = sub.add_parser("train", help="train the keypoint diffusion model (resumes in --out)")
+    p = add("train", help="train the keypoint diffusion model (resumes in --out)")
     p.add_argument("--data", required=True, help="dataset directory (generate-data --out)")
     p.add_argument("--out", required=True, help="run directory (resumes from its latest checkpoint)")
     p.add_argument("--representation", choices=["keypoints", "fixed-step"], default="keypoints", help="plan representation")
@@ -286,7 +282,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--device", help="torch device (default: CUDA when present, else CPU)")
     p.set_defaults(func=cmd_train)
 
-    p = sub.add_parser("plan", help="plan one query or a batch of queries; write JSON results")
+    p = add("plan", help="plan one query or a batch of queries; write JSON results")
     p.add_argument("--scene", help="scene JSON file (one query)")
     p.add_argument("--start", help="start configuration: 8 numbers, comma- or space-separated (rad)")
     p.add_argument("--goal", help="goal configuration: 8 numbers (rad)")
@@ -298,7 +294,7 @@ def build_parser() -> argparse.ArgumentParser:
                                                 "finishes) or, ending in .jsonl, one line per result")
     p.set_defaults(func=cmd_plan)
 
-    p = sub.add_parser("evaluate", help="evaluate planners on a dataset's test split; write a report")
+    p = add("evaluate", help="evaluate planners on a dataset's test split; write a report")
     p.add_argument("--data", required=True, help="dataset directory (its test split is evaluated)")
     p.add_argument("--out", required=True, help="report directory")
     p.add_argument("--variants", nargs="*", help="variant names (fixed-step, keypoints = checkpoint keypoints_pc, "
@@ -309,7 +305,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", help="JSON object of EvalConfig fields")
     p.set_defaults(func=cmd_evaluate)
 
-    p = sub.add_parser("simulate", help="run a closed-loop scenario (plan, time, track) and print a report")
+    p = add("simulate", help="run a closed-loop scenario (plan, time, track) and print a report")
     p.add_argument("--scenario", required=True, help="scenario YAML (or a name in systems/)")
     p.add_argument("--meshcat-html", help="write a Meshcat HTML animation of the run")
     p.add_argument("--plot", help="write a PNG of planned vs executed joint trajectories")

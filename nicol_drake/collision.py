@@ -186,6 +186,16 @@ class CollisionChecker:
         free = out.min() > 0 or bool(self._checker.CheckConfigCollisionFree(q))
         return out, free
 
+    def _exact_step(self, q, bound) -> tuple[str, float]:
+        """One step of the advancement on Drake's exact distances at ``q`` with the per-body bound
+        ``bound`` (8,): ``("", dt)`` with ``dt = min_k (d_k - floor) / b_k``, or
+        ``("near_contact" | "collision", 0)`` when the clearance is at most the floor."""
+        dk, free = self.drake_body_clearance(q)
+        if dk.min() <= self.clearance_floor:
+            return ("near_contact" if free else "collision"), 0.0
+        moving = bound > 0
+        return "", float(np.min((dk[moving] - self.clearance_floor) / bound[moving]))
+
     #: Scenes with more cuboids than this are built into a new Drake model rather than added to
     #: the checker one shape at a time (Drake's checker updates every context on each added
     #: shape: 200 cuboids take 1.6 s that way, 1,000 take minutes; a rebuild takes ~2 s).
@@ -265,25 +275,6 @@ class CollisionChecker:
             self.num_drake_checks += int(idx.size)
         return ok
 
-    def drake_clearance(self, q) -> tuple[float, bool]:
-        """Drake's exact clearance (m, capped at the sphere tier's cap; padding subtracted for the
-        scene) at ``q``, and whether ``q`` is collision-free by Drake."""
-        from .spheres import CLEARANCE_CAP
-
-        self.num_drake_checks += 1
-        d = np.asarray(self._checker.CalcRobotClearance(q, CLEARANCE_CAP).distances())
-        value = float(d.min()) if d.size else CLEARANCE_CAP
-        free = value > 0 or bool(self._checker.CheckConfigCollisionFree(q))
-        return value, free
-
-    def clearance_bounds(self, Q) -> np.ndarray:
-        """(N,) lower bounds (m) on the clearance of each row of ``Q``: the sphere tier's where it
-        has one, Drake's exact clearance with ``tier="drake"``."""
-        Q = validate_configs(Q)
-        if self.spheres is not None:
-            return self.spheres.clearance(Q)
-        return np.array([self.drake_clearance(q)[0] for q in Q])
-
     # --- certified paths -----------------------------------------------------------------
     #: Work allowed per segment (or spline piece) before its certification gives up as
     #: ``undecided`` (not certified): conservative advancement crawls where a motion slides along
@@ -348,12 +339,13 @@ class CollisionChecker:
         active = np.ones(len(A), bool)
         drake_steps = np.zeros(len(A), int)
         sphere_steps = np.zeros(len(A), int)
+        drake_budget = self.DRAKE_STEPS if self.spheres is not None else self.SPHERE_STEPS
         with_drake = np.full(len(A), self.spheres is None)
         while active.any():
             idx = np.flatnonzero(active & ~with_drake)
             if self.spheres is not None and idx.size:
                 t_new, status, steps = self.spheres.advance(A[idx], B[idx], t[idx], floor,
-                                                            max_steps=self.SPHERE_STEPS)
+                                                            max_steps=self.SPHERE_STEPS, bounds=bounds[idx])
                 t[idx] = t_new
                 sphere_steps[idx] += steps
                 for i, n in zip(seg_owner[idx], steps):
@@ -372,21 +364,16 @@ class CollisionChecker:
                     active[j] = False
                     continue
                 q = A[j] + t[j] * (B[j] - A[j])
-                dk, free = self.drake_body_clearance(q)
-                d = float(dk.min())
+                failure, dt = self._exact_step(q, bounds[j])
                 certs[i].drake_steps += 1
                 drake_steps[j] += 1
-                if d <= floor:
-                    certs[i] = PathCertificate("near_contact" if free else "collision", floor, q,
-                                               certs[i].sphere_steps, certs[i].drake_steps)
+                if not failure and drake_steps[j] >= drake_budget:
+                    failure = "undecided"
+                if failure:
+                    certs[i] = PathCertificate(failure, floor, q, certs[i].sphere_steps, certs[i].drake_steps)
                     active[seg_owner == i] = False
                     continue
-                if drake_steps[j] >= (self.DRAKE_STEPS if self.spheres is not None else self.SPHERE_STEPS):
-                    certs[i] = PathCertificate("undecided", floor, q, certs[i].sphere_steps, certs[i].drake_steps)
-                    active[seg_owner == i] = False
-                    continue
-                moving = bounds[j] > 0
-                t[j] += float(np.min((dk[moving] - floor) / bounds[j][moving]))
+                t[j] += dt
                 with_drake[j] = self.spheres is None  # back to the sphere tier after each step
                 if t[j] >= 1.0:
                     active[j] = False
@@ -401,8 +388,8 @@ class CollisionChecker:
         extremes) and clearance >= ``clearance_floor`` for every ``s``.
 
         On each piece ``[s_a, s_b]``, ``|dq_i/ds|`` is a quadratic whose largest value ``M_i`` is
-        found exactly, so no point moves faster than ``b = sum_i M_i R_i`` per unit ``s``;
-        advancement then steps ``s += (d - floor) / b`` as for segments. A timed trajectory
+        found exactly, so no point of body ``k`` moves faster than ``b_k = sum_i M_i rho[i, k]``
+        per unit ``s``; advancement then steps ``s += min_k (d_k - floor) / b_k`` as for segments. A timed trajectory
         ``q(s(t))`` visits exactly these configurations, so this certifies it too."""
         from .spheres import CLEARANCE_CAP
 
@@ -449,6 +436,7 @@ class CollisionChecker:
         if not self.check_configs(start)[0]:
             return PathCertificate("collision", floor, start[0])
         with_drake = np.full(len(a), self.spheres is None)
+        drake_budget = self.DRAKE_STEPS if self.spheres is not None else self.SPHERE_STEPS
         piece_steps = np.zeros(len(a), int)
         piece_sphere = np.zeros(len(a), int)
         for _ in range(100000):
@@ -470,17 +458,14 @@ class CollisionChecker:
                     return PathCertificate("undecided", floor, q, cert.sphere_steps, cert.drake_steps)
             for j in np.flatnonzero(active & with_drake):
                 q = trajectory.value(a[j] + t[j] * h[j]).ravel()
-                dk, free = self.drake_body_clearance(q)
-                d = float(dk.min())
+                failure, dt = self._exact_step(q, bounds[j])
                 cert.drake_steps += 1
-                if d <= floor:
-                    return PathCertificate("near_contact" if free else "collision", floor, q,
-                                           cert.sphere_steps, cert.drake_steps)
                 piece_steps[j] += 1
-                if piece_steps[j] >= (self.DRAKE_STEPS if self.spheres is not None else self.SPHERE_STEPS):
-                    return PathCertificate("undecided", floor, q, cert.sphere_steps, cert.drake_steps)
-                moving = bounds[j] > 0
-                t[j] += float(np.min((dk[moving] - floor) / bounds[j][moving]))
+                if not failure and piece_steps[j] >= drake_budget:
+                    failure = "undecided"
+                if failure:
+                    return PathCertificate(failure, floor, q, cert.sphere_steps, cert.drake_steps)
+                t[j] += dt
                 with_drake[j] = self.spheres is None
             active &= t < 1.0
             if not active.any():

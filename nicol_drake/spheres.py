@@ -253,7 +253,6 @@ def _warm_up(tier: "SphereTier") -> None:
     many = np.repeat(q, tier.PARALLEL_MIN, axis=0)
     for Q in (q, many):
         tier.classify(Q)
-        tier.clearance(Q)
         tier.body_clearance(Q, np.full((len(Q), 8), 0.1))
         tier.advance(Q, Q + 1e-3, np.zeros(len(Q)), 1e-3)
         tier.classify_paths(Q, np.array([0, len(Q)]))
@@ -308,7 +307,6 @@ class SphereTier:
         self._robot = (c(m.X_WBase), c(m.X_PF), c(m.axes), c(bc), c(br), bprim, c(np.array(pc)), c(np.array(pr)),
                        np.array(pout, np.int64), np.array(pin, np.int64), c(np.vstack(oc)), c(np.concatenate(orad)),
                        c(np.vstack(ic)), c(np.concatenate(irad)))
-        self.reach = m.reach
         self.reach_matrix = m.reach_matrix
         self.set_scene(None)
         _warm_up(self)
@@ -367,8 +365,9 @@ class SphereTier:
         return self._call("classify", len(Q), np.ascontiguousarray(Q, dtype=float), self._F, self._I, MARGIN)
 
     def clearance(self, Q, cap: float = CLEARANCE_CAP) -> np.ndarray:
-        """(N,) lower bounds (m) on Drake's clearance, at most ``cap`` (negative: may penetrate)."""
-        return self._call("clearance", len(Q), np.ascontiguousarray(Q, dtype=float), self._F, self._I, float(cap))
+        """(N,) lower bounds (m) on Drake's clearance, at most ``cap`` (negative: may penetrate):
+        the smallest of :meth:`body_clearance`."""
+        return self.body_clearance(Q, np.full((len(Q), 8), float(cap))).min(axis=1)
 
     def body_clearance(self, Q, caps) -> np.ndarray:
         """(N, 8) per moving body: min(``caps`` (N, 8), a lower bound of its clearance to the
@@ -381,13 +380,14 @@ class SphereTier:
         unit ``t`` on each segment (:attr:`SphereModel.reach_matrix`)."""
         return np.abs(np.asarray(Q2, float) - np.asarray(Q1, float)) @ self.reach_matrix
 
-    def advance(self, Q1, Q2, T0, floor: float, max_steps: int = 400):
+    def advance(self, Q1, Q2, T0, floor: float, max_steps: int = 400, bounds=None):
         """Conservative advancement on segments ``Q1[i] -> Q2[i]`` from ``T0[i]``: returns
         ``(t, status, steps)``; status :data:`CERTIFIED` (clearance >= ``floor`` on [T0, 1]) or
-        :data:`STUCK` at ``t`` (the bound fell to ``floor`` there; [T0, t] is certified)."""
+        :data:`STUCK` at ``t`` (the bound fell to ``floor`` there; [T0, t] is certified).
+        ``bounds``: the segments' :meth:`motion_bounds` when the caller has them."""
         Q1 = np.ascontiguousarray(Q1, dtype=float)
         Q2 = np.ascontiguousarray(Q2, dtype=float)
-        bounds = np.ascontiguousarray(self.motion_bounds(Q1, Q2))
+        bounds = np.ascontiguousarray(self.motion_bounds(Q1, Q2) if bounds is None else bounds, dtype=float)
         return self._call("advance", 8 * len(Q1), Q1, Q2, np.ascontiguousarray(T0, dtype=float), float(floor), bounds,
                           int(max_steps), self._F, self._I, CLEARANCE_CAP)
 

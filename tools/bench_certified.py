@@ -89,11 +89,14 @@ def candidate_batches(rng):
     t_two = rate(lambda: [two.check_paths(b) for b in batches], len(batches), 1)
     t_drake = rate(lambda: [drake.check_paths(b) for b in batches], len(batches), 1)
     t_sampled = rate(lambda: [drake.check_paths(b, 0.05) for b in batches], len(batches), 1)
-    same = all((two.check_paths(b) == drake.check_paths(b)).all() for b in batches[:3])
+    a = np.concatenate([two.check_paths(b) for b in batches[:3]])
+    d = np.concatenate([drake.check_paths(b) for b in batches[:3]])
     frac = np.mean([two.check_paths(b).mean() for b in batches])
+    # both tiers only ever certify free motions; near contact their step budgets can differ
     print(f"diffusion candidate batches (32 x 3 keypoints, {frac:.0%} certified): two-tier {t_two:.1f} batches/s, "
           f"Drake-only certified {t_drake:.1f}/s ({t_two / t_drake:.1f}x), Drake sampled at 0.05 rad (no proof) "
-          f"{t_sampled:.1f}/s; same answers: {same}")
+          f"{t_sampled:.1f}/s; of {len(a)} candidates certified by one tier only: two-tier {int(np.sum(a & ~d))}, "
+          f"Drake-only {int(np.sum(d & ~a))}")
 
 
 def rrtconnect_queries(rng, n):

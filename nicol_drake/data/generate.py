@@ -147,8 +147,8 @@ def _worker_tools(config: DatasetConfig):
 
 
 def plan_query(checker, config: DatasetConfig, q_start, q_goal, direct: bool, seeds):
-    """The straight line when it is free; else the shortest of ``len(seeds)`` seeded plans
-    (each certified by the planner's checker), the shortest first."""
+    """The straight line when it is free; else the shortest of ``len(seeds)`` seeded plans (each
+    certified by the planner)."""
     from ..numeric_planners import NumericPlanner, PlanResult, PlannerSettings
 
     stats = {"planning_time": 0.0, "simplification_time": 0.0, "total_time": 0.0,
@@ -167,14 +167,8 @@ def plan_query(checker, config: DatasetConfig, q_start, q_goal, direct: bool, se
         if not res.success:
             break  # an unsolved query is not retried with other seeds: a new query is drawn
         found.append(res)
-    t = time.perf_counter()
-    best = None
-    for res in sorted(found, key=lambda r: r.length):
-        if checker.check_path(res.path):
-            best = res
-            break
-    stats["total_time"] += time.perf_counter() - t
-    return best, stats
+    # every success of the numeric planner is certified already
+    return (min(found, key=lambda r: r.length) if found else None), stats
 
 
 def straight_line_free(checker, q_a, q_b) -> bool:

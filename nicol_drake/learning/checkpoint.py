@@ -312,14 +312,22 @@ def load_state_strict(module: torch.nn.Module, tensors: dict[str, torch.Tensor],
     module.load_state_dict({name: t.to(expected[name].dtype) for name, t in tensors.items()})
 
 
+def _model_from_files(directory: Path, config: ModelConfig, data: dict) -> KeypointDiffusionModel:
+    """The model of ``config`` with the weights of ``directory`` (keys, shapes, finiteness and
+    the normaliser's bounds checked)."""
+    model = KeypointDiffusionModel(config, normalizer=JointNormalizer.empty(config.action_dim, data["normalizer"]["kind"]))
+    load_state_strict(model, read_tensors(directory / WEIGHTS_FILE), str(directory / WEIGHTS_FILE))
+    if not (model.normalizer.upper > model.normalizer.lower).all():
+        raise FormatError(f"{directory / WEIGHTS_FILE}: normalizer upper must exceed lower")
+    return model
+
+
 def seal_checkpoint(path_or_name) -> Path:
     """Add (or renew) the file hashes and the reference sample of a checkpoint written without
     them; the weights are read as they are (shapes and finiteness checked) and not changed."""
     directory = resolve_checkpoint(path_or_name)
     config, data = read_checkpoint_config(directory)
-    model = KeypointDiffusionModel(config, normalizer=JointNormalizer.empty(config.action_dim, data["normalizer"]["kind"]))
-    load_state_strict(model, read_tensors(directory / WEIGHTS_FILE), str(directory / WEIGHTS_FILE))
-    write_json(directory / CONFIG_FILE, seal(directory, data, model))
+    write_json(directory / CONFIG_FILE, seal(directory, data, _model_from_files(directory, config, data)))
     return directory
 
 
@@ -334,12 +342,6 @@ def load_checkpoint(path_or_name, device="cpu") -> KeypointDiffusionModel:
     directory = resolve_checkpoint(path_or_name)
     config, data = read_checkpoint_config(directory)
     verify_files(directory, data)
-    tensors = read_tensors(directory / WEIGHTS_FILE)
-    kind = data["normalizer"]["kind"]
-    normalizer = JointNormalizer.empty(config.action_dim, kind)
-    model = KeypointDiffusionModel(config, normalizer=normalizer)
-    load_state_strict(model, tensors, str(directory / WEIGHTS_FILE))
-    if not (model.normalizer.upper > model.normalizer.lower).all():
-        raise FormatError(f"{directory / WEIGHTS_FILE}: normalizer upper must exceed lower")
+    model = _model_from_files(directory, config, data)
     verify_reference_sample(model, data, directory / CONFIG_FILE)
     return model.to(device).eval()

@@ -213,19 +213,10 @@ class DiffusionPlanner:
             if repaired is not None:
                 return done("success", repaired, rate=0.0, rounds=rounds)
             return done("no_plan_found", rate=0.0, rounds=rounds)
+        # every segment of a surviving candidate was certified, and it runs from q_start exactly
+        # to q_goal exactly: the shortest is a certified plan as it stands
         lengths = [np.linalg.norm(np.diff(prefixes[b], axis=0), axis=1).sum() for b in success]
-        t = time.perf_counter()
-        chosen = None
-        for k in np.argsort(lengths):
-            cand = _dedupe(prefixes[success[k]])
-            cand[0], cand[-1] = q_start, q_goal
-            if self.checker.check_path(cand):  # its segments were certified; the whole once more
-                chosen = cand
-                break
-        times["collision"] += time.perf_counter() - t
-        if chosen is None:
-            return done("no_plan_found", rate=rate, rounds=rounds)
-        return done("success", chosen, rate=rate, rounds=rounds)
+        return done("success", prefixes[success[int(np.argmin(lengths))]], rate=rate, rounds=rounds)
 
     def _repair(self, failed, q_start, q_goal, times):
         """Repair the ``repair_candidates`` shortest uncertified plans (when repair is on); the

@@ -42,11 +42,11 @@ class NumericAdapter:
 
 
 def _smooth(checker, res: PlanResult) -> None:
-    """Shortcut ``res`` in place: every new segment certified, the whole smoothed plan certified
-    again; the unsmoothed plan stays when that fails."""
+    """Shortcut ``res`` (a certified plan) in place: each segment of the result is a certified
+    shortcut or one of the plan's own segments, so the smoothed plan is certified too."""
     t = time.perf_counter()
     kp = shortcut(checker, res.keypoints)
-    if len(kp) < len(res.keypoints) and checker.check_path(kp):
+    if len(kp) < len(res.keypoints):
         res.keypoints, res.path = kp, interpolate_path(kp)
     res.times["smoothing"] = res.times.get("smoothing", 0.0) + time.perf_counter() - t
 
