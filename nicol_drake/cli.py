@@ -71,9 +71,12 @@ def cmd_generate_data(args) -> int:
     if Path(args.out).exists() and not Path(args.out).is_dir():
         raise FormatError(f"--out: {args.out} is a file, expected a dataset directory")
     values = dict(scenes=args.scenes, plans_per_scene=args.plans_per_scene, seed=args.seed, mix=args.mix,
-                  planner=args.planner, time_budget=args.time_budget, scenes_per_shard=args.scenes_per_shard)
+                  scenes_per_shard=args.scenes_per_shard,
+                  numeric={"planner": args.planner, "time_budget": args.time_budget, "simplify_time": 5.0})
     if args.restarts is not None:
         values["restarts"] = args.restarts
+    if isinstance(overrides, dict) and isinstance(overrides.get("numeric"), dict):
+        overrides = {**overrides, "numeric": {**values["numeric"], **overrides["numeric"]}}
     config = DatasetConfig.from_dict({**values, **overrides})
     command = args.command_line or _content_command(args.argv, drop=("--workers", "--ray-address", "--no-progress"))
     manifest = generate_dataset(config, args.out, workers=args.workers, ray_address=args.ray_address,
@@ -120,9 +123,24 @@ def cmd_pretrain_encoder(args) -> int:
     return 0
 
 
+def _planner_spec(args):
+    """The :class:`~nicol_drake.planning.PlannerSpec` of ``--planner``, ``--checkpoint`` and
+    ``--planner-config`` (a JSON object of the spec's other fields)."""
+    from .planning.registry import PlannerSpec
+
+    extra = parse_json_option(args.planner_config, "--planner-config") if args.planner_config else {}
+    if not isinstance(extra, dict):
+        raise ConfigError(f"--planner-config: expected a JSON object, got {type(extra).__name__}")
+    for key in ("name", "checkpoint"):
+        if key in extra:
+            raise ConfigError(f"--planner-config: {key!r} is set with --{'planner' if key == 'name' else key}")
+    return PlannerSpec.from_dict({"name": args.planner, "checkpoint": args.checkpoint, **extra},
+                                 "--planner-config")
+
+
 def cmd_plan(args) -> int:
     from .io import atomic_write_text
-    from .training_cli import run_plan_queries
+    from .planning.batch import run_plan_queries
 
     out = Path(args.out)
     if out.is_dir():
@@ -156,8 +174,7 @@ def cmd_plan(args) -> int:
               f"length {result['length']:.3f} rad, {result['times']['total']:.3f} s"
               if "planner" in result else f": {result.get('message', '')}"), flush=True)
 
-    results = run_plan_queries(queries, args.planner, args.checkpoint, on_result=write,
-                               strict=not args.queries)
+    results = run_plan_queries(queries, _planner_spec(args), on_result=write, strict=not args.queries)
     if not args.queries and not jsonl:
         atomic_write_text(out, json.dumps(results[0], indent=1))
     return 0 if all(r["status"] == "success" for r in results) else 1
@@ -198,9 +215,15 @@ def cmd_demo(args) -> int:
               f" + collision {1e3 * t.get('collision', 0):.1f} ms + numeric {1e3 * t.get('numeric', 0):.1f} ms"
               f" + smoothing {1e3 * t.get('smoothing', 0):.1f} ms")
     print(s["text"])
-    print(f"wrote {s['files']['replay']} (Meshcat replay), {s['files']['plot']} (planned vs executed), "
-          f"{Path(args.out) / 'summary.json'}")
+    print(f"wrote {s['files']['replay']} (Meshcat replay), {s['files']['render']} (rendered plan), "
+          f"{s['files']['plot']} (planned vs executed), {Path(args.out) / 'summary.json'}")
     return 0 if s["closed_loop"]["goal_reached"] and not s["closed_loop"]["arm_contact"] else 1
+
+
+def _planner_names() -> list[str]:
+    from .planning.registry import planner_names
+
+    return planner_names()
 
 
 class _DefaultsFormatter(argparse.HelpFormatter):
@@ -288,8 +311,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--goal", help="goal configuration: 8 numbers (rad)")
     p.add_argument("--queries", help="JSON list of {scene, q_start, q_goal}; each query gets its own result "
                                      "(a malformed one the status invalid_input)")
-    p.add_argument("--planner", default="hybrid", help="planner name")
-    p.add_argument("--checkpoint", default="keypoints", help="checkpoint name or directory")
+    p.add_argument("--planner", default="hybrid", help="planner name: " + ", ".join(_planner_names()))
+    p.add_argument("--checkpoint", default="keypoints", help="checkpoint of a learned planner: a shipped name or a directory")
+    p.add_argument("--planner-config", help='JSON object of the other PlannerSpec fields, e.g. '
+                                            '\'{"diffusion": {"steps": 4}, "numeric": {"time_budget": 2}}\'')
     p.add_argument("--out", required=True, help="results file: JSON (rewritten atomically as each query "
                                                 "finishes) or, ending in .jsonl, one line per result")
     p.set_defaults(func=cmd_plan)

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError
+from .errors import ConfigError, InputError
 from .robot import HOME, NUM_JOINTS, build_robot_diagram, validate_configs, validate_q, within_limits
 
 DEFAULT_STEP = 0.05
@@ -96,6 +96,51 @@ class PathCertificate:
         return self.status == "certified"
 
 
+@dataclass(frozen=True)
+class CheckerSettings:
+    """A checker's collision policy, one name per meaning (the fields of :class:`CollisionChecker`).
+
+    Attributes:
+        padding: extra distance (m) kept between the arm and the scene's cuboids by every check.
+        clearance_floor: the clearance (m) a certified motion keeps everywhere (with the padding
+            on top): the proof behind every ``certified`` the project reports.
+        edge_step: step (rad) of the *sampled* checks only (:meth:`CollisionChecker.check_edge_sampled`,
+            :meth:`CollisionChecker.check_paths_sampled` without a step, OMPL's own
+            interpolation); certified checks have no step.
+        tier: ``"two-tier"`` (sphere tier, then Drake) or ``"drake"`` (Drake only, for
+            benchmarks and tests); both give the same answers.
+    """
+
+    padding: float = 0.0
+    clearance_floor: float = DEFAULT_FLOOR
+    edge_step: float = DEFAULT_STEP
+    tier: str = "two-tier"
+
+    def __post_init__(self):
+        def number(name, value, low_ok):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+                    or not (value >= 0 if low_ok else value > 0):
+                raise ConfigError(f"{name}: expected a finite number {'>=' if low_ok else '>'} 0, got {value!r}")
+            object.__setattr__(self, name, float(value))
+
+        number("padding", self.padding, True)
+        number("clearance_floor", self.clearance_floor, False)
+        number("edge_step", self.edge_step, False)
+        if self.tier not in TIERS:
+            raise ConfigError(f"tier: expected one of {list(TIERS)}, got {self.tier!r}")
+
+    @classmethod
+    def from_dict(cls, d) -> "CheckerSettings":
+        from .configs import dataclass_from_dict
+
+        return dataclass_from_dict(cls, d, "collision settings")
+
+    def make_checker(self, scene=None, *, threads: int | None = None) -> "CollisionChecker":
+        """A :class:`CollisionChecker` with these settings."""
+        return CollisionChecker(scene, threads=threads, padding=self.padding, clearance_floor=self.clearance_floor,
+                                edge_step=self.edge_step, tier=self.tier)
+
+
 class CollisionChecker:
     """Batched, parallel collision checking for NICOL's right arm in a scene.
 
@@ -108,20 +153,17 @@ class CollisionChecker:
         tier: ``"two-tier"`` (sphere tier, then Drake) or ``"drake"`` (Drake only, for
             benchmarks and tests); both give the same answers.
         clearance_floor: the clearance (m) a certified path keeps everywhere.
+
+    The four policy values are also :attr:`settings` (a :class:`CheckerSettings`), which is how
+    configurations (scenarios, the CLI) give them.
     """
 
     def __init__(self, scene=None, *, edge_step: float = DEFAULT_STEP, threads: int | None = None,
                  padding: float = 0.0, tier: str = "two-tier", clearance_floor: float = DEFAULT_FLOOR):
         from pydrake.common import Parallelism
 
-        if not edge_step > 0:
-            raise InputError(f"edge_step: expected > 0, got {edge_step}")
-        if tier not in TIERS:
-            raise InputError(f"tier: expected one of {list(TIERS)}, got {tier!r}")
-        if not (isinstance(clearance_floor, (int, float)) and math.isfinite(clearance_floor) and clearance_floor > 0):
-            raise InputError(f"clearance_floor: expected a finite number > 0 (m), got {clearance_floor!r}")
-        if not (isinstance(padding, (int, float)) and math.isfinite(padding) and padding >= 0):
-            raise InputError(f"padding: expected a finite number >= 0 (m), got {padding!r}")
+        self.settings = CheckerSettings(padding=padding, clearance_floor=clearance_floor, edge_step=edge_step,
+                                        tier=tier)
         self.threads = threads or default_threads()
         self.edge_step = float(edge_step)
         self.padding = float(padding)
@@ -596,5 +638,5 @@ def home_is_free(scene) -> bool:
     return _home_checker.check_config(HOME)
 
 
-__all__ = ["CollisionChecker", "PathCertificate", "interpolate_path", "path_length", "home_is_free", "DEFAULT_STEP",
+__all__ = ["CollisionChecker", "CheckerSettings", "PathCertificate", "interpolate_path", "path_length", "home_is_free", "DEFAULT_STEP",
            "DEFAULT_FLOOR", "CERT_STATUSES", "TIERS", "NUM_JOINTS"]

@@ -110,20 +110,39 @@ class SideGraspSampler:
             return None
         return IKSolution(q=q, target=p_WH, position_error=pos_err, orientation_error=rot_err)
 
-    def sample(self, rng, n: int = 1) -> list[IKSolution]:
-        """``n`` accepted solutions for uniformly random hand positions; raises SamplingError when
-        ``max_attempts`` draws per solution are all rejected."""
+    def sample(self, rng, n: int = 1, *, targets=None) -> list[IKSolution]:
+        """``n`` accepted solutions for random hand positions: uniform in the config's box, or
+        drawn by ``targets(rng) -> p_WH`` (3,) (e.g. a scene family's grasp regions,
+        :class:`nicol_drake.families.GraspTargets`); raises SamplingError when ``max_attempts``
+        draws per solution are all rejected."""
         rng = np.random.default_rng(rng)
         out = []
         lo, hi = np.asarray(self.config.position_lower), np.asarray(self.config.position_upper)
         for _ in range(n):
             for _ in range(self.config.max_attempts):
-                sol = self.solve(rng.uniform(lo, hi))
+                sol = self.solve(rng.uniform(lo, hi) if targets is None else targets(rng))
                 if sol is not None:
                     out.append(sol)
                     break
             else:
                 from .errors import SamplingError
 
-                raise SamplingError(f"SideGraspSampler: no valid IK solution in {self.config.max_attempts} draws")
+                where = "" if targets is None else " for the scene's grasp targets"
+                raise SamplingError(f"SideGraspSampler: no valid IK solution in {self.config.max_attempts} "
+                                    f"draws{where}")
         return out
+
+    def with_targets(self, targets) -> "TargetedGraspSampler":
+        """This sampler with hand targets from ``targets(rng) -> p_WH`` (``None``: the box)."""
+        return TargetedGraspSampler(self, targets)
+
+
+@dataclass(frozen=True)
+class TargetedGraspSampler:
+    """A :class:`SideGraspSampler` whose ``sample(rng, n)`` draws hand targets from ``targets``."""
+
+    sampler: SideGraspSampler
+    targets: object = None
+
+    def sample(self, rng, n: int = 1) -> list[IKSolution]:
+        return self.sampler.sample(rng, n, targets=self.targets)

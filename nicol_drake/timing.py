@@ -7,7 +7,7 @@ C2 cubic spline through the dense knots (Drake's
 ``PiecewisePolynomial.CubicWithContinuousSecondDerivatives``, parameterised by joint-space chord
 length ``s``, end tangents along the first and last segments) stays on the straight parts and
 only rounds the corners a little. The spline is sampled along ``s`` so that consecutive samples
-are at most ``check_step`` rad apart; each sample's distance to the polyline gives the maximum
+are at most ``deviation_step`` rad apart; each sample's distance to the polyline gives the maximum
 deviation. The spline itself -- every ``s``, not samples -- is certified with the
 :class:`~nicol_drake.collision.CollisionChecker` (joint limits and a clearance of at least its
 ``clearance_floor``: :meth:`~nicol_drake.collision.CollisionChecker.certify_trajectory`). While a
@@ -88,8 +88,9 @@ class TimingSettings:
             keypoint polyline; ``None`` for no target. A collision-free path that misses the
             target after the last try is still returned (with a warning), since the dense
             check, not the deviation, is what guarantees it is free.
-        check_step: largest joint-space distance (rad) between consecutive samples of the dense
-            deviation and collision check.
+        deviation_step: largest joint-space distance (rad) between consecutive samples of the
+            spline where its deviation from the polyline is measured (a checker of configurations
+            only, without ``certify_trajectory``, checks these samples: sampled, not certified).
         max_tries: geometric paths tried (knot steps ``knot_step / 2**i``).
 
     toppra:
@@ -108,7 +109,7 @@ class TimingSettings:
     acceleration_limits: np.ndarray = field(default_factory=lambda: ACCELERATION_LIMITS.copy())
     knot_step: float = 0.05
     max_deviation: float | None = 0.02
-    check_step: float = 0.01
+    deviation_step: float = 0.01
     max_tries: int = 4
     grid_subdivisions: int = 8
     max_gridpoints: int = 4000
@@ -121,7 +122,7 @@ class TimingSettings:
                 object.__setattr__(self, name, arr)
         except InputError as exc:
             raise ConfigError(str(exc)) from exc
-        for name in ("knot_step", "check_step"):
+        for name in ("knot_step", "deviation_step"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
                     or not (math.isfinite(value) and value > 0):
@@ -263,14 +264,14 @@ def _spline_through(knots: np.ndarray):
         s, knots.T, start_tangent.reshape(-1, 1), end_tangent.reshape(-1, 1))
 
 
-def _dense_samples(path, check_step: float) -> np.ndarray:
-    """Samples (N, 8) of ``path`` along ``s`` with consecutive samples <= ``check_step`` apart."""
+def _dense_samples(path, deviation_step: float) -> np.ndarray:
+    """Samples (N, 8) of ``path`` along ``s`` with consecutive samples <= ``deviation_step`` apart."""
     s0, s1 = path.start_time(), path.end_time()
-    ds = 0.9 * check_step  # |dq/ds| is about 1 (chord-length parameter); halved while too coarse
+    ds = 0.9 * deviation_step  # |dq/ds| is about 1 (chord-length parameter); halved while too coarse
     for _ in range(12):
         n = max(2, int(math.ceil((s1 - s0) / ds)) + 1)
         samples = path.vector_values(np.linspace(s0, s1, n)).T
-        if np.linalg.norm(np.diff(samples, axis=0), axis=1).max() <= check_step:
+        if np.linalg.norm(np.diff(samples, axis=0), axis=1).max() <= deviation_step:
             return samples
         ds /= 2
     raise RuntimeError("timing: could not sample the path densely enough")  # pragma: no cover
@@ -461,7 +462,7 @@ def time_parameterize(path, settings: TimingSettings | None = None, *, checker=N
         step = settings.knot_step / 2 ** (tries - 1)
         knots = interpolate_path(keypoints, step)
         path_s = _spline_through(knots)
-        samples = _dense_samples(path_s, settings.check_step)
+        samples = _dense_samples(path_s, settings.deviation_step)
         deviation = float(_distance_to_polyline(samples, keypoints).max())
         certified = False
         if checker is None:
@@ -473,7 +474,7 @@ def time_parameterize(path, settings: TimingSettings | None = None, *, checker=N
         close = settings.max_deviation is None or deviation <= settings.max_deviation
         if free is not False and close:
             break
-        if free is False and tries == 1 and not _polyline_ok(checker, keypoints, settings.check_step):
+        if free is False and tries == 1 and not _polyline_ok(checker, keypoints, settings.deviation_step):
             return done("collision", collision_free=False, max_deviation=deviation, knot_step=step, num_tries=tries,
                         num_knots=len(knots), message="the keypoint polyline itself is not certified (joint "
                                                       "limits, collision or closer than the clearance floor); "

@@ -1,5 +1,5 @@
-"""Library side of the ``train``, ``pretrain-encoder``, ``plan`` and ``evaluate`` commands
-(``cli.py`` parses and prints; these functions do the work)."""
+"""Library side of the ``train`` and ``pretrain-encoder`` commands (``cli.py`` parses and
+prints; these functions do the work)."""
 
 from __future__ import annotations
 
@@ -86,58 +86,3 @@ def run_pretrain_encoder(data_dir, out_dir, *, scenes: int, steps: int, batch_si
 
     return pretrain_encoder(clouds("train", scenes), out_dir, steps=steps, batch_size=batch_size,
                             seed=seed, val_clouds=clouds("val", 64), command=command)
-
-
-def parse_query(d: dict, where: str):
-    """(scene, q_start, q_goal) of a query object ``{"scene": <scene or path>, "q_start", "q_goal"}``;
-    a start or goal outside the joint limits is an error naming the joint."""
-    from .robot import validate_q
-    from .scene import Scene
-
-    if not isinstance(d, dict):
-        raise ConfigError(f"{where}: expected an object, got {type(d).__name__}")
-    unknown = set(d) - {"scene", "q_start", "q_goal"}
-    if unknown:
-        raise ConfigError(f"{where}: unknown key(s) {sorted(map(str, unknown))}")
-    for key in ("scene", "q_start", "q_goal"):
-        if key not in d:
-            raise ConfigError(f"{where}: missing key {key!r}")
-    scene = Scene.load(d["scene"]) if isinstance(d["scene"], str) else Scene.from_dict(d["scene"])
-    try:
-        q_start = validate_q(d["q_start"], f"{where}.q_start", check_limits=True)
-        q_goal = validate_q(d["q_goal"], f"{where}.q_goal", check_limits=True)
-    except (TypeError, ValueError) as exc:  # e.g. "q_start": "abc"
-        raise ConfigError(f"{where}: q_start and q_goal must be 8 numbers ({exc})") from exc
-    return scene, q_start, q_goal
-
-
-def run_plan_queries(queries: list, planner_name: str, checkpoint: str | None, *, on_result=None,
-                     strict: bool = False) -> list[dict]:
-    """Plan every query with one planner instance (one process serves the batch).
-
-    Each query gets its own result: a malformed one (bad scene, wrong shape, NaN, a joint outside
-    its limits, unknown keys) ``{"status": "invalid_input", "message": ...}`` unless ``strict``
-    (then the error is raised, as for a single query). ``on_result(index, result)`` is called as
-    each query finishes, so a caller can write results out as they come.
-    """
-    from .collision import CollisionChecker
-    from .errors import NicolDrakeError
-    from .planning.hybrid import make_planner
-
-    checker = CollisionChecker()
-    planner = make_planner(planner_name, checker, checkpoint=checkpoint)
-    results = []
-    for i, query in enumerate(queries):
-        try:
-            scene, q_start, q_goal = parse_query(query, f"queries[{i}]")
-        except (NicolDrakeError, FileNotFoundError, IsADirectoryError, UnicodeDecodeError) as exc:
-            if strict:
-                raise
-            result = {"index": i, "status": "invalid_input", "message": str(exc)}
-        else:
-            checker.set_scene(scene)
-            result = {"index": i, **planner.plan(q_start, q_goal).to_dict()}
-        results.append(result)
-        if on_result is not None:
-            on_result(i, result)
-    return results

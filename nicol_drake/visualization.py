@@ -12,13 +12,32 @@ _meshcat = None
 
 
 def get_meshcat():
-    """One Meshcat instance per process (it serves on localhost while the process runs)."""
+    """One Meshcat instance per process (it serves on localhost while the process runs), its
+    camera aimed at the right arm's workspace (:func:`aim_camera`)."""
     global _meshcat
     if _meshcat is None:
         from pydrake.geometry import Meshcat
 
         _meshcat = Meshcat()
+    aim_camera(_meshcat)
     return _meshcat
+
+
+#: Meshcat's camera sees 75 degrees vertically, the PNG's 45: from this share of the PNG camera's
+#: distance to its target the workspace fills the browser window about as it fills the PNG.
+_MESHCAT_DISTANCE = 0.75
+
+
+def aim_camera(meshcat, eye=None, target=None) -> None:
+    """Put Meshcat's camera at ``eye`` looking at ``target`` (world frame, m). By default it looks
+    at the right arm's workspace along the view of :mod:`nicol_drake.render`'s PNG. A static HTML
+    file written afterwards opens on that view; ``Delete()`` keeps it."""
+    from .render import CAMERA_EYE, CAMERA_TARGET
+
+    p_WT = np.asarray(CAMERA_TARGET if target is None else target, float)
+    p_WE = (p_WT + _MESHCAT_DISTANCE * (np.asarray(CAMERA_EYE, float) - p_WT) if eye is None
+            else np.asarray(eye, float))
+    meshcat.SetCameraPose(p_WE, p_WT)
 
 
 def write_scene_html(scene, q=None, out="scene.html", *, trajectory=None) -> Path:

@@ -10,17 +10,16 @@ start: [1.57, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 goal: [1.197, 0.544, 0.214, -0.109, -0.158, -0.107, -0.286, -0.626]
 planner:
   name: rrtconnect
-  time_budget: 2.0
-  seed: 0
-  edge_step: 0.02
-  padding: 0.01
+  numeric: {time_budget: 2.0, seed: 0}
+# the planner keeps 1 cm from the cuboids; the timed motion is certified without it
+collision: {padding: 0.01}
 controller: {kp: 400.0, kd: 40.0, ki: 0.0, feedforward_acceleration: true}
 timing:
   velocity_limits: [1.0, 1.0, 1.0, 1.0, 1.2, 1.2, 1.5, 1.5]
   acceleration_limits: [2.0, 2.0, 2.0, 2.0, 2.5, 2.5, 3.0, 3.0]
   knot_step: 0.05
   max_deviation: 0.02
-  check_step: 0.01
+  deviation_step: 0.01
   max_tries: 4
 duration: 6.0
 time_step: 0.001

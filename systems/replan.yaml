@@ -10,6 +10,7 @@ goals:
   - {time: 0.0, q: [1.197, 0.544, 0.214, -0.109, -0.158, -0.107, -0.286, -0.626]}
   # changed mind: a side grasp at (0.5, -0.6, 1.0) m, on the near side of the wall
   - {time: 1.5, q: [1.226, -0.258, 0.041, 0.015, 0.109, 0.023, -0.335, 0.113]}
-planner: {name: rrtconnect, time_budget: 2.0, seed: 0, edge_step: 0.02, padding: 0.01}
+planner: {name: rrtconnect, numeric: {time_budget: 2.0, seed: 0}}
+collision: {padding: 0.01}
 controller: {kp: 400.0, kd: 40.0}
 duration: 6.0

@@ -131,3 +131,29 @@ def test_garbage_scenarios(capsys, tmp_path, text):
     path.write_text(text)
     code, _ = run(capsys, ["simulate", "--scenario", str(path), "--duration", "0.05"])
     assert code in (0, 1, 2)
+
+
+spec_dicts = st.dictionaries(st.sampled_from(["numeric", "diffusion", "smooth", "direct_first", "speed"]), st.one_of(
+    json_values, st.dictionaries(st.sampled_from(["time_budget", "seed", "steps", "batch_size", "sampler", "tme"]),
+                                 json_values, max_size=2)), max_size=3)
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(text=st.one_of(st.text(max_size=40), spec_dicts.map(json.dumps)))
+def test_garbage_planner_configs(capsys, files, text):
+    tmp, scene, _ = files
+    code, _ = run(capsys, ["plan", "--scene", str(scene), "--start", HOME_TEXT, "--goal", GOAL_TEXT,
+                           "--planner", "rrtconnect", "--planner-config", text, "--out", str(tmp / "r.json")])
+    assert code in (0, 1, 2)
+
+
+def test_planner_config_errors_name_the_key(capsys, files):
+    tmp, scene, _ = files
+    argv = ["plan", "--scene", str(scene), "--start", HOME_TEXT, "--goal", GOAL_TEXT, "--planner", "rrtconnect",
+            "--out", str(tmp / "r.json"), "--planner-config"]
+    code, err = run(capsys, argv + ['{"numeric": {"tme_budget": 1}}'])
+    assert code == 2 and "--planner-config.numeric: unknown key(s) ['tme_budget']" in err
+    code, err = run(capsys, argv + ['{"numeric": {"time_budget": 0.5, "seed": 0}}'])
+    assert code == 0, err
+    result = json.loads((tmp / "r.json").read_text())
+    assert result["status"] == "success" and result["planner"] == "rrtconnect"

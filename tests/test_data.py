@@ -107,13 +107,17 @@ def test_other_config_in_same_dir_is_refused(tiny_dataset):
 
 def test_bad_arguments():
     with pytest.raises(ConfigError, match="unknown key"):
+        DatasetConfig.from_dict({"scnee": 3})
+    with pytest.raises(ConfigError, match=r"dataset config\.scene: expected a mapping, got 3"):
         DatasetConfig.from_dict({"scene": 3})
     with pytest.raises(ConfigError, match="mix"):
         DatasetConfig(mix="hard")
     with pytest.raises(ConfigError, match="scenes"):
         DatasetConfig(scenes=0)
+    with pytest.raises(ConfigError, match=r"dataset config\.numeric\.planner: unknown planner 'astar'"):
+        DatasetConfig.from_dict({"numeric": {"planner": "astar"}})
     with pytest.raises(ConfigError, match="planner"):
-        DatasetConfig(planner="astar")
+        DatasetConfig.from_dict({"planner": "astar"})  # the flat key of older manifests
 
 
 def test_torch_dataset(tiny_dataset):
@@ -140,3 +144,14 @@ def test_ray_two_workers_match_one_worker(tiny_dataset, tmp_path):
         np.testing.assert_array_equal(a[name], b[name])
     for pa, pb in zip(a["path"], b["path"]):
         np.testing.assert_array_equal(pa, pb)
+
+
+def test_flat_manifest_configs_of_older_datasets_still_read():
+    old = {"scenes": 4, "plans_per_scene": 2, "planner": "rrtconnect", "time_budget": 5.0, "simplify": True,
+           "simplify_time": 5.0, "scene_config": {"min_cuboids": 3}, "ik_config": {}}
+    config = DatasetConfig.from_dict(old)
+    assert config == DatasetConfig(scenes=4, plans_per_scene=2)
+    assert config.numeric.time_budget == 5.0 and config.scene.min_cuboids == 3
+    assert DatasetConfig.from_dict(config.to_dict()) == config
+    with pytest.raises(ConfigError, match=r"dataset config.numeric.time_budget"):
+        DatasetConfig.from_dict({"numeric": {"time_budget": "soon"}})

@@ -29,8 +29,9 @@ def tiny(tmp_path_factory):
 def test_evaluation_produces_every_table_and_plot(tiny):
     root, data, ckpt = tiny
     out = root / "report"
-    config = EvalConfig(max_queries=4, shootout_queries=2, batch_size=4, ddim_steps=2, max_rounds=1,
-                        numeric_time_budget=1.0)  # certified edges cost more than sampled ones
+    config = EvalConfig.from_dict({"max_queries": 4, "shootout_queries": 2,
+                                   "diffusion": {"batch_size": 4, "steps": 2, "max_rounds": 1},
+                                   "numeric": {"time_budget": 1.0}})  # certified edges cost more than sampled ones
     report = evaluate(data, out, variants={"ablation": str(ckpt), "keypoints": str(ckpt)},
                       shootout=("diffusion-ddim", "diffusion-ddpm", "hybrid", "hybrid-no-direct", "rrtconnect", "aorrtc"),
                       shootout_checkpoint=str(ckpt), config=config, progress=False)
@@ -149,3 +150,28 @@ def test_shootout_metrics_by_hand():
     assert m["rrtconnect"]["success"] == pytest.approx(2 / 3)
     assert m["aorrtc"]["length_ratio_median"] == pytest.approx(1.0) and m["aorrtc"]["checkpoint"] is None
     assert m["rrtconnect"]["length_ratio_median"] == pytest.approx(np.median([1.2, 1.65]))
+
+
+def test_evaluation_reports_every_metric_per_scene_family(tmp_path, tiny):
+    _, _, ckpt = tiny
+    data = tmp_path / "data"
+    # seed 4: one tabletop and one bin scene in the test split
+    generate_dataset(DatasetConfig(scenes=4, plans_per_scene=2, scenes_per_shard=2, seed=4, restarts=1,
+                                   test_fraction=0.5, families={"tabletop": 0.5, "bin": 0.5}),
+                     data, workers=0, progress=False)
+    config = EvalConfig.from_dict({"max_queries": 6, "shootout_queries": 6,
+                                   "diffusion": {"batch_size": 4, "steps": 2, "max_rounds": 1}})
+    report = evaluate(data, tmp_path / "report", variants={"ablation": str(ckpt)}, shootout=("rrtconnect",),
+                      config=config, progress=False)
+    by_family = report["variants"]["ablation"]["by_family"]
+    assert set(by_family) == set(report["queries_by_family"]) and sum(report["queries_by_family"].values()) == \
+        report["queries"]
+    for fam, m in by_family.items():
+        assert set(m) >= {"success_all", "success_blocked", "success_hard", "length_difference", "times"}
+        assert m["success_all"]["n"] == report["queries_by_family"][fam]
+    shoot = report["shootout_by_family"]
+    assert set(shoot) == set(by_family)
+    assert sum(s["rrtconnect"]["n"] for s in shoot.values()) == report["shootout"]["rrtconnect"]["n"]
+    assert set(by_family) == {"tabletop", "bin"}
+    text = (tmp_path / "report" / "report.md").read_text()
+    assert "Per scene family" in text and "Shoot-out per scene family" in text

@@ -1,4 +1,4 @@
-"""Tests of nicol_drake.numeric_planners: OMPL planners over the Drake collision checker."""
+"""Tests of nicol_drake.planning.numeric: OMPL planners over the Drake collision checker."""
 
 import json
 import subprocess
@@ -10,8 +10,8 @@ import pytest
 from nicol_drake import robot
 from nicol_drake.collision import CollisionChecker
 from nicol_drake.errors import ConfigError, InputError
-from nicol_drake.numeric_planners import (PLANNERS, NumericPlanner, PlannerSettings, PlanResult,
-                                          plan)
+from nicol_drake.planning.numeric import PLANNERS, NumericPlanner, PlannerSettings, plan
+from nicol_drake.planning.result import PlanResult
 from nicol_drake.scene import Cuboid, Scene
 
 #: A box in front of the arm, next to (not touching) HOME.
@@ -67,12 +67,12 @@ def assert_joins(path, q_start, q_goal):
 
 def assert_failure(result, status):
     assert result.status == status and not result.success
-    assert isinstance(result.path, np.ndarray) and result.path.shape == (0, 8)
+    assert isinstance(result.keypoints, np.ndarray) and result.keypoints.shape == (0, 8)
 
 
 # --- import ---------------------------------------------------------------------------------
 def test_import_does_not_load_ompl():
-    code = ("import sys, nicol_drake.numeric_planners; "
+    code = ("import sys, nicol_drake.planning.numeric; "
             "sys.exit(int('ompl' in sys.modules or 'pydrake' in sys.modules))")
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
 
@@ -112,10 +112,10 @@ def test_settings_invalid_values_are_config_errors(kwargs, field):
 def test_straight_line_query_has_two_points(checker, free_pair):
     q_start, q_goal = free_pair
     result = plan(checker, q_start, q_goal, PlannerSettings())
-    assert result.success and result.straight_line
-    assert result.path.shape == (2, 8)
-    assert_joins(result.path, q_start, q_goal)
-    assert result.planning_time == 0.0 and result.num_collision_checks > 0
+    assert result.success and result.statistics["straight_line"]
+    assert result.keypoints.shape == (2, 8)
+    assert_joins(result.keypoints, q_start, q_goal)
+    assert result.times["planning"] == 0.0 and result.statistics["num_collision_checks"] > 0
 
 
 @pytest.mark.parametrize("name", PLANNERS)
@@ -126,14 +126,14 @@ def test_blocked_query_every_planner(checker, verifier, blocked_pair, name):
     settings = PlannerSettings(planner=name, time_budget=2.0, seed=0)
     result = plan(checker, q_start, q_goal, settings)
     assert result.status == "success", result.status
-    assert not result.straight_line and len(result.path) >= 3
-    assert_joins(result.path, q_start, q_goal)
-    assert verifier.check_path(result.path, 0.005)
-    assert checker.check_path(result.path) and result.certified
+    assert not result.statistics["straight_line"] and len(result.keypoints) >= 3
+    assert_joins(result.keypoints, q_start, q_goal)
+    assert verifier.check_path(result.keypoints, 0.005)
+    assert checker.check_path(result.keypoints) and result.certified
     assert result.clearance_floor == checker.clearance_floor
     assert result.planner == name
-    assert 0 < result.planning_time <= result.total_time < settings.time_budget + 1.0
-    assert result.num_collision_checks > 0
+    assert 0 < result.times["planning"] <= result.times["total"] < settings.time_budget + 1.0
+    assert result.statistics["num_collision_checks"] > 0
 
 
 def test_aorrtc_free_straight_line_without_shortcut(checker, free_pair):
@@ -143,8 +143,8 @@ def test_aorrtc_free_straight_line_without_shortcut(checker, free_pair):
     settings = PlannerSettings(planner="aorrtc", time_budget=0.2, try_straight_line=False, seed=0)
     result = plan(checker, q_start, q_goal, settings)
     assert result.success
-    assert_joins(result.path, q_start, q_goal)
-    assert checker.check_path(result.path, 0.005)
+    assert_joins(result.keypoints, q_start, q_goal)
+    assert checker.check_path(result.keypoints, 0.005)
 
 
 def test_start_in_collision(checker, colliding_q):
@@ -201,9 +201,10 @@ def test_path_failing_the_re_check_is_path_invalid(checker, blocked_pair):
 def test_result_to_dict_is_json(checker, free_pair):
     result = plan(checker, *free_pair)
     d = json.loads(json.dumps(result.to_dict()))
-    assert d["status"] == "success" and d["success"] is True and len(d["path"]) == 2
+    assert d["status"] == "success" and d["success"] is True and len(d["keypoints"]) == 2
+    assert d["statistics"]["straight_line"] is True and d["times"]["total"] > 0
     back = PlanResult.from_dict(d)
-    assert back.status == result.status and np.array_equal(back.path, result.path)
+    assert back.status == result.status and np.array_equal(back.keypoints, result.keypoints)
     with pytest.raises(ConfigError):
         PlanResult.from_dict({**d, "extra": 1})
 

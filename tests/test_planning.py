@@ -32,7 +32,7 @@ def wall_query():
 
 
 def _hybrid(model, checker, direct_first=True, **kw):
-    from nicol_drake.numeric_planners import NumericPlanner, PlannerSettings
+    from nicol_drake.planning.numeric import NumericPlanner, PlannerSettings
     from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
     from nicol_drake.planning.hybrid import HybridPlanner
 
@@ -62,7 +62,7 @@ def test_blocked_query_falls_back_to_numeric(tiny_model, wall_query):
     planner = _hybrid(tiny_model, checker)
     res = planner.plan(a, b)
     assert res.success and res.planner == "rrtconnect"
-    assert res.in_batch_success_rate == 0.0
+    assert res.statistics["in_batch_success_rate"] == 0.0
     assert checker.check_path(res.keypoints, 0.005)
     assert res.times["inference"] > 0 and res.times["total"] >= res.times["inference"]
 
@@ -88,20 +88,20 @@ def test_diffusion_alone_reports_batch_rate(tiny_model, wall_query):
     checker, a, b = wall_query
     res = DiffusionPlanner(tiny_model, checker, DiffusionSettings(batch_size=4, steps=2, max_rounds=2)).plan(a, b)
     assert res.status in ("success", "no_plan_found")
-    assert 0.0 <= res.in_batch_success_rate <= 1.0
+    assert 0.0 <= res.statistics["in_batch_success_rate"] <= 1.0
     if res.success:
         assert checker.check_path(res.keypoints, 0.005)
 
 
 def test_settings_validation():
     from nicol_drake.planning.diffusion import DiffusionSettings
-    from nicol_drake.planning.hybrid import make_planner
+    from nicol_drake.planning import PlannerSpec, make_planner
 
     with pytest.raises(ConfigError, match="sampler"):
         DiffusionSettings(sampler="euler")
     with pytest.raises(ConfigError, match="unknown key"):
         DiffusionSettings.from_dict({"batch": 3})
     with pytest.raises(ConfigError, match="checkpoint"):
-        make_planner("hybrid", CollisionChecker())
+        PlannerSpec("hybrid", checkpoint="")
     with pytest.raises(ConfigError, match="unknown planner"):
         make_planner("astar", CollisionChecker())

@@ -21,3 +21,20 @@ def test_the_diagram_snippet_runs_and_plans(capsys):
     plan = namespace["plan"]
     assert plan.status == "success" and plan.certified
     assert "success certified: True" in capsys.readouterr().out
+
+
+def test_the_registry_snippet_adds_a_planner(capsys):
+    from nicol_drake.planning import registry
+
+    before = dict(registry._BUILDERS)
+    try:
+        namespace: dict = {}
+        exec(compile(_snippet("registry"), "README.md:registry", "exec"), namespace)
+        assert "straight" in registry.planner_names()
+        out = capsys.readouterr().out.strip()
+        assert out in ("success", "no_plan_found")
+        res = namespace["planner"].plan(namespace["np"].r_[1.57, [0.0] * 7], namespace["np"].r_[1.2, 0.3, [0.0] * 6])
+        assert res.certified == res.success and set(res.times) >= {"total", "inference", "numeric"}
+    finally:
+        registry._BUILDERS.clear()
+        registry._BUILDERS.update(before)

@@ -49,5 +49,5 @@ def test_easy_query_succeeds_with_the_diffusion_planner_alone(easy_query):
     checker, q_start, q_goal = easy_query
     res = DiffusionPlanner(load_checkpoint("keypoints"), checker).plan(q_start, q_goal)
     assert res.success and res.planner == "diffusion"
-    assert res.in_batch_success_rate > 0.5
+    assert res.statistics["in_batch_success_rate"] > 0.5
     assert checker.check_path(res.keypoints, 0.005)

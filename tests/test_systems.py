@@ -1,5 +1,4 @@
 import textwrap
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -7,7 +6,7 @@ import pytest
 from nicol_drake.errors import ConfigError, InputError
 from nicol_drake.robot import HOME
 from nicol_drake.scene import Cuboid, Scene
-from nicol_drake.systems import (DiffusionPlannerSystem, Planner, build_closed_loop, load_scenario,
+from nicol_drake.systems import (DiffusionPlannerSystem, PlannerSystem, Planner, build_closed_loop, load_scenario,
                                  run_closed_loop, scenario_from_yaml, simulate_closed_loop)
 from nicol_drake.timing import TimingSettings
 
@@ -22,21 +21,26 @@ EASY_YAML = textwrap.dedent("""\
         - {name: side_box, size: [0.15, 0.15, 0.2], translation: [0.55, 0.35, 0.9]}
     start: [1.57, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     goal: [1.42, 0.25, -0.2, 0.1, 0.0, 0.1, 0.1, 0.0]
-    planner: {name: rrtconnect, time_budget: 0.5, seed: 0}
+    planner: {name: rrtconnect, numeric: {time_budget: 0.5, seed: 0}}
     controller: {kp: 400.0, kd: 40.0}
     duration: 1.3
     """)
 
 
 class StraightLinePlanner:
-    """Any object with plan(q_start, q_goal) will do; this one never looks at the scene."""
+    """Any object keeping the planner contract will do; this one never looks at the scene."""
+
+    name = "straight"
+    checker = None
 
     def __init__(self):
         self.calls = 0
 
     def plan(self, q_start, q_goal):
+        from nicol_drake.planning import PlanResult
+
         self.calls += 1
-        return SimpleNamespace(status="success", success=True, path=np.vstack([q_start, q_goal]))
+        return PlanResult("success", np.vstack([q_start, q_goal]), planner=self.name, certified=False)
 
 
 class BlindChecker:
@@ -59,7 +63,7 @@ class BlindChecker:
 
 @pytest.fixture
 def numeric_planner(checker):
-    from nicol_drake.numeric_planners import NumericPlanner, PlannerSettings
+    from nicol_drake.planning.numeric import NumericPlanner, PlannerSettings
 
     checker.set_scene(None)
     yield NumericPlanner(checker, PlannerSettings(seed=0, time_budget=0.5))
@@ -76,7 +80,7 @@ def _planner_context(system, q=HOME, goal=NEAR_GOAL, scene=None):
 
 def test_planner_system_plans_from_state_to_goal(numeric_planner, checker):
     assert isinstance(numeric_planner, Planner)
-    system = DiffusionPlannerSystem(planner=numeric_planner, checker=checker)
+    system = PlannerSystem(planner=numeric_planner, checker=checker)
     assert [system.get_input_port(i).get_name() for i in range(system.num_input_ports())] == \
         ["state", "goal", "scene"]
     assert [system.get_output_port(i).get_name() for i in range(system.num_output_ports())] == \
@@ -111,7 +115,7 @@ def test_goal_change_triggers_exactly_one_replan(checker):
     from pydrake.systems.analysis import Simulator
 
     planner = StraightLinePlanner()
-    system = DiffusionPlannerSystem(planner=planner, checker=checker, update_period=0.01)
+    system = PlannerSystem(planner=planner, checker=checker, update_period=0.01)
     checker.set_scene(None)
     context = _planner_context(system)
     simulator = Simulator(system, context)
@@ -144,7 +148,7 @@ def test_failed_plan_holds_the_start_and_reports_the_status(numeric_planner, che
 
     p_palm = build_robot_diagram().forward_kinematics(HOME, "r_palm").translation()
     box_at_goal = Scene((Cuboid("on_goal", (0.08, 0.08, 0.08), tuple(p_palm)),))
-    system = DiffusionPlannerSystem(planner=numeric_planner, checker=checker)
+    system = PlannerSystem(planner=numeric_planner, checker=checker)
     context = _planner_context(system, goal=HOME, q=NEAR_GOAL, scene=box_at_goal)
     system.ExecuteInitializationEvents(context)
     assert system.status_output_port.Eval(context) == "goal_invalid"
@@ -156,12 +160,12 @@ def test_failed_plan_holds_the_start_and_reports_the_status(numeric_planner, che
 
 def test_planner_system_rejects_bad_arguments(checker):
     with pytest.raises(InputError, match="planner"):
-        DiffusionPlannerSystem(planner=object(), checker=checker)
+        PlannerSystem(planner=object(), checker=checker)
     with pytest.raises(InputError, match="checker"):
-        DiffusionPlannerSystem(planner=StraightLinePlanner(), checker=None)
+        PlannerSystem(planner=StraightLinePlanner(), checker=None)
     with pytest.raises(InputError, match="update_period"):
-        DiffusionPlannerSystem(planner=StraightLinePlanner(), checker=checker, update_period=0)
-    system = DiffusionPlannerSystem(planner=StraightLinePlanner(), checker=checker)
+        PlannerSystem(planner=StraightLinePlanner(), checker=checker, update_period=0)
+    system = PlannerSystem(planner=StraightLinePlanner(), checker=checker)
     context = _planner_context(system, goal=np.full(8, np.nan))
     with pytest.raises(InputError, match="goal: contains NaN"):
         system.ExecuteInitializationEvents(context)
@@ -194,11 +198,11 @@ def test_closed_loop_reports_arm_contact_with_the_table(checker):
 
 
 def test_scenario_unknown_key_is_a_clear_config_error():
-    with pytest.raises(ConfigError, match=r"unknown key 'planner\.tme_budget'.*time_budget"):
+    with pytest.raises(ConfigError, match=r"bad\.yaml: scenario\.planner\.numeric: unknown key.*tme_budget.*time_budget"):
         scenario_from_yaml(EASY_YAML.replace("time_budget", "tme_budget"), source="bad.yaml")
-    with pytest.raises(ConfigError, match=r"bad\.yaml: unknown key 'scene\.cuboids\[0\]\.colour'"):
+    with pytest.raises(ConfigError, match=r"bad\.yaml: scenario\.scene\.cuboids\[0\]: unknown key.*colour"):
         scenario_from_yaml(EASY_YAML.replace("name: side_box", "name: side_box, colour: red"), source="bad.yaml")
-    with pytest.raises(ConfigError, match="unknown key 'speed'"):
+    with pytest.raises(ConfigError, match=r"unknown key.*speed"):
         scenario_from_yaml(EASY_YAML + "speed: 2\n")
     with pytest.raises(ConfigError, match="goal: expected shape"):
         scenario_from_yaml(EASY_YAML.replace("goal: [1.42, ", "goal: ["))
@@ -208,7 +212,7 @@ def test_scenario_unknown_key_is_a_clear_config_error():
         scenario_from_yaml(EASY_YAML.replace("rrtconnect", "rrt_sharp"))
     with pytest.raises(ConfigError, match="duration"):
         scenario_from_yaml(EASY_YAML.replace("duration: 1.3", "duration: -1"))
-    with pytest.raises(ConfigError, match=r"controller\.kp: expected float, got .fast."):
+    with pytest.raises(ConfigError, match=r"controller\.kp: expected a finite number, got .fast."):
         scenario_from_yaml(EASY_YAML.replace("kp: 400.0", "kp: fast"))
 
 
@@ -237,7 +241,7 @@ def test_cli_simulate_prints_the_report(tmp_path, capsys):
     assert "<html" in html.read_text().lower()
     path.write_text(EASY_YAML + "speed: 2\n")
     assert main(["simulate", "--scenario", str(path)]) == 2
-    assert "unknown key 'speed'" in capsys.readouterr().err
+    assert "unknown key(s) ['speed']" in capsys.readouterr().err
 
 
 @pytest.mark.slow
@@ -255,3 +259,7 @@ def test_shipped_replan_scenario_replans_once():
     assert report.plan_statuses == ["success", "success"]
     assert 1.5 <= report.plan_times[1] <= 1.52
     assert report.goal_reached and not report.arm_contact
+
+
+def test_the_first_name_of_the_planner_system_still_works():
+    assert DiffusionPlannerSystem is PlannerSystem

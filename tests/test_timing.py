@@ -73,12 +73,12 @@ def test_custom_limits_are_respected():
 
 
 def test_timed_planner_path_is_collision_free_under_a_dense_check():
-    from nicol_drake.numeric_planners import NumericPlanner, PlannerSettings
+    from nicol_drake.planning.numeric import NumericPlanner, PlannerSettings
 
     planning = CollisionChecker(WALL, edge_step=0.02, padding=0.01)
     checker = CollisionChecker(WALL)
     result = NumericPlanner(planning, PlannerSettings(seed=0, time_budget=2.0)).plan(HOME, WALL_GOAL)
-    assert result.success and not result.straight_line and result.certified
+    assert result.success and not result.statistics["straight_line"] and result.certified
     timed = time_parameterize(result.path, checker=checker)
     assert timed.success and timed.collision_free and timed.certified
     q, _, _ = timed.sample(_dense_times(timed, 0.005))

@@ -101,7 +101,7 @@ def candidate_batches(rng):
 
 def rrtconnect_queries(rng, n):
     from nicol_drake.ik import SideGraspSampler
-    from nicol_drake.numeric_planners import NumericPlanner, PlannerSettings
+    from nicol_drake.planning.numeric import NumericPlanner, PlannerSettings
 
     times = {"two-tier": [], "drake": []}
     blocked = []
@@ -116,7 +116,7 @@ def rrtconnect_queries(rng, n):
             res = NumericPlanner(c, PlannerSettings(seed=q, time_budget=10.0)).plan(a, b)
             times[name].append(time.perf_counter() - t)
             if name == "two-tier":
-                blocked.append(not res.straight_line)
+                blocked.append(not res.statistics["straight_line"])
                 if res.success:
                     plans.append((scene, res.path))
     m2, md = np.median(times["two-tier"]), np.median(times["drake"])

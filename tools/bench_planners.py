@@ -33,7 +33,7 @@ import time
 import numpy as np
 
 from nicol_drake.collision import CollisionChecker
-from nicol_drake.numeric_planners import NumericPlanner, PlannerSettings
+from nicol_drake.planning.numeric import NumericPlanner, PlannerSettings
 from nicol_drake.robot import ARM_LOWER, ARM_UPPER
 from nicol_drake.scene import sample_scene
 
@@ -109,7 +109,8 @@ def dataset_plan(checker, q_start, q_goal, planner: str, args, i: int, restarts:
     shortest of ``restarts`` seeded plans that passes the 0.005 rad check), with this budget."""
     from nicol_drake.data.generate import DatasetConfig, plan_query, straight_line_free
 
-    config = DatasetConfig(planner=planner, time_budget=args.time_budget, restarts=restarts)
+    config = DatasetConfig(numeric=PlannerSettings(planner=planner, time_budget=args.time_budget, simplify_time=5.0),
+                           restarts=restarts)
     t = time.perf_counter()
     direct = straight_line_free(checker, q_start, q_goal)
     seeds = [(args.seed + i + 1_000_003 * r) % (2**31 - 2) for r in range(restarts)]
@@ -118,7 +119,7 @@ def dataset_plan(checker, q_start, q_goal, planner: str, args, i: int, restarts:
     return {"status": "success" if best is not None else "no_plan_found", "success": best is not None,
             "length": best.length if best is not None else float("nan"), "total_time": total,
             "planning_time": stats["planning_time"], "num_collision_checks": stats["num_collision_checks"],
-            "waypoints": len(best.path) if best is not None else 0}
+            "waypoints": len(best.keypoints) if best is not None else 0}
 
 
 def main() -> None:
@@ -157,8 +158,8 @@ def main() -> None:
                                        seed=(args.seed + i) % (2**31 - 2))
             res = NumericPlanner(checker, settings).plan(q_start, q_goal)
             row[label] = {"status": res.status, "success": res.success, "length": res.length,
-                          "total_time": res.total_time, "planning_time": res.planning_time,
-                          "num_collision_checks": res.num_collision_checks, "waypoints": len(res.path)}
+                          "total_time": res.times["total"], "planning_time": res.times["planning"],
+                          "num_collision_checks": res.statistics["num_collision_checks"], "waypoints": len(res.keypoints)}
         rows.append(row)
         logger.info("query %d/%d (%s): %s", i + 1, args.n, "blocked" if is_blocked else "free",
                     ", ".join(f"{lab} {row[lab]['status']}" for lab in labels))

@@ -4,6 +4,12 @@ Side by side: Drake's checker fed one shape at a time (``AddCollisionShapeToBody
 checker did for every scene before; only up to ``--incremental-up-to`` cuboids, it grows as the
 square), and ``CollisionChecker.set_scene`` (the sphere tier at once; Drake lazily, rebuilt as one
 model above ``REBUILD_ABOVE`` cuboids). Run: ``python tools/bench_scenes.py [--sizes 50 200 1000]``.
+
+``--families`` instead times the scene families (:mod:`nicol_drake.families`): per family, the
+time to sample a scene (home check included) and a query (start, goal, the certified straight-line
+test and the goal redraws for the family's blocked share), the share of blocked queries, and the
+share a query draw has blocked without redraws. Run:
+``python tools/bench_scenes.py --families [--scenes 20 --queries 10]``.
 """
 
 from __future__ import annotations
@@ -22,7 +28,13 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--sizes", type=int, nargs="+", default=[50, 200, 1000])
     ap.add_argument("--incremental-up-to", type=int, default=200)
+    ap.add_argument("--families", action="store_true", help="time the scene families instead")
+    ap.add_argument("--scenes", type=int, default=20, help="with --families: scenes per family")
+    ap.add_argument("--queries", type=int, default=10, help="with --families: queries per scene")
     args = ap.parse_args()
+    if args.families:
+        bench_families(args.scenes, args.queries)
+        return
     from pydrake.geometry import Box
 
     rng = np.random.default_rng(0)
@@ -47,6 +59,48 @@ def main() -> None:
         t = time.perf_counter()
         checker.check_configs(Q)
         print(f"| {n} | {incremental} | {t_set:.3f} | {time.perf_counter() - t:.3f} |")
+
+
+def bench_families(num_scenes: int, num_queries: int) -> None:
+    from nicol_drake.collision import home_is_free
+    from nicol_drake.families import FAMILY_BLOCKED_FRACTION, QuerySampler, sample_family_scene
+    from nicol_drake.scene import SCENE_FAMILIES, SceneSamplingConfig
+
+    checker = CollisionChecker(threads=1)
+    queries = QuerySampler(checker)
+    calls = [0]
+
+    def is_valid(scene):
+        calls[0] += 1
+        return home_is_free(scene)
+
+    home_is_free(None)  # build the home checker before timing
+    print(f"{num_scenes} scenes per family, {num_queries} queries per scene (one thread)")
+    print("| family | cuboids | ms per scene | home checks per scene | ms per query | blocked (share wanted) "
+          "| blocked without redraws | goal redraws per query |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    for family in SCENE_FAMILIES:
+        config = SceneSamplingConfig(family=family)
+        calls[0] = 0
+        t = time.perf_counter()
+        drawn = [sample_family_scene(np.random.default_rng([0, k]), config, is_valid=is_valid)
+                 for k in range(num_scenes)]
+        t_scene = (time.perf_counter() - t) / num_scenes
+        checks = calls[0] / num_scenes
+        t_query, blocked, redraws, natural = 0.0, [], [], []
+        for k, fs in enumerate(drawn):
+            queries.set_scene(fs)
+            t = time.perf_counter()
+            qs = queries.sample(np.random.default_rng([1, k]), num_queries)
+            t_query += time.perf_counter() - t
+            blocked += [q.blocked for q in qs]
+            redraws += [q.goal_redraws for q in qs]
+            natural += [q.blocked for q in queries.sample(np.random.default_rng([2, k]), num_queries,
+                                                          blocked_fraction=0.0)]
+        n = [len(fs.scene.cuboids) for fs in drawn]
+        print(f"| {family} | {min(n)}-{max(n)} | {1e3 * t_scene:.1f} | {checks:.2f} | "
+              f"{1e3 * t_query / len(blocked):.1f} | {np.mean(blocked):.0%} ({FAMILY_BLOCKED_FRACTION[family]:.0%}) | "
+              f"{np.mean(natural):.0%} | {np.mean(redraws):.1f} |")
 
 
 if __name__ == "__main__":

@@ -18,7 +18,9 @@ def main() -> None:
     ap.add_argument("b")
     args = ap.parse_args()
     a, b = (json.load(open(path)) for path in (args.a, args.b))
-    if a["config"] != b["config"]:
+    from nicol_drake.data.config import DatasetConfig
+
+    if DatasetConfig.from_dict(a["config"]) != DatasetConfig.from_dict(b["config"]):
         diff = sorted(k for k in a["config"] if a["config"][k] != b["config"].get(k))
         print(f"configs differ in {diff}")
     sa, sb = ({s["shard"]: s["content_sha256"] for s in m["shards"]} for m in (a, b))

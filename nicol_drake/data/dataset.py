@@ -13,7 +13,8 @@ import numpy as np
 from ..errors import InputError
 from ..scene import Cuboid, Scene
 from . import representations as rep
-from .generate import SPLITS, iter_shards, load_manifest
+from .config import SPLITS
+from .reader import iter_shards, load_manifest
 from .storage import unragged
 
 REPRESENTATIONS = {"keypoints": "keypoints", "fixed-step": "fixed_step"}
@@ -26,13 +27,17 @@ def scene_from_arrays(arrays: dict, i: int) -> Scene:
 
 
 def load_plans(data_dir, split: str | None = None, *, verify: bool = True) -> dict:
-    """All plans of a split (or all splits) as numpy arrays and lists, scenes as :class:`Scene`."""
+    """All plans of a split (or all splits) as numpy arrays and lists, scenes as :class:`Scene`
+    (``family``: each plan's scene family, see :mod:`nicol_drake.families`)."""
     if split is not None and split not in SPLITS:
         raise InputError(f"split: expected one of {list(SPLITS)}, got {split!r}")
-    out = {"scene_index": [], "split": [], "start": [], "goal": [], "blocked": [], "num_keypoints": [],
+    from ..families import shard_families
+
+    out = {"scene_index": [], "split": [], "family": [], "start": [], "goal": [], "blocked": [], "num_keypoints": [],
            "length": [], "path": [], "keypoints": [], "fixed_step": [], "dense": []}
     scenes: dict[int, Scene] = {}
     for arrays, _ in iter_shards(data_dir, verify=verify):
+        families = shard_families(arrays)
         scene_split = arrays["scenes/split"]
         plan_scene = arrays["plans/scene"]
         keep = np.ones(len(plan_scene), bool) if split is None else scene_split[plan_scene] == SPLITS.index(split)
@@ -45,11 +50,12 @@ def load_plans(data_dir, split: str | None = None, *, verify: bool = True) -> di
                 scenes[gidx] = scene_from_arrays(arrays, s)
             out["scene_index"].append(gidx)
             out["split"].append(SPLITS[int(scene_split[s])])
+            out["family"].append(families[s])
             for name in ("start", "goal", "blocked", "num_keypoints", "length"):
                 out[name].append(arrays[f"plans/{name}"][p])
             for name, values in ragged_lists.items():
                 out[name].append(np.asarray(values[p], float))
-    for name in ("scene_index", "start", "goal", "blocked", "num_keypoints", "length"):
+    for name in ("scene_index", "family", "start", "goal", "blocked", "num_keypoints", "length"):
         out[name] = np.asarray(out[name])
     out["scenes"] = scenes
     return out

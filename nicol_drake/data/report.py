@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .config import SPLITS
+from .reader import iter_shards, load_manifest
 from .representations import HARD_MIN_KEYPOINTS
 
 
@@ -15,7 +17,6 @@ def _stats(x: np.ndarray) -> dict:
 
 
 def dataset_report(data_dir) -> dict:
-    from .generate import SPLITS, iter_shards, load_manifest
 
     cols = {k: [] for k in ("split", "angular", "length", "nkp", "blocked", "direct", "ptime", "ttime", "nfix")}
     for arrays, _ in iter_shards(data_dir):

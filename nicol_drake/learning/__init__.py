@@ -22,7 +22,7 @@ _EXPORTS = {
     "EMAModel": "ema",
     "save_checkpoint": "checkpoint",
     "load_checkpoint": "checkpoint",
-    "TrainConfig": "train",
+    "TrainConfig": "train_config",
     "TrainResult": "train",
 }
 

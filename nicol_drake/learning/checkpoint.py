@@ -43,7 +43,7 @@ CONFIG_FILE = "config.json"
 WEIGHTS_FILE = "model.safetensors"
 
 
-# -- low-level file I/O (shared with train.py) ------------------------------------------------------
+# -- low-level file I/O (shared with train_checkpoint.py and pretrain.py) ------------------------------------------------------
 def tensors_for_saving(state: dict) -> dict[str, torch.Tensor]:
     """CPU, contiguous, unshared copies of the tensors of a state dict (what safetensors needs)."""
     return {name: tensor.detach().to("cpu").clone().contiguous() for name, tensor in state.items()}

@@ -106,8 +106,6 @@ class DiffusionPlanner:
         self._calls = 0
         self._repair_cost = None
         self._repair_scene = None
-        #: candidates of the last query: list of (points (K, 8), round, collision-free) for plots
-        self.last_candidates: list = []
 
     def _scene_embedding(self):
         """(1, E) embedding of the checker's scene (cached per scene), or None for models
@@ -147,13 +145,15 @@ class DiffusionPlanner:
         q_goal = validate_q(q_goal, "q_goal")
         times = {"inference": 0.0, "collision": 0.0}
 
+        candidates: list = []
+
         def done(status, keypoints=None, rate=float("nan"), rounds=0):
-            kp = np.zeros((0, 8)) if keypoints is None else keypoints
-            path = np.zeros((0, 8)) if keypoints is None else self.checker_dense(kp)
             times["total"] = time.perf_counter() - t0
-            return PlanResult(status=status, keypoints=kp, path=path, planner=self.name,
-                              in_batch_success_rate=rate, rounds=rounds, times=dict(times),
-                              certified=status == "success", clearance_floor=self.checker.clearance_floor)
+            return PlanResult(status=status, keypoints=np.zeros((0, 8)) if keypoints is None else keypoints,
+                              planner=self.name, times=dict(times),
+                              statistics={"rounds": rounds, "in_batch_success_rate": rate},
+                              certified=status == "success", clearance_floor=self.checker.clearance_floor,
+                              candidates=candidates)
 
         if not self.checker.check_config(q_start):
             return done("start_invalid")
@@ -172,7 +172,6 @@ class DiffusionPlanner:
         goal = torch.from_numpy(np.repeat(q_goal[None], B, axis=0)).float()
         rounds = 0
         failed: list[np.ndarray] = []
-        self.last_candidates = []
         for rounds in range(1, s.max_rounds + 1):
             active = np.flatnonzero(alive & ~reached)
             if not active.size:
@@ -198,7 +197,7 @@ class DiffusionPlanner:
             ok = self.checker.check_paths(segments)
             times["collision"] += time.perf_counter() - t
             for k, b in enumerate(active):
-                self.last_candidates.append((segments[k], rounds, bool(ok[k])))
+                candidates.append((segments[k], rounds, bool(ok[k])))
                 if ok[k]:
                     prefixes[b] = np.vstack([prefixes[b], segments[k][1:]])
                 else:
@@ -244,8 +243,3 @@ class DiffusionPlanner:
                 break
         times["collision"] += time.perf_counter() - t
         return chosen
-
-    def checker_dense(self, keypoints: np.ndarray) -> np.ndarray:
-        from ..collision import interpolate_path
-
-        return interpolate_path(keypoints) if len(keypoints) else keypoints

@@ -1,14 +1,21 @@
-"""The result of a planning query, whichever planner answered it."""
+"""The planner contract: :class:`Planner` (``plan(q_start, q_goal) -> PlanResult``) and the one
+:class:`PlanResult` every planner of the project returns (numeric, diffusion, hybrid, direct)."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import ConfigError, InputError
 
+#: Statuses of a planning query. ``invalid_input`` is only used for batch queries that could
+#: not be read (``nicol-drake plan --queries``); a planner raises for such input instead.
 STATUSES = ("success", "start_invalid", "goal_invalid", "no_plan_found", "path_invalid")
+#: Keys every result's ``times`` has (seconds; 0 when that stage did not run).
+TIME_KEYS = ("inference", "collision", "repair", "numeric", "planning", "simplification", "smoothing", "total")
 
 
 def _empty() -> np.ndarray:
@@ -17,40 +24,61 @@ def _empty() -> np.ndarray:
 
 @dataclass
 class PlanResult:
-    """Outcome of ``plan(q_start, q_goal)``.
+    """Outcome of ``planner.plan(q_start, q_goal)``, whichever planner answered.
 
     Attributes:
         status: one of :data:`STATUSES`.
-        keypoints: (K, 8) from ``q_start`` to ``q_goal`` (empty on failure).
-        path: (M, 8) the dense path that was checked (keypoints interpolated at the check step).
-        planner: which planner produced the plan (``diffusion``, ``rrtconnect``, ...).
-        in_batch_success_rate: share of the diffusion batch that reached the goal collision-free
-            (``nan`` when no diffusion ran).
-        rounds: diffusion planning rounds used (0 when none ran).
-        times: seconds: ``inference``, ``collision``, ``numeric``, ``smoothing``, ``total``.
+        keypoints: (K, 8) waypoints from ``q_start`` to ``q_goal`` (K >= 2; exactly the start and
+            goal at the ends); empty (0, 8) on failure. The motion is the polyline through them.
+        path: (M, 8) the polyline sampled at most ``path_step`` rad apart (for plots and
+            controllers that want dense waypoints); computed from ``keypoints`` when not given.
+        planner: which planner made the plan: ``direct`` (the free straight line), ``diffusion``,
+            or a numeric planner's name (``rrtconnect``, ...). A hybrid names the one it used.
+        times: seconds, every key of :data:`TIME_KEYS`: ``inference`` (network), ``collision``
+            (checks outside OMPL), ``repair`` (test-time repair), ``numeric`` (the numeric
+            planner's whole call), ``planning`` / ``simplification`` (OMPL's solve and path
+            simplifier, inside ``numeric``), ``smoothing`` (shortcuts), ``total``.
+        statistics: what the planner counted, by name: ``rounds`` and ``in_batch_success_rate``
+            (diffusion: continuation rounds used; share of the batch that reached the goal
+            certified), ``num_collision_checks`` and ``straight_line`` (numeric planners).
         certified: True when ``keypoints`` is certified: clearance >= ``clearance_floor`` (m) at
             every point of every straight segment between them, for the project's collision model
-            (see :meth:`nicol_drake.collision.CollisionChecker.certify_paths`). Every success is.
+            (:meth:`nicol_drake.collision.CollisionChecker.certify_paths`). Every success is.
         clearance_floor: the floor of that certificate (m).
+        candidates: the diffusion batch's candidates, ``(keypoints (k, 8), round, certified)`` each,
+            for plots; empty for other planners; not part of :meth:`to_dict`.
     """
 
     status: str
     keypoints: np.ndarray = field(default_factory=_empty)
-    path: np.ndarray = field(default_factory=_empty)
+    path: np.ndarray | None = None
     planner: str = ""
-    in_batch_success_rate: float = float("nan")
-    rounds: int = 0
     times: dict = field(default_factory=dict)
+    statistics: dict = field(default_factory=dict)
     certified: bool = False
     clearance_floor: float = 0.0
+    candidates: list = field(default_factory=list, repr=False)
+
+    #: Largest step (rad) between consecutive samples of :attr:`path` when it is computed.
+    path_step = 0.05
 
     def __post_init__(self):
         if self.status not in STATUSES:
             raise InputError(f"status: expected one of {list(STATUSES)}, got {self.status!r}")
         self.keypoints = np.asarray(self.keypoints, float).reshape(-1, 8)
+        if self.path is None:
+            if len(self.keypoints):
+                from ..collision import interpolate_path
+
+                self.path = interpolate_path(self.keypoints, self.path_step)
+            else:
+                self.path = _empty()
         self.path = np.asarray(self.path, float).reshape(-1, 8)
-        for k in ("inference", "collision", "numeric", "smoothing", "total"):
-            self.times.setdefault(k, 0.0)
+        unknown = set(self.times) - set(TIME_KEYS)
+        if unknown:
+            raise InputError(f"times: unknown key(s) {sorted(unknown)}; expected {list(TIME_KEYS)}")
+        for k in TIME_KEYS:
+            self.times[k] = float(self.times.get(k, 0.0))
 
     @property
     def success(self) -> bool:
@@ -58,13 +86,55 @@ class PlanResult:
 
     @property
     def length(self) -> float:
+        """Joint-space length (rad) of the polyline through :attr:`keypoints` (0 when empty)."""
         k = self.keypoints
         return float(np.linalg.norm(np.diff(k, axis=0), axis=1).sum()) if len(k) > 1 else 0.0
 
     def to_dict(self) -> dict:
-        rate = self.in_batch_success_rate
-        return {"status": self.status, "planner": self.planner, "keypoints": self.keypoints.tolist(),
-                "path": self.path.tolist(), "length": self.length,
-                "in_batch_success_rate": None if rate != rate else float(rate), "rounds": self.rounds,
+        """A JSON-able dict (arrays as nested lists, ``nan`` as ``None``); :meth:`from_dict`
+        reads it back."""
+        def plain(v):
+            if isinstance(v, (bool, np.bool_)):
+                return bool(v)
+            if isinstance(v, (int, np.integer)):
+                return int(v)
+            if isinstance(v, (float, np.floating)):
+                return None if math.isnan(v) else float(v)
+            return v
+
+        return {"status": self.status, "success": self.success, "planner": self.planner,
+                "keypoints": self.keypoints.tolist(), "path": self.path.tolist(), "length": self.length,
                 "times": {k: float(v) for k, v in self.times.items()},
+                "statistics": {k: plain(v) for k, v in self.statistics.items()},
                 "certified": bool(self.certified), "clearance_floor": float(self.clearance_floor)}
+
+    @classmethod
+    def from_dict(cls, d) -> "PlanResult":
+        """Inverse of :meth:`to_dict`; unknown keys raise :class:`ConfigError`."""
+        if not isinstance(d, dict):
+            raise InputError(f"plan result: expected a mapping, got {type(d).__name__}")
+        d = {k: v for k, v in d.items() if k not in ("success", "length")}
+        known = {"status", "keypoints", "path", "planner", "times", "statistics", "certified", "clearance_floor"}
+        unknown = set(d) - known
+        if unknown:
+            raise ConfigError(f"plan result: unknown key(s) {sorted(map(str, unknown))}")
+        stats = dict(d.get("statistics") or {})
+        if stats.get("in_batch_success_rate", 0.0) is None:
+            stats["in_batch_success_rate"] = float("nan")
+        return cls(**{**d, "statistics": stats})
+
+
+@runtime_checkable
+class Planner(Protocol):
+    """Any planner of the project: bound to a :class:`~nicol_drake.collision.CollisionChecker`
+    (``checker``, whose scene it plans in), with a ``name``, and
+    ``plan(q_start (8,), q_goal (8,)) -> PlanResult``.
+
+    ``plan`` raises :class:`~nicol_drake.errors.InputError` for a configuration of the wrong
+    shape or with NaN; every expected failure (start or goal invalid, no plan) is a status.
+    """
+
+    name: str
+    checker: object
+
+    def plan(self, q_start, q_goal) -> PlanResult: ...  # pragma: no cover

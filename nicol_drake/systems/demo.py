@@ -9,20 +9,6 @@ from pathlib import Path
 import numpy as np
 
 
-class _Recording:
-    """Wraps a planner and keeps its last result (for the summary's time split)."""
-
-    def __init__(self, planner):
-        self.planner = planner
-        self.checker = planner.checker
-        self.results = []
-
-    def plan(self, q_start, q_goal):
-        result = self.planner.plan(q_start, q_goal)
-        self.results.append(result)
-        return result
-
-
 def pick_query(checker, rng, tries: int = 30):
     """A side-grasp start and goal; the first pair whose straight line is blocked, if any."""
     from ..ik import SideGraspSampler
@@ -38,26 +24,29 @@ def pick_query(checker, rng, tries: int = 30):
 
 
 def run_demo(seed: int = 0, out_dir="demo", *, planner: str = "hybrid", checkpoint: str = "keypoints") -> dict:
-    from ..collision import CollisionChecker
-    from ..planning.hybrid import make_planner
+    from ..collision import home_is_free
+    from ..planning.registry import PlannerSpec
     from ..scene import sample_scene
-    from .closed_loop import plot_joint_trajectories, run_closed_loop
-    from .scenario import CuboidConfig, PlannerConfig, Scenario, SceneConfig
+    from .plots import plot_joint_trajectories
+    from .runner import run_closed_loop
+    from .scenario import DEFAULT_COLLISION, Scenario, SceneConfig
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
-    scene = sample_scene(rng)
-    pconf = PlannerConfig(name=planner, checkpoint=checkpoint)
-    checker = CollisionChecker(scene, edge_step=pconf.edge_step, padding=pconf.padding)
+    scene = sample_scene(rng, is_valid=home_is_free)
+    spec = PlannerSpec(name=planner, checkpoint=checkpoint)
+    checker = DEFAULT_COLLISION.make_checker(scene)
     q_start, q_goal, blocked = pick_query(checker, rng)
-    recording = _Recording(make_planner(planner, checker, checkpoint=checkpoint))
-    scenario = Scenario(scene=SceneConfig(cuboids=[CuboidConfig(c.name, list(c.size), list(c.translation),
-                                                                list(c.rpy)) for c in scene.cuboids]),
-                        start=q_start.tolist(), goal=q_goal.tolist(), planner=pconf, duration=12.0).validate()
-    report = run_closed_loop(scenario, planner=recording, checker=checker, meshcat_html=out / "demo.html")
+    scenario = Scenario(scene=SceneConfig(cuboids=list(scene.cuboids)), start=q_start.tolist(),
+                        goal=q_goal.tolist(), planner=spec, collision=DEFAULT_COLLISION, duration=12.0)
+    report = run_closed_loop(scenario, checker=checker, meshcat_html=out / "demo.html")
     plot_joint_trajectories(report, out / "joints.png")
-    first = recording.results[0] if recording.results else None
+    first = report.plans[0].result if report.plans else None
+    from ..render import render_plan
+
+    render_plan(scene, q_start, out / "render.png", path=first.path if first and first.success else None,
+                q_goal=q_goal, title=f"nicol-drake demo, seed {seed}: plan {first.status if first else 'none'}")
     summary = {
         "seed": seed, "scene": scene.to_dict(), "q_start": q_start.tolist(), "q_goal": q_goal.tolist(),
         "straight_line_blocked": blocked, "planner": planner, "checkpoint": checkpoint,
@@ -66,12 +55,12 @@ def run_demo(seed: int = 0, out_dir="demo", *, planner: str = "hybrid", checkpoi
         "clearance_floor": float(checker.clearance_floor),
         "answered_by": first.planner if first else None,
         "planning_times": {k: float(v) for k, v in (first.times.items() if first else [])},
-        "in_batch_success_rate": None if first is None or first.in_batch_success_rate != first.in_batch_success_rate
-        else float(first.in_batch_success_rate),
+        "statistics": first.to_dict()["statistics"] if first else {},
         "keypoints": len(first.keypoints) if first else 0,
         "path_length": float(first.length) if first else 0.0,
         "closed_loop": report.to_dict(),
-        "files": {"replay": str(out / "demo.html"), "plot": str(out / "joints.png")},
+        "files": {"replay": str(out / "demo.html"), "plot": str(out / "joints.png"),
+                  "render": str(out / "render.png")},
     }
     from ..io import atomic_write_text
 

@@ -1,8 +1,9 @@
-"""A Drake ``LeafSystem`` that plans, times and serves arm motions: :class:`DiffusionPlannerSystem`.
+"""A Drake ``LeafSystem`` that plans, times and serves arm motions: :class:`PlannerSystem`
+(also under its first name, ``DiffusionPlannerSystem``).
 
-The system wraps any planner of the project (the numeric OMPL planners now, the diffusion and
-hybrid planners of ``nicol_drake.planning`` later): an object with ``plan(q_start, q_goal)``
-returning a result with ``.status``, ``.success`` and ``.path`` (K, 8) (see :class:`Planner`).
+The system wraps any planner of the project -- hybrid, diffusion or numeric, built from a
+:class:`~nicol_drake.planning.PlannerSpec` or passed in ready-made -- that keeps the contract of
+:class:`~nicol_drake.planning.Planner`: ``plan(q_start, q_goal) -> PlanResult``.
 The planner is bound to a :class:`~nicol_drake.collision.CollisionChecker`; the system passes
 the ``scene`` input to that checker (``checker.set_scene``) before it plans, and times the path
 with :func:`nicol_drake.timing.time_parameterize`, whose spline is certified by
@@ -23,13 +24,13 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
 
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from ..errors import InputError
+from ..planning.result import Planner, PlanResult
 from ..robot import ARM_LOWER, ARM_UPPER, NUM_JOINTS, validate_q
 from ..timing import TimedPlan, TimingSettings, import_toppra, time_parameterize
 
@@ -39,28 +40,6 @@ logger = logging.getLogger(__name__)
 SYSTEM_STATUSES = ("idle", "moving", "arrived")
 #: Why a plan was made.
 TRIGGERS = ("initial", "goal", "scene")
-
-
-@runtime_checkable
-class PlanOutcome(Protocol):
-    """What a planner's ``plan`` returns: ``status`` (str), ``success`` (bool), ``path`` (K, 8).
-
-    A result may also carry ``keypoints`` (the diffusion planner's); it is recorded when present.
-    """
-
-    status: str
-    path: np.ndarray
-
-    @property
-    def success(self) -> bool: ...  # pragma: no cover
-
-
-@runtime_checkable
-class Planner(Protocol):
-    """Any planner of the project: ``plan(q_start (8,), q_goal (8,)) -> PlanOutcome``, planning
-    in the scene of the collision checker it is bound to."""
-
-    def plan(self, q_start, q_goal) -> PlanOutcome: ...  # pragma: no cover
 
 
 def _frozen(a) -> np.ndarray:
@@ -82,9 +61,11 @@ class ExecutionPlan:
         start_time: simulated time (s) of the attempt; the trajectory's time 0.
         q_start: (8,) measured arm position the plan starts from (clipped into the joint limits).
         goal: (8,) the goal input at the attempt.
-        path: (K, 8) the planner's path (empty on a planner failure).
-        keypoints: (K, 8) the planner's keypoints when it reports them, else ``path``.
+        path: (M, 8) the planner's dense path (empty on a planner failure).
+        keypoints: (K, 8) the planner's keypoints, the polyline that was timed.
         timed: the :class:`~nicol_drake.timing.TimedPlan` (``None`` when the planner failed).
+        result: the planner's whole :class:`~nicol_drake.planning.PlanResult` (which planner
+            answered, its time split, statistics, certificate).
         planning_time: wall-clock seconds in ``planner.plan``.
         timing_time: wall-clock seconds in ``time_parameterize``.
         planner_status: the planner's own status.
@@ -102,6 +83,7 @@ class ExecutionPlan:
     path: np.ndarray = field(default_factory=lambda: _frozen(np.zeros((0, NUM_JOINTS))))
     keypoints: np.ndarray = field(default_factory=lambda: _frozen(np.zeros((0, NUM_JOINTS))))
     timed: TimedPlan | None = None
+    result: PlanResult | None = None
     planning_time: float = 0.0
     timing_time: float = 0.0
     planner_status: str = ""
@@ -160,13 +142,13 @@ class PlannerState:
         return max(0, len(self.history) - 1)
 
 
-class DiffusionPlannerSystem(LeafSystem):
+class PlannerSystem(LeafSystem):
     """Plans from the arm's state to a goal with any project planner, times the plan with
     TOPPRA, and outputs the desired arm state along it.
 
     .. pydrake_system::
 
-        name: DiffusionPlannerSystem
+        name: PlannerSystem
         input_ports:
         - state
         - goal
@@ -203,7 +185,9 @@ class DiffusionPlannerSystem(LeafSystem):
             attempt is not retried until the goal or scene changes.
 
     Args (keyword-only):
-        planner: a :class:`Planner` bound to ``checker``.
+        planner: a :class:`~nicol_drake.planning.Planner` bound to ``checker``, or a
+            :class:`~nicol_drake.planning.PlannerSpec` (or a planner name) built on ``checker``
+            with :func:`~nicol_drake.planning.make_planner`.
         checker: the :class:`~nicol_drake.collision.CollisionChecker` the planner uses.
         timing_checker: the checker that certifies the timed trajectory (default
             ``checker``); it gets the same scene.
@@ -217,11 +201,15 @@ class DiffusionPlannerSystem(LeafSystem):
                  update_period: float = 0.01, goal_tolerance: float = 1e-6,
                  replan_on_scene_change: bool = True):
         super().__init__()
-        if not callable(getattr(planner, "plan", None)):
-            raise InputError(f"planner: expected an object with plan(q_start, q_goal), got "
-                             f"{type(planner).__name__}")
         if checker is None or not callable(getattr(checker, "set_scene", None)):
             raise InputError("checker: expected a CollisionChecker (with set_scene)")
+        from ..planning.registry import PlannerSpec, make_planner
+
+        if isinstance(planner, (PlannerSpec, str)):
+            planner = make_planner(planner, checker)
+        if not isinstance(planner, Planner) and not callable(getattr(planner, "plan", None)):
+            raise InputError(f"planner: expected a Planner (plan(q_start, q_goal) -> PlanResult) or a "
+                             f"PlannerSpec, got {type(planner).__name__}")
         if not update_period > 0:
             raise InputError(f"update_period: expected > 0, got {update_period!r}")
         if not goal_tolerance >= 0:
@@ -331,15 +319,16 @@ class DiffusionPlannerSystem(LeafSystem):
         t0 = time.perf_counter()
         result = self._planner.plan(q_start, goal)
         planning_time = time.perf_counter() - t0
+        if not isinstance(result, PlanResult):
+            raise InputError(f"planner: plan() returned {type(result).__name__}, expected a PlanResult")
         common = dict(index=index, trigger=trigger, start_time=t, q_start=_frozen(q_start),
-                      goal=_frozen(goal), planning_time=planning_time,
+                      goal=_frozen(goal), planning_time=planning_time, result=result,
                       planner_status=str(result.status), scene=scene)
         if not result.success:
             plan = ExecutionPlan(status=str(result.status), **common)
         else:
             path = _frozen(result.path)
-            keypoints = getattr(result, "keypoints", None)
-            keypoints = path if keypoints is None else _frozen(keypoints)
+            keypoints = _frozen(result.keypoints)
             t1 = time.perf_counter()
             timed = time_parameterize(keypoints, self._timing, checker=self._timing_checker)
             plan = ExecutionPlan(status=timed.status, path=path, keypoints=keypoints, timed=timed,
@@ -383,8 +372,8 @@ class DiffusionPlannerSystem(LeafSystem):
         output.set_value(status)
 
 
-#: The project's planner system under a planner-neutral name.
-PlannerSystem = DiffusionPlannerSystem
+#: The first name of :class:`PlannerSystem` (it serves every planner, not only diffusion).
+DiffusionPlannerSystem = PlannerSystem
 
-__all__ = ["DiffusionPlannerSystem", "PlannerSystem", "ExecutionPlan", "PlannerState", "Planner",
-           "PlanOutcome", "SYSTEM_STATUSES", "TRIGGERS"]
+__all__ = ["PlannerSystem", "DiffusionPlannerSystem", "ExecutionPlan", "PlannerState", "SYSTEM_STATUSES",
+           "TRIGGERS"]

@@ -14,7 +14,9 @@ at ``q_goal``. (Sampled edge checks, even at 0.005 rad, let about one path in si
 optimising planner graze an obstacle by 0.1-4 mm between samples; certified edges cannot.)
 
 Expected failures (start or goal invalid, no plan within the time budget) come back as a
-:class:`PlanResult` with a status; misuse (a configuration of the wrong shape or with NaN, an
+:class:`~nicol_drake.planning.result.PlanResult` with a status (the one result of every planner:
+``keypoints`` are the waypoints, ``times["planning"]`` / ``times["simplification"]`` OMPL's solve
+and simplifier, ``statistics["num_collision_checks"]`` / ``statistics["straight_line"]``); misuse (a configuration of the wrong shape or with NaN, an
 unknown setting) raises :class:`~nicol_drake.errors.InputError` /
 :class:`~nicol_drake.errors.ConfigError`.
 
@@ -28,7 +30,7 @@ Example::
     planner = NumericPlanner(checker, PlannerSettings(planner="prmstar", time_budget=1.0))
     result = planner.plan(q_start, q_goal)
     if result.success:
-        waypoints = result.path          # (K, 8)
+        waypoints = result.keypoints     # (K, 8)
 """
 
 from __future__ import annotations
@@ -36,13 +38,13 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 
 import numpy as np
 
-from .collision import path_length
-from .errors import ConfigError, InputError
-from .robot import ARM_LOWER, ARM_UPPER, NUM_JOINTS, validate_configs, validate_q
+from ..errors import ConfigError
+from ..robot import ARM_LOWER, ARM_UPPER, NUM_JOINTS, validate_q
+from .result import PlanResult
 
 logger = logging.getLogger(__name__)
 
@@ -59,8 +61,6 @@ PLANNERS = tuple(PLANNER_CLASSES)
 OPTIMIZING_PLANNERS = frozenset({"prmstar", "bitstar", "aorrtc", "informedrrtstar"})
 #: Planners whose roadmap :class:`NumericPlanner` keeps across queries in one scene.
 ROADMAP_PLANNERS = frozenset({"prmstar"})
-
-STATUSES = ("success", "start_invalid", "goal_invalid", "no_plan_found", "path_invalid")
 
 #: Tolerance (rad) for "the planner's path starts at q_start / ends at q_goal"; the ends are
 #: then set to exactly ``q_start`` / ``q_goal``.
@@ -127,83 +127,12 @@ class PlannerSettings:
     @classmethod
     def from_dict(cls, d) -> "PlannerSettings":
         """Settings from a dict (e.g. parsed JSON/YAML); unknown keys raise :class:`ConfigError`."""
-        from .configs import dataclass_from_dict
+        from ..configs import dataclass_from_dict
 
         return dataclass_from_dict(cls, d, "planner settings")
 
     def to_dict(self) -> dict:
         return {f.name: getattr(self, f.name) for f in fields(self)}
-
-
-# --- results -----------------------------------------------------------------------------------
-@dataclass
-class PlanResult:
-    """The outcome of one query.
-
-    Attributes:
-        status: one of :data:`STATUSES`.
-        path: (K, 8) waypoints from ``q_start`` to ``q_goal`` (K >= 2) on success; an empty
-            (0, 8) array otherwise.
-        planning_time: seconds in OMPL's ``solve`` (0 when the straight line was used).
-        simplification_time: seconds in the path simplifier.
-        total_time: seconds for the whole query, validation and final re-check included.
-        num_collision_checks: configurations checked during the query (the increase of
-            ``CollisionChecker.num_checks``; an edge counts its samples).
-        planner: the planner name of the settings used.
-        straight_line: True when the path is the straight segment ``q_start -> q_goal``.
-        certified: True when the path is certified: clearance >= ``clearance_floor`` (m) at every
-            point of every segment, for the project's collision model (every success is).
-        clearance_floor: the floor of that certificate (m).
-    """
-
-    status: str
-    path: np.ndarray = field(default_factory=_empty_path)
-    planning_time: float = 0.0
-    simplification_time: float = 0.0
-    total_time: float = 0.0
-    num_collision_checks: int = 0
-    planner: str = ""
-    straight_line: bool = False
-    certified: bool = False
-    clearance_floor: float = 0.0
-
-    def __post_init__(self):
-        if self.status not in STATUSES:
-            raise InputError(f"status: expected one of {list(STATUSES)}, got {self.status!r}")
-        path = np.asarray(self.path, dtype=float)
-        self.path = _empty_path() if path.size == 0 else validate_configs(path, "path")
-
-    @property
-    def success(self) -> bool:
-        return self.status == "success"
-
-    @property
-    def length(self) -> float:
-        """Joint-space length of the path (rad); 0 for an empty path."""
-        return path_length(self.path)
-
-    def to_dict(self) -> dict:
-        """A JSON-able dict (the path as nested lists)."""
-        return {"status": self.status, "success": self.success, "path": self.path.tolist(),
-                "planning_time": float(self.planning_time),
-                "simplification_time": float(self.simplification_time),
-                "total_time": float(self.total_time),
-                "num_collision_checks": int(self.num_collision_checks),
-                "planner": self.planner, "straight_line": bool(self.straight_line),
-                "certified": bool(self.certified), "clearance_floor": float(self.clearance_floor)}
-
-    @classmethod
-    def from_dict(cls, d) -> "PlanResult":
-        """Inverse of :meth:`to_dict`; unknown keys raise :class:`ConfigError`."""
-        if not isinstance(d, dict):
-            raise InputError(f"plan result: expected a mapping, got {type(d).__name__}")
-        d = dict(d)
-        d.pop("success", None)
-        known = {f.name for f in fields(cls)}
-        unknown = set(d) - known
-        if unknown:
-            raise ConfigError(f"plan result: unknown key(s) {sorted(map(str, unknown))}")
-        return cls(**d)
 
 
 # --- OMPL --------------------------------------------------------------------------------------
@@ -262,7 +191,8 @@ _motion_validator_class = None
 
 
 class NumericPlanner:
-    """An OMPL planner over a :class:`~nicol_drake.collision.CollisionChecker`.
+    """An OMPL planner over a :class:`~nicol_drake.collision.CollisionChecker` (a
+    :class:`~nicol_drake.planning.result.Planner`; ``name`` is the settings' planner).
 
     One instance serves many queries. With ``planner="prmstar"`` the roadmap is kept across
     queries as long as ``checker.scene`` stays the same (compared by value), so later queries
@@ -282,6 +212,7 @@ class NumericPlanner:
             raise ConfigError(f"settings: expected PlannerSettings, got {type(settings).__name__}")
         self.checker = checker
         self.settings = settings
+        self.name = settings.planner
         ob, og, _ = _ompl()
 
         self._space = ob.RealVectorStateSpace(NUM_JOINTS)
@@ -390,8 +321,9 @@ class NumericPlanner:
             if result.status != "path_invalid":
                 break
             again = self._plan_once(q_start, q_goal, attempt)
-            for name in ("planning_time", "simplification_time", "total_time", "num_collision_checks"):
-                setattr(again, name, getattr(again, name) + getattr(result, name))
+            for name in ("planning", "simplification", "numeric", "total"):
+                again.times[name] += result.times[name]
+            again.statistics["num_collision_checks"] += result.statistics["num_collision_checks"]
             result = again
         return result
 
@@ -408,14 +340,18 @@ class NumericPlanner:
         t_begin = time.perf_counter()
         checks_begin = checker.num_checks
 
-        def result(status, path=None, **kw) -> PlanResult:
-            res = PlanResult(status=status, path=_empty_path() if path is None else path,
-                             total_time=time.perf_counter() - t_begin,
-                             num_collision_checks=checker.num_checks - checks_begin,
-                             planner=settings.planner, certified=status == "success",
-                             clearance_floor=checker.clearance_floor, **kw)
-            logger.debug("%s: %s in %.3f s (%d checks, %d waypoints)", res.planner, res.status,
-                         res.total_time, res.num_collision_checks, len(res.path))
+        def result(status, path=None, *, planning_time=0.0, simplification_time=0.0,
+                   straight_line=False) -> PlanResult:
+            total = time.perf_counter() - t_begin
+            res = PlanResult(status=status, keypoints=_empty_path() if path is None else path,
+                             planner=settings.planner,
+                             times={"planning": planning_time, "simplification": simplification_time,
+                                    "numeric": total, "total": total},
+                             statistics={"num_collision_checks": checker.num_checks - checks_begin,
+                                         "straight_line": straight_line},
+                             certified=status == "success", clearance_floor=checker.clearance_floor)
+            logger.debug("%s: %s in %.3f s (%d checks, %d waypoints)", res.planner, res.status, total,
+                         res.statistics["num_collision_checks"], len(res.keypoints))
             return res
 
         if not checker.check_config(q_start):
@@ -509,5 +445,4 @@ def plan(checker, q_start, q_goal, settings: PlannerSettings | None = None) -> P
     return NumericPlanner(checker, settings).plan(q_start, q_goal)
 
 
-__all__ = ["PlannerSettings", "PlanResult", "NumericPlanner", "plan", "PLANNERS", "STATUSES",
-           "OPTIMIZING_PLANNERS"]
+__all__ = ["PlannerSettings", "NumericPlanner", "plan", "PLANNERS", "OPTIMIZING_PLANNERS", "ROADMAP_PLANNERS"]

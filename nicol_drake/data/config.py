@@ -1,0 +1,131 @@
+"""What decides a dataset's content: :class:`DatasetConfig` (recorded in its manifest), the
+query mixes, the splits and each scene's split."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..ik import SideGraspConfig
+from ..planning.numeric import PlannerSettings
+from ..scene import SceneSamplingConfig
+from . import representations as rep
+
+DATASET_FORMAT_VERSION = 1
+MIXES = {"paper": 0.0, "mixed": 0.5, "blocked": 1.0}
+SPLITS = ("train", "val", "test")
+#: Scene arrays are padded to at least this many cuboids (more where a shard's scenes have more).
+MAX_CUBOIDS = 4
+#: The default family weights: tabletop scenes only, stored as before families existed.
+DEFAULT_FAMILIES = {"tabletop": 1.0}
+
+
+#: Flat keys of older manifests and the PlannerSettings field each one is.
+_LEGACY_NUMERIC = {"planner": "planner", "time_budget": "time_budget", "simplify": "simplify",
+                   "simplify_time": "simplify_time"}
+
+
+def _default_numeric() -> PlannerSettings:
+    # generous limits, so that a loaded machine does not change what is planned; simplification
+    # normally stops when it converges (5 s is a safety net)
+    return PlannerSettings(time_budget=5.0, simplify_time=5.0)
+
+
+@dataclass(frozen=True)
+class DatasetConfig:
+    """Everything that decides a dataset's content (recorded in its manifest)."""
+
+    scenes: int = 100
+    plans_per_scene: int = 10
+    seed: int = 0
+    scenes_per_shard: int = 10
+    mix: str = "mixed"
+    blocked_fraction: float | None = None  # overrides the mix's value when given
+    max_goal_redraws: int = 50
+    max_query_attempts: int = 5  # per plan: new queries after planner failures
+    test_fraction: float = 0.1
+    val_fraction: float = 0.05
+    # the numeric planner of the plans (its seed is drawn per plan, the straight line tried first)
+    numeric: PlannerSettings = field(default_factory=_default_numeric)
+    restarts: int = 3  # best (shortest) of this many seeded plans for a non-direct query
+    dense_step: float = 0.05  # step of the stored dense path
+    clearance_floor: float = 1e-3  # every stored plan (and the straight line) is certified at this clearance (m)
+    keypoint_threshold: float = rep.KEYPOINT_THRESHOLD
+    fixed_step: float = rep.FIXED_STEP
+    scene: SceneSamplingConfig = field(default_factory=SceneSamplingConfig)
+    ik: SideGraspConfig = field(default_factory=SideGraspConfig)
+    # scene families (nicol_drake.families): weights; each scene's family is drawn from the seed
+    # and the scene index. The default is left out of to_dict, so one-family datasets (and their
+    # manifests) are those of before families existed.
+    families: dict = field(default_factory=lambda: dict(DEFAULT_FAMILIES))
+
+    def __post_init__(self):
+        from ..families import validate_family_weights
+
+        object.__setattr__(self, "families", validate_family_weights(self.families, "families"))
+        for name, cls in (("numeric", PlannerSettings), ("scene", SceneSamplingConfig), ("ik", SideGraspConfig)):
+            if not isinstance(getattr(self, name), cls):
+                raise ConfigError(f"{name}: expected {cls.__name__}, got {type(getattr(self, name)).__name__}")
+        if self.scene.family != "tabletop":
+            raise ConfigError(f"scene.family: the dataset draws each scene's family from its 'families' "
+                              f"weights; give families={{{self.scene.family!r}: 1.0}} instead")
+        for name in ("scenes", "plans_per_scene", "scenes_per_shard", "restarts", "max_goal_redraws",
+                     "max_query_attempts"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ConfigError(f"{name}: expected an integer >= 1, got {v!r}")
+        if self.mix not in MIXES:
+            raise ConfigError(f"mix: expected one of {sorted(MIXES)}, got {self.mix!r}")
+        bf = self.blocked_fraction
+        if bf is not None and not 0.0 <= bf <= 1.0:
+            raise ConfigError(f"blocked_fraction: expected 0..1, got {bf!r}")
+        if not (0 <= self.test_fraction < 1 and 0 <= self.val_fraction < 1
+                and self.test_fraction + self.val_fraction < 1):
+            raise ConfigError(f"test_fraction/val_fraction: need 0 <= test, val and test + val < 1, got "
+                              f"{self.test_fraction}, {self.val_fraction}")
+        cf = self.clearance_floor
+        if isinstance(cf, bool) or not isinstance(cf, (int, float)) or not (math.isfinite(cf) and cf > 0):
+            raise ConfigError(f"clearance_floor: expected a finite number > 0 (m), got {cf!r}")
+
+    @property
+    def effective_blocked_fraction(self) -> float:
+        return MIXES[self.mix] if self.blocked_fraction is None else float(self.blocked_fraction)
+
+    @property
+    def num_shards(self) -> int:
+        return math.ceil(self.scenes / self.scenes_per_shard)
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        if d["families"] == DEFAULT_FAMILIES:
+            del d["families"]  # the default: manifests stay as before families existed
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "DatasetConfig":
+        """A config from a mapping (a manifest's ``config``, ``--config``); the flat keys of
+        manifests written before the settings were nested (``planner``, ``time_budget``,
+        ``simplify``, ``simplify_time``, ``scene_config``, ``ik_config``) are read too."""
+        from ..configs import dataclass_from_dict
+
+        if isinstance(d, dict) and set(d) & (set(_LEGACY_NUMERIC) | {"scene_config", "ik_config"}):
+            d = dict(d)
+            numeric = {_LEGACY_NUMERIC[k]: d.pop(k) for k in list(d) if k in _LEGACY_NUMERIC}
+            if numeric:
+                d["numeric"] = {**_default_numeric().to_dict(), **dict(d.get("numeric") or {}), **numeric}
+            for old, new in (("scene_config", "scene"), ("ik_config", "ik")):
+                if old in d:
+                    d[new] = d.pop(old)
+        return dataclass_from_dict(cls, d, "dataset config")
+
+
+def scene_split(seed: int, scene_index: int, config: DatasetConfig) -> str:
+    u = np.random.default_rng(np.random.SeedSequence([seed, scene_index, 7])).random()
+    if u < config.test_fraction:
+        return "test"
+    if u < config.test_fraction + config.val_fraction:
+        return "val"
+    return "train"

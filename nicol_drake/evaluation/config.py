@@ -1,0 +1,85 @@
+"""What the evaluation runs: :class:`EvalConfig`, and the variants and shoot-out planners it
+compares by default (:data:`VARIANTS`, :func:`shootout_specs`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+from ..errors import ConfigError
+from ..planning.diffusion import DiffusionSettings
+from ..planning.numeric import PlannerSettings
+
+#: The paper's Table 2 variants and the shipped/trained checkpoint each uses by default.
+VARIANTS = {
+    "fixed-step": "fixed_step",
+    "keypoints": "keypoints_pc",
+    "ablation": "keypoints",
+    "keypoints-refined": "keypoints_pc_refined",
+    "ablation-refined": "keypoints_refined",
+}
+#: The shoot-out rows run by default (labels of :func:`shootout_specs`).
+SHOOTOUT = ("diffusion-ddpm", "diffusion-ddim", "diffusion-ddim-repair", "hybrid", "hybrid-no-direct", "rrtconnect",
+            "prmstar", "aorrtc")
+#: Gradient steps of the ``*-repair`` rows (see :mod:`nicol_drake.planning.repair`).
+REPAIR_STEPS = 20
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """What the evaluation runs.
+
+    Attributes:
+        max_queries: random test queries (every hard test plan is added for the hard column).
+        shootout_queries: the first this many of them are planned by every shoot-out planner.
+        diffusion: the diffusion settings of every variant and learned shoot-out row (the DDPM
+            row takes the schedule's steps, the repair row adds ``REPAIR_STEPS``).
+        numeric: the numeric planners' settings (the shoot-out's and the hybrid's backup; the
+            ``planner`` field is set per row).
+        recheck_step: the step (rad) of Drake's independent re-check of every success.
+        seed: the seed of the query sample.
+    """
+
+    max_queries: int = 300
+    shootout_queries: int = 100
+    diffusion: DiffusionSettings = field(default_factory=DiffusionSettings)
+    numeric: PlannerSettings = field(default_factory=PlannerSettings)
+    recheck_step: float = 0.0005
+    seed: int = 0
+
+    def __post_init__(self):
+        for name in ("max_queries", "shootout_queries", "seed"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise ConfigError(f"{name}: expected an integer >= 0, got {v!r}")
+        if isinstance(self.recheck_step, bool) or not isinstance(self.recheck_step, (int, float)) \
+                or not 0 < self.recheck_step < 1:
+            raise ConfigError(f"recheck_step: expected a number in (0, 1) rad, got {self.recheck_step!r}")
+        if self.diffusion.sampler != "ddim":
+            raise ConfigError("diffusion.sampler: the variants run DDIM (the shoot-out adds its own DDPM row)")
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "EvalConfig":
+        from ..configs import dataclass_from_dict
+
+        return dataclass_from_dict(cls, d, "evaluation config")
+
+
+def shootout_specs(config: EvalConfig, checkpoint: str | None) -> dict:
+    """The shoot-out's planners, by row label: :class:`~nicol_drake.planning.PlannerSpec` each.
+    Rows of learned planners are left out when ``checkpoint`` is None."""
+    from ..planning.registry import PlannerSpec
+
+    ddim = config.diffusion
+    numeric = config.numeric
+    specs = {
+        "diffusion-ddpm": PlannerSpec("diffusion", checkpoint,
+                                      diffusion=replace(ddim, sampler="ddpm", steps=DiffusionSettings.steps)),
+        "diffusion-ddim": PlannerSpec("diffusion", checkpoint, diffusion=ddim),
+        "diffusion-ddim-repair": PlannerSpec("diffusion", checkpoint, diffusion=replace(ddim, repair_steps=REPAIR_STEPS)),
+        "hybrid": PlannerSpec("hybrid", checkpoint, numeric=numeric, diffusion=ddim),
+        "hybrid-no-direct": PlannerSpec("hybrid", checkpoint, numeric=numeric, diffusion=ddim, direct_first=False),
+        "rrtconnect": PlannerSpec("rrtconnect", numeric=numeric),
+        "prmstar": PlannerSpec("prmstar", numeric=numeric),
+        "aorrtc": PlannerSpec("aorrtc", numeric=numeric),
+    }
+    return {k: v for k, v in specs.items() if checkpoint is not None or not v.learned}

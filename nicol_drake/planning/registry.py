@@ -1,0 +1,150 @@
+"""The planner registry: a typed :class:`PlannerSpec` says which planner, with which checkpoint
+and settings; :func:`make_planner` builds it on a checker. The CLI, scenarios, the evaluation's
+shoot-out, the demo and :class:`~nicol_drake.systems.planner_system.PlannerSystem` all build
+their planners here.
+
+Adding a planner is one module with a class that keeps the contract of
+:class:`~nicol_drake.planning.result.Planner` and one line here (or a call of
+:func:`register_planner` from your own code)::
+
+    def _build_straight(spec, checker):
+        from .straight import StraightLinePlanner
+        return StraightLinePlanner(checker)
+
+    register_planner("straight", _build_straight)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields, replace
+from typing import Callable
+
+from ..errors import ConfigError
+from .diffusion import DiffusionSettings
+from .numeric import PLANNERS as NUMERIC_PLANNERS
+from .numeric import PlannerSettings
+
+#: The checkpoint a learned planner uses when its spec names none (shipped with the package).
+DEFAULT_CHECKPOINT = "keypoints"
+
+
+@dataclass(frozen=True)
+class PlannerSpec:
+    """Which planner to build, and how.
+
+    Attributes:
+        name: a registered planner (:func:`planner_names`): ``hybrid`` (the straight line when
+            free, else diffusion, else the numeric backup), ``diffusion`` (the network alone), or
+            a numeric planner (``rrtconnect``, ``prmstar``, ``bitstar``, ``aorrtc``,
+            ``informedrrtstar``).
+        checkpoint: the learned planners' checkpoint: a shipped name or a directory
+            (default :data:`DEFAULT_CHECKPOINT`).
+        numeric: the numeric planner's settings: of the planner itself for a numeric name (its
+            ``planner`` field is then set to ``name``), of the backup for ``hybrid``.
+        diffusion: the diffusion planner's settings (``diffusion`` and ``hybrid``).
+        smooth: ``hybrid``: shortcut the returned plan (every shortcut certified).
+        direct_first: ``hybrid``: return the straight line at once when it is certified free.
+    """
+
+    name: str = "hybrid"
+    checkpoint: str | None = None
+    numeric: PlannerSettings = field(default_factory=PlannerSettings)
+    diffusion: DiffusionSettings = field(default_factory=DiffusionSettings)
+    smooth: bool = True
+    direct_first: bool = True
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or self.name.lower() not in _BUILDERS:
+            raise ConfigError(f"name: unknown planner {self.name!r}; expected one of {planner_names()}")
+        object.__setattr__(self, "name", self.name.lower())
+        if self.checkpoint is not None and (not isinstance(self.checkpoint, str) or not self.checkpoint):
+            raise ConfigError(f"checkpoint: expected a checkpoint name or directory, got {self.checkpoint!r}")
+        for name, cls in (("numeric", PlannerSettings), ("diffusion", DiffusionSettings)):
+            if not isinstance(getattr(self, name), cls):
+                raise ConfigError(f"{name}: expected {cls.__name__}, got {type(getattr(self, name)).__name__}")
+        for name in ("smooth", "direct_first"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"{name}: expected true or false, got {getattr(self, name)!r}")
+        if self.name in NUMERIC_PLANNERS and self.numeric.planner != self.name:
+            object.__setattr__(self, "numeric", replace(self.numeric, planner=self.name))
+
+    @property
+    def learned(self) -> bool:
+        """Whether the planner needs a checkpoint."""
+        return _BUILDERS[self.name][1]
+
+    @classmethod
+    def from_dict(cls, d, what: str = "planner") -> "PlannerSpec":
+        """A spec from a mapping (JSON, YAML, CLI): ``{"name": "hybrid", "diffusion": {"steps": 4}}``;
+        unknown keys and wrong types raise :class:`ConfigError` naming the dotted key."""
+        from ..configs import dataclass_from_dict
+
+        return dataclass_from_dict(cls, d, what)
+
+    def to_dict(self) -> dict:
+        out = {f.name: getattr(self, f.name) for f in fields(self)}
+        out["numeric"] = self.numeric.to_dict()
+        out["diffusion"] = self.diffusion.to_dict()
+        return out
+
+
+Builder = Callable[[PlannerSpec, object], object]
+#: name -> (builder(spec, checker) -> planner, needs a checkpoint)
+_BUILDERS: dict[str, tuple[Builder, bool]] = {}
+
+
+def register_planner(name: str, builder: Builder, *, learned: bool = False) -> None:
+    """Make ``name`` buildable by :func:`make_planner`: ``builder(spec, checker)`` returns a
+    planner bound to ``checker``; ``learned`` planners get a checkpoint (the spec's or the
+    default)."""
+    if not isinstance(name, str) or not name or name != name.lower():
+        raise ConfigError(f"name: expected a lower-case planner name, got {name!r}")
+    _BUILDERS[name] = (builder, bool(learned))
+
+
+def planner_names() -> list[str]:
+    """The registered planner names."""
+    return list(_BUILDERS)
+
+
+def make_planner(spec: PlannerSpec | str, checker):
+    """The planner ``spec`` names, bound to ``checker`` (a
+    :class:`~nicol_drake.collision.CollisionChecker`); a bare name means its default spec."""
+    if isinstance(spec, str):
+        spec = PlannerSpec(name=spec)
+    if not isinstance(spec, PlannerSpec):
+        raise ConfigError(f"spec: expected a PlannerSpec or a planner name, got {type(spec).__name__}")
+    if checker is None or not callable(getattr(checker, "check_path", None)):
+        raise ConfigError("checker: expected a CollisionChecker")
+    builder, _ = _BUILDERS[spec.name]
+    return builder(spec, checker)
+
+
+# --- the project's planners ------------------------------------------------------------------
+def _numeric(spec: PlannerSpec, checker):
+    from .numeric import NumericPlanner
+
+    return NumericPlanner(checker, spec.numeric)
+
+
+def _diffusion(spec: PlannerSpec, checker):
+    from ..learning.checkpoint import load_checkpoint
+    from .diffusion import DiffusionPlanner
+
+    return DiffusionPlanner(load_checkpoint(spec.checkpoint or DEFAULT_CHECKPOINT), checker, spec.diffusion)
+
+
+def _hybrid(spec: PlannerSpec, checker):
+    from .hybrid import HybridPlanner
+    from .numeric import NumericPlanner
+
+    return HybridPlanner(_diffusion(spec, checker), NumericPlanner(checker, spec.numeric),
+                         smooth=spec.smooth, direct_first=spec.direct_first)
+
+
+register_planner("hybrid", _hybrid, learned=True)
+register_planner("diffusion", _diffusion, learned=True)
+for _name in NUMERIC_PLANNERS:
+    register_planner(_name, _numeric)
+
+__all__ = ["PlannerSpec", "make_planner", "register_planner", "planner_names", "DEFAULT_CHECKPOINT"]

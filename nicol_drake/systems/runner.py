@@ -1,0 +1,65 @@
+"""A closed-loop scenario end to end: :func:`run_closed_loop` builds the loop of a
+:class:`~nicol_drake.systems.scenario.Scenario`, simulates it, and optionally records the run as
+a static Meshcat HTML animation (the entry point of ``simulate`` and ``demo``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import InputError
+from .diagram import build_closed_loop
+from .loop_report import ClosedLoopReport
+from .scenario import Scenario, load_scenario
+from .simulate import simulate_closed_loop
+
+
+def run_closed_loop(scenario, *, planner=None, checker=None, timing_checker=None, meshcat_html=None,
+                    duration: float | None = None) -> ClosedLoopReport:
+    """Build and simulate a scenario; the reusable entry point of ``simulate`` and ``demo``.
+
+    Args:
+        scenario: a :class:`~nicol_drake.systems.scenario.Scenario` or a path/name for
+            :func:`~nicol_drake.systems.scenario.load_scenario`.
+        planner: a planner object to use instead of the scenario's (it must be bound to
+            ``checker``).
+        checker: the planner's :class:`~nicol_drake.collision.CollisionChecker` (default: a
+            new one with the scenario's ``collision`` settings).
+        timing_checker: the checker that certifies the timed plans (default: a new, unpadded
+            one; the scene is set on both by the planner system).
+        meshcat_html: write a static Meshcat HTML animation of the run to this path.
+        duration: simulate this long instead of ``scenario.duration``.
+    """
+    from dataclasses import replace
+
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    if planner is not None and checker is None:
+        checker = getattr(planner, "checker", None)
+        if checker is None:
+            raise InputError("checker: pass the CollisionChecker the given planner is bound to")
+    checker = checker or scenario.make_checker()
+    # the timed motion is certified without the planner's padding (the padding is a margin on top)
+    timing_checker = timing_checker or replace(scenario.collision, padding=0.0).make_checker()
+    planner = planner or scenario.make_planner(checker)
+    scene = scenario.make_scene()
+    meshcat = None
+    if meshcat_html:
+        from ..visualization import get_meshcat
+
+        meshcat = get_meshcat()
+        meshcat.Delete()
+        meshcat.DeleteRecording()
+    loop = build_closed_loop(scene=scene, planner=planner, checker=checker, timing_checker=timing_checker,
+                             goals=scenario.goal_sequence(),
+                             controller=scenario.controller, timing=scenario.timing,
+                             time_step=scenario.time_step, planner_period=scenario.planner_period,
+                             meshcat=meshcat)
+    report = simulate_closed_loop(loop, q_start=scenario.start_q(), duration=duration or scenario.duration,
+                                  sample_period=scenario.sample_period, goal_tolerance=scenario.goal_tolerance,
+                                  record=meshcat is not None)
+    if meshcat is not None:
+        loop.visualizer.PublishRecording()
+        from ..io import atomic_write_text
+
+        atomic_write_text(Path(meshcat_html), meshcat.StaticHtml())
+    return report
