@@ -181,7 +181,7 @@ def cmd_plan(args) -> int:
 
 
 def cmd_evaluate(args) -> int:
-    from .evaluation import SHOOTOUT, VARIANTS, EvalConfig, evaluate
+    from .evaluation import PAPER_NAMES, SHOOTOUT, VARIANTS, EvalConfig, evaluate
 
     from .learning.checkpoint import resolve_checkpoint
 
@@ -191,7 +191,9 @@ def cmd_evaluate(args) -> int:
     for item in args.variants or default:
         name, _, ckpt = item.partition("=")
         if name not in VARIANTS and not ckpt:
-            raise ConfigError(f"--variants: unknown variant {name!r}; expected {list(VARIANTS)} or NAME=CHECKPOINT")
+            ours = {paper: v for v, paper in PAPER_NAMES.items()}
+            hint = (f" ({name!r} is the paper's name of the variant {ours[name]!r})" if name in ours else "")
+            raise ConfigError(f"--variants: unknown variant {name!r}{hint}; expected {list(VARIANTS)} or NAME=CHECKPOINT")
         variants[name] = ckpt or VARIANTS[name]
     config = EvalConfig.from_dict(parse_json_option(args.config, "--config") if args.config else {})
     shootout = tuple(args.shootout.split(",")) if args.shootout else SHOOTOUT
@@ -322,9 +324,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("evaluate", help="evaluate planners on a dataset's test split; write a report")
     p.add_argument("--data", required=True, help="dataset directory (its test split is evaluated)")
     p.add_argument("--out", required=True, help="report directory")
-    p.add_argument("--variants", nargs="*", help="variant names (fixed-step, keypoints = checkpoint keypoints_pc, "
-                                                 "ablation = checkpoint keypoints, keypoints-refined, "
-                                                 "ablation-refined) or NAME=CHECKPOINT; default: the shipped ones")
+    p.add_argument("--variants", nargs="*", help="variants, named as their checkpoints (fixed_step, keypoints_pc = "
+                                                 "the paper's keypoints, keypoints = the paper's ablation, "
+                                                 "keypoints_pc_refined, keypoints_refined), or NAME=CHECKPOINT; "
+                                                 "default: the shipped ones")
     p.add_argument("--shootout", help="comma-separated planners (default: all)")
     p.add_argument("--shootout-checkpoint", help="checkpoint of the diffusion and hybrid shoot-out rows (default: the first variant)")
     p.add_argument("--config", help="JSON object of EvalConfig fields")

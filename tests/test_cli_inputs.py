@@ -157,3 +157,8 @@ def test_planner_config_errors_name_the_key(capsys, files):
     assert code == 0, err
     result = json.loads((tmp / "r.json").read_text())
     assert result["status"] == "success" and result["planner"] == "rrtconnect"
+
+
+def test_a_paper_variant_name_says_which_variant_it_is(capsys, tmp_path):
+    code, err = run(capsys, ["evaluate", "--data", str(tmp_path), "--out", str(tmp_path / "r"), "--variants", "ablation"])
+    assert code == 2 and "'ablation' is the paper's name of the variant 'keypoints'" in err

@@ -79,6 +79,7 @@ def test_paths(checker):
     res = checker.check_paths([[HOME, HOME + 0.05], [a, b]])
     assert res.tolist() == [True, False]
     assert checker.first_invalid([a, b]) > 0
+    assert checker.check_edges([HOME, a], [HOME + 0.05, b]).tolist() == [True, False]
 
 
 def test_coarse_to_fine_path_check_is_exact(checker, rng):

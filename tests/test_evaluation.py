@@ -49,7 +49,7 @@ def test_evaluation_produces_every_table_and_plot(tiny):
     assert "direct" not in report["shootout"]["hybrid-no-direct"]["made_by"]
     assert report["shootout"]["rrtconnect"]["success"] == 1.0
     md = (out / "report.md").read_text()
-    assert "| variant |" in md and "| planner |" in md
+    assert "| variant (paper's name) |" in md and "| keypoints (ablation) |" in md and "| planner |" in md
     assert (out / "in_batch_success.png").stat().st_size > 1000
     assert (out / "batch_joint_space.png").stat().st_size > 1000
     assert json.loads((out / "report.json").read_text())["queries"] == report["queries"]

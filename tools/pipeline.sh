@@ -10,7 +10,7 @@ REPORT=${3:-reports/eval}
 nicol-drake generate-data --scenes 2000 --plans-per-scene 10 --out "$DATA" --workers 2 --seed 0
 tools/train_all.sh "$DATA" "$RUNS" "${STEPS:-5000}" "${STEPS_OTHER:-3000}"
 nicol-drake evaluate --data "$DATA" --out "$REPORT" \
-  --variants fixed-step="$RUNS/fixed_step/final" keypoints=models/checkpoints/keypoints_pc \
-             ablation=models/checkpoints/keypoints keypoints-refined="$RUNS/keypoints_pc_refined/final" \
-             ablation-refined="$RUNS/keypoints_refined/final" \
+  --variants fixed_step="$RUNS/fixed_step/final" keypoints_pc=models/checkpoints/keypoints_pc \
+             keypoints=models/checkpoints/keypoints keypoints_pc_refined="$RUNS/keypoints_pc_refined/final" \
+             keypoints_refined="$RUNS/keypoints_refined/final" \
   --shootout-checkpoint models/checkpoints/keypoints

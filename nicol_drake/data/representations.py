@@ -100,11 +100,6 @@ def training_samples(points, horizon: int = HORIZON) -> tuple[np.ndarray, np.nda
     return points[idx], np.repeat(points[-1:], K - 1, axis=0), target
 
 
-def sample_count(num_points: int) -> int:
-    """Number of training samples a representation of ``num_points`` points yields."""
-    return max(0, num_points - 1)
-
-
 def angular_distance(path) -> float:
     """Aggregated angular distance (rad): the summed absolute joint motion along the plan
     (the paper's Table 1 measure)."""

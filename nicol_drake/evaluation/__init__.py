@@ -11,11 +11,11 @@ metrics registry: a new metric is one function), :mod:`.run` (running it), :mod:
 (Markdown and plots).
 """
 
-from .config import REPAIR_STEPS, SHOOTOUT, VARIANTS, EvalConfig, shootout_specs
+from .config import PAPER_NAMES, REPAIR_STEPS, SHOOTOUT, VARIANTS, EvalConfig, shootout_specs
 from .metrics import VARIANT_METRICS, Rows, shootout_metrics, variant_metric, variant_metrics
 from .queries import select_queries
 from .report import format_markdown
 from .run import evaluate
 
 __all__ = ["EvalConfig", "evaluate", "select_queries", "shootout_specs", "shootout_metrics", "variant_metrics",
-           "variant_metric", "VARIANT_METRICS", "Rows", "format_markdown", "VARIANTS", "SHOOTOUT", "REPAIR_STEPS"]
+           "variant_metric", "VARIANT_METRICS", "Rows", "format_markdown", "VARIANTS", "PAPER_NAMES", "SHOOTOUT", "REPAIR_STEPS"]

@@ -9,14 +9,13 @@ from ..errors import ConfigError
 from ..planning.diffusion import DiffusionSettings
 from ..planning.numeric import PlannerSettings
 
-#: The paper's Table 2 variants and the shipped/trained checkpoint each uses by default.
-VARIANTS = {
-    "fixed-step": "fixed_step",
-    "keypoints": "keypoints_pc",
-    "ablation": "keypoints",
-    "keypoints-refined": "keypoints_pc_refined",
-    "ablation-refined": "keypoints_refined",
-}
+#: The paper's Table 2 variants, named as their checkpoints (shipped or trained by
+#: ``tools/train_all.sh``): variant name -> checkpoint.
+VARIANTS = {name: name for name in ("fixed_step", "keypoints_pc", "keypoints", "keypoints_pc_refined",
+                                    "keypoints_refined")}
+#: The paper's name of each variant (its Table 2), shown beside ours in the report.
+PAPER_NAMES = {"fixed_step": "fixed-step", "keypoints_pc": "keypoints", "keypoints": "ablation",
+               "keypoints_pc_refined": "keypoints-refined", "keypoints_refined": "ablation-refined"}
 #: The shoot-out rows run by default (labels of :func:`shootout_specs`).
 SHOOTOUT = ("diffusion-ddpm", "diffusion-ddim", "diffusion-ddim-repair", "hybrid", "hybrid-no-direct", "rrtconnect",
             "prmstar", "aorrtc")

@@ -19,12 +19,15 @@ def format_markdown(report: dict) -> str:
              f"more than four keypoints) for the hard column. Successes not certified: "
              f"{report.get('uncertified_successes', 0)}; failing Drake's re-check at "
              f"{report['config']['recheck_step']:g} rad: {report['dense_recheck_failures']}.", "",
-             "| variant | success all | success hard | success blocked | length diff mean | var | max | min | "
-             "inference mean (s) | collision mean (s) | full mean (s) |",
+             "| variant (paper's name) | success all | success hard | success blocked | length diff mean | var | max | "
+             "min | inference mean (s) | collision mean (s) | full mean (s) |",
              "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    from .config import PAPER_NAMES
+
     for name, v in report["variants"].items():
         d, t = v["length_difference"], v["times"]
-        lines.append(f"| {name} | {_fmt(v['success_all']['rate'], True)} | {_fmt(v['success_hard']['rate'], True)} "
+        label = f"{name} ({PAPER_NAMES[name]})" if name in PAPER_NAMES else name
+        lines.append(f"| {label} | {_fmt(v['success_all']['rate'], True)} | {_fmt(v['success_hard']['rate'], True)} "
                      f"(n={v['success_hard']['n']}) | {_fmt(v['success_blocked']['rate'], True)} | {_fmt(d['mean'])} | "
                      f"{_fmt(d['variance'])} | {_fmt(d['max'])} | {_fmt(d['min'])} | {_fmt(t['inference']['mean'])} | "
                      f"{_fmt(t['collision']['mean'])} | {_fmt(t['total']['mean'])} |")
