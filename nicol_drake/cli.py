@@ -123,6 +123,16 @@ def cmd_pretrain_encoder(args) -> int:
     return 0
 
 
+def cmd_distill(args) -> int:
+    from .training_cli import run_distill
+
+    summary = run_distill(args.teacher, args.data, args.out,
+                          parse_json_option(args.config, "--config") if args.config else {},
+                          grasp_pairs=args.grasp_pairs, command="nicol-drake " + " ".join(args.argv))
+    print(json.dumps(summary, indent=1))
+    return 0
+
+
 def _planner_spec(args):
     """The :class:`~nicol_drake.planning.PlannerSpec` of ``--planner``, ``--checkpoint`` and
     ``--planner-config`` (a JSON object of the spec's other fields)."""
@@ -291,6 +301,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--num-points", type=int, default=4096, help="points per cloud")
     p.add_argument("--seed", type=int, default=0, help="random seed")
     p.set_defaults(func=cmd_pretrain_encoder)
+
+    p = add("distill", help="distil a checkpoint into a one-step student (few-step sampling)")
+    p.add_argument("--teacher", default="keypoints", help="checkpoint to distil (a start/goal model)")
+    p.add_argument("--data", required=True, help="dataset whose training samples give the conditions")
+    p.add_argument("--out", required=True, help="checkpoint directory to write")
+    p.add_argument("--grasp-pairs", type=int, default=5000, help="fresh side-grasp start/goal pairs added to the "
+                                                                 "dataset's conditions")
+    p.add_argument("--config", help="JSON object of DistillConfig fields (pool, teacher_steps, steps, batch_size, "
+                                    "lr, warmup_steps, seed)")
+    p.set_defaults(func=cmd_distill)
 
     p = add("train", help="train the keypoint diffusion model (resumes in --out)")
     p.add_argument("--data", required=True, help="dataset directory (generate-data --out)")

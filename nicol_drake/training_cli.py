@@ -86,3 +86,32 @@ def run_pretrain_encoder(data_dir, out_dir, *, scenes: int, steps: int, batch_si
 
     return pretrain_encoder(clouds("train", scenes), out_dir, steps=steps, batch_size=batch_size,
                             seed=seed, val_clouds=clouds("val", 64), command=command)
+
+
+def run_distill(teacher: str, data_dir, out_dir, overrides: dict, *, grasp_pairs: int = 0, command: str = "") -> dict:
+    """Distil ``teacher`` on the (start, goal) conditions of ``data_dir``'s training samples, plus
+    ``grasp_pairs`` fresh side-grasp start/goal pairs (the first round's conditions, beyond the
+    dataset's)."""
+    import torch
+
+    from .data.dataset import PlanDataset
+    from .learning.checkpoint import load_checkpoint, resolve_checkpoint
+    from .learning.distill import DistillConfig, distill
+
+    config = DistillConfig.from_dict(overrides)
+    model = load_checkpoint(teacher)
+    train = PlanDataset(data_dir, "train", representation="keypoints")
+    starts, goals = train.start, train.goal
+    if grasp_pairs:
+        from .collision import CollisionChecker
+        from .ik import SideGraspSampler
+
+        sampler = SideGraspSampler(CollisionChecker())
+        q = np.array([s.q for s in sampler.sample(np.random.default_rng(config.seed), 2 * grasp_pairs)])
+        starts = np.concatenate([starts, q[0::2]]).astype(np.float32)
+        goals = np.concatenate([goals, q[1::2]]).astype(np.float32)
+    torch.manual_seed(config.seed)
+    return distill(model, starts, goals, out_dir, config,
+                   extra={"teacher": str(resolve_checkpoint(teacher)), "dataset": str(data_dir),
+                          "dataset_manifest_hash": train.manifest_hash, "grasp_pairs": grasp_pairs,
+                          "conditions": int(len(starts)), "command": command})

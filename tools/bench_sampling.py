@@ -1,12 +1,14 @@
 """Success / latency trade-off of the diffusion planner (network only, no backup) on test queries.
 
-For each (batch size, DDIM steps) setting, the shipped checkpoint plans the same test queries
-(a seeded random sample of the test split, as in ``nicol-drake evaluate``) and the table gives
-success on all and on blocked queries, median inference time of a query and median total time,
-with the default setting (batch 32, DDIM-10) as the baseline of the ratios. Every success passed
-the 0.005 rad re-check (the planner's own final check).
+For each sampler setting (batch size x DDIM steps, or ``ddpm``: the schedule's 100 steps), the
+checkpoint plans the same test queries (a seeded random sample of the test split, as in
+``nicol-drake evaluate``) and the table gives success on all and on blocked queries, the network
+evaluations per round, median inference time of a query and median total time, with the default
+(batch 32, DDIM-10) as the baseline of the ratios. Every success is certified (the planner's own
+check).
 
     python tools/bench_sampling.py --data data/nicol_2000x10 [--checkpoint keypoints] [--queries 100]
+        [--settings 32x10,32x4,32x2,32x1,32xddpm]
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from nicol_drake.evaluation import EvalConfig, select_queries
 from nicol_drake.learning.checkpoint import load_checkpoint
 from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
 
-SETTINGS = ((32, 10), (32, 5), (32, 3), (16, 10), (16, 5), (64, 10))
+SETTINGS = "32x10,32x5,32x3,16x10,16x5,64x10"
 
 
 def main() -> None:
@@ -30,15 +32,21 @@ def main() -> None:
     ap.add_argument("--checkpoint", default="keypoints")
     ap.add_argument("--queries", type=int, default=100)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--settings", default=SETTINGS, help="comma-separated BATCHxSTEPS (STEPS: a number or ddpm)")
     args = ap.parse_args()
+    settings = []
+    for item in args.settings.split(","):
+        batch, _, steps = item.partition("x")
+        settings.append((int(batch), steps if steps == "ddpm" else int(steps)))
     queries = select_queries(args.data, EvalConfig(max_queries=args.queries, seed=args.seed))
     n = int(queries["random"].sum())
     blocked = queries["blocked"][:n]
     model = load_checkpoint(args.checkpoint)
     checker = CollisionChecker()
     rows = []
-    for batch, steps in SETTINGS:
-        planner = DiffusionPlanner(model, checker, DiffusionSettings(batch_size=batch, steps=steps, seed=args.seed))
+    for batch, steps in settings:
+        kw = {"sampler": "ddpm"} if steps == "ddpm" else {"steps": steps}
+        planner = DiffusionPlanner(model, checker, DiffusionSettings(batch_size=batch, seed=args.seed, **kw))
         ok, inference, total = [], [], []
         t = time.perf_counter()
         for i in range(n):
@@ -52,12 +60,13 @@ def main() -> None:
                      float(np.median(inference)), float(np.median(total)), time.perf_counter() - t))
     base = rows[0]
     print(f"checkpoint {args.checkpoint}, {n} test queries ({int(blocked.sum())} blocked), 3 rounds at most")
-    print("| batch | DDIM steps | success all | success blocked | median inference (s) | x default | "
-          "median total (s) | x default |")
-    print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    print("| batch | sampler | network evaluations per round | success all | success blocked | "
+          "median inference (s) | x first row | median total (s) | x first row |")
+    print("| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
     for batch, steps, s_all, s_blk, inf, tot, _ in rows:
-        print(f"| {batch} | {steps} | {100 * s_all:.1f}% | {100 * s_blk:.1f}% | {inf:.3f} | {inf / base[4]:.2f} | "
-              f"{tot:.3f} | {tot / base[5]:.2f} |")
+        label, evals = ("DDPM", model.config.num_train_timesteps) if steps == "ddpm" else (f"DDIM-{steps}", steps)
+        print(f"| {batch} | {label} | {evals} | {100 * s_all:.1f}% | {100 * s_blk:.1f}% | {inf:.3f} | "
+              f"{inf / base[4]:.2f} | {tot:.3f} | {tot / base[5]:.2f} |")
 
 
 if __name__ == "__main__":

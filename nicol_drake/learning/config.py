@@ -63,6 +63,9 @@ class ModelConfig:
     prediction_type: str = "epsilon"
     #: Clip the predicted clean plan to the normalised range [-1, 1] at every sampling step.
     clip_sample: bool = True
+    #: DDIM steps the planners sample this model with when they ask for none (``None``: 10). A
+    #: one-step student of :mod:`nicol_drake.learning.distill` says 1.
+    sampling_steps: int | None = None
 
     def __post_init__(self):
         _positive_int(self.horizon, "horizon")
@@ -100,6 +103,11 @@ class ModelConfig:
         if self.prediction_type not in PREDICTION_TYPES:
             raise ConfigError(f"prediction_type: expected one of {PREDICTION_TYPES}, "
                               f"got {self.prediction_type!r}")
+        if self.sampling_steps is not None:
+            _positive_int(self.sampling_steps, "sampling_steps")
+            if self.sampling_steps > self.num_train_timesteps:
+                raise ConfigError(f"sampling_steps: {self.sampling_steps} exceeds num_train_timesteps "
+                                  f"({self.num_train_timesteps})")
 
     @property
     def global_cond_dim(self) -> int:

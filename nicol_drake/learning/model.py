@@ -172,15 +172,16 @@ class KeypointDiffusionModel(nn.Module):
     # -- inference ------------------------------------------------------------------------------------
     @torch.no_grad()
     def sample(self, start, goal, point_cloud=None, *, sampler: str = "ddim", steps: int | None = None,
-               generator: torch.Generator | None = None, scene_embedding=None) -> torch.Tensor:
+               generator: torch.Generator | None = None, scene_embedding=None, noise=None) -> torch.Tensor:
         """Plans ``(B, horizon, D)`` in radians for ``start``, ``goal`` (B, D) [and clouds (B or 1,
         N, 3), or their embedding (B or 1, E) from :meth:`embed_scene`].
 
         Starts from standard normal noise (drawn from ``generator`` on its device, so a seeded CPU
         generator reproduces samples on any device) and runs ``steps`` reverse steps of
-        ``sampler``: ``"ddim"`` (deterministic, default 10 steps) or ``"ddpm"`` (ancestral,
-        default all ``num_train_timesteps`` steps as in the paper). The result is clipped to the
-        normalised range [-1, 1] before un-normalising, i.e. inside the normaliser's bounds.
+        ``sampler``: ``"ddim"`` (deterministic, default ``config.sampling_steps`` or 10 steps) or
+        ``"ddpm"`` (ancestral, default all ``num_train_timesteps`` steps as in the paper). The
+        result is clipped to the normalised range [-1, 1] before un-normalising, i.e. inside the
+        normaliser's bounds. ``noise`` (B, horizon, D), when given, is the starting noise.
         """
         if sampler not in SAMPLERS:
             raise InputError(f"sampler: expected one of {SAMPLERS}, got {sampler!r}")
@@ -189,11 +190,14 @@ class KeypointDiffusionModel(nn.Module):
         batch = start.shape[0]
         goal = self._as_tensor(goal, "goal", (cfg.action_dim,), batch)
         if steps is None:
-            steps = DEFAULT_DDIM_STEPS if sampler == "ddim" else cfg.num_train_timesteps
+            steps = (cfg.sampling_steps or DEFAULT_DDIM_STEPS) if sampler == "ddim" else cfg.num_train_timesteps
         timesteps = self.scheduler.timesteps(steps)
 
         cond = self.global_condition(start, goal, point_cloud, scene_embedding=scene_embedding)
-        x = randn_like(torch.empty(batch, cfg.horizon, cfg.action_dim, device=self.device), generator)
+        if noise is not None:
+            x = self._as_tensor(noise, "noise", (cfg.horizon, cfg.action_dim), batch).clone()
+        else:
+            x = randn_like(torch.empty(batch, cfg.horizon, cfg.action_dim, device=self.device), generator)
         for t, t_prev in zip(timesteps[:-1], timesteps[1:]):
             output = self.unet(x, torch.full((batch,), t, device=x.device, dtype=torch.long), cond)
             if sampler == "ddim":

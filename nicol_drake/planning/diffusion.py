@@ -27,7 +27,8 @@ from .result import PlanResult
 class DiffusionSettings:
     """Settings of :class:`DiffusionPlanner`.
 
-    batch_size: plans sampled per round. sampler: ``ddim`` (``steps`` denoising steps) or
+    batch_size: plans sampled per round. sampler: ``ddim`` (``steps`` denoising steps; ``None``:
+    the checkpoint's own ``sampling_steps``, 10 unless it is a distilled one-step student) or
     ``ddpm`` (the training schedule's 100 steps, the paper). max_rounds: continuation rounds.
     goal_tolerance: joint-space distance (rad) at which a plan has reached the goal.
     seed: sampling seed (None: a fresh generator per query). Every candidate segment is
@@ -43,7 +44,7 @@ class DiffusionSettings:
 
     batch_size: int = 32
     sampler: str = "ddim"
-    steps: int = 10
+    steps: int | None = None
     max_rounds: int = 3
     goal_tolerance: float = 0.1
     seed: int | None = 0
@@ -60,11 +61,13 @@ class DiffusionSettings:
                 raise ConfigError(f"{name}: expected an integer >= 0, got {v!r}")
         for name in ("batch_size", "steps", "max_rounds"):
             v = getattr(self, name)
+            if name == "steps" and v is None:
+                continue
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ConfigError(f"{name}: expected an integer >= 1, got {v!r}")
         if not self.goal_tolerance > 0:
             raise ConfigError(f"goal_tolerance: expected > 0, got {self.goal_tolerance!r}")
-        if self.sampler == "ddpm" and self.steps != DiffusionSettings.steps:
+        if self.sampler == "ddpm" and self.steps is not None:
             raise ConfigError(f"steps: the ddpm sampler runs every step of the training schedule; steps = "
                               f"{self.steps!r} applies to ddim only (use sampler 'ddim' for fewer steps)")
         if self.threads is not None and (isinstance(self.threads, bool) or not isinstance(self.threads, int)

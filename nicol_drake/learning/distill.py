@@ -1,0 +1,146 @@
+"""Few-step sampling by distillation: a one-step student of a trained diffusion model.
+
+DDIM is deterministic: for a condition (start, goal) and a starting noise it always gives the
+same plan. The student learns that map directly (knowledge distillation of the sampler, Luhman &
+Luhman 2021): a pool of (noise, condition, teacher plan) triples is made once with the teacher's
+DDIM-``teacher_steps``, and a copy of the teacher's network, switched to predict the clean plan
+(``prediction_type = "sample"``) at the first step of the schedule, is trained to reproduce the
+teacher's plan from the noise in one network evaluation. The student is saved as an ordinary
+checkpoint whose ``sampling_steps`` is 1, so every planner samples it in one step by default.
+
+Conditions are the (start, goal) pairs of a dataset's training samples (starts include the
+keypoints a continuation round starts from), so the student sees the teacher's own input
+distribution. Scene-conditioned teachers are not distilled (yet): their embedding would have to
+be part of each triple.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ..errors import ConfigError
+
+
+@dataclass(frozen=True)
+class DistillConfig:
+    """pool: (noise, condition, teacher plan) triples. teacher_steps: the teacher's DDIM steps.
+    steps, batch_size, lr, warmup_steps: the student's AdamW run (cosine decay after the warm-up).
+    seed: the pool's conditions and noise, and the batches."""
+
+    pool: int = 40_000
+    teacher_steps: int = 10
+    steps: int = 3000
+    batch_size: int = 256
+    lr: float = 3e-4
+    warmup_steps: int = 100
+    seed: int = 0
+
+    def __post_init__(self):
+        for name in ("pool", "teacher_steps", "steps", "batch_size"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ConfigError(f"{name}: expected an integer >= 1, got {v!r}")
+        for name in ("warmup_steps", "seed"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise ConfigError(f"{name}: expected an integer >= 0, got {v!r}")
+        if isinstance(self.lr, bool) or not isinstance(self.lr, (int, float)) or not (
+                math.isfinite(self.lr) and self.lr > 0):
+            raise ConfigError(f"lr: expected a number > 0, got {self.lr!r}")
+
+    @classmethod
+    def from_dict(cls, d) -> "DistillConfig":
+        from ..configs import dataclass_from_dict
+
+        return dataclass_from_dict(cls, d, "distill config")
+
+
+def teacher_pool(teacher, starts: np.ndarray, goals: np.ndarray, config: DistillConfig, *, chunk: int = 512,
+                 progress=None) -> dict:
+    """``config.pool`` triples: normalised noise (P, H, D), start and goal (P, D), and the
+    teacher's DDIM plan, normalised (P, H, D)."""
+    cfg = teacher.config
+    rng = np.random.default_rng(config.seed)
+    idx = rng.integers(0, len(starts), size=config.pool)
+    gen = torch.Generator().manual_seed(config.seed)
+    noise = torch.randn(config.pool, cfg.horizon, cfg.action_dim, generator=gen)
+    start = torch.from_numpy(np.asarray(starts, np.float32)[idx])
+    goal = torch.from_numpy(np.asarray(goals, np.float32)[idx])
+    target = torch.empty_like(noise)
+    teacher.eval()
+    with torch.no_grad():
+        for a in range(0, config.pool, chunk):
+            b = min(config.pool, a + chunk)
+            plan = teacher.sample(start[a:b], goal[a:b], sampler="ddim", steps=config.teacher_steps,
+                                  noise=noise[a:b])
+            target[a:b] = teacher.normalizer.normalize(plan)
+            if progress is not None:
+                progress(b, config.pool)
+    return {"noise": noise, "start": start, "goal": goal, "target": target}
+
+
+def make_student(teacher):
+    """A copy of ``teacher`` that predicts the clean plan and is sampled in one step."""
+    from .model import KeypointDiffusionModel
+
+    if teacher.config.use_point_cloud:
+        raise ConfigError("teacher: a scene-conditioned checkpoint cannot be distilled yet (use a start/goal model)")
+    config = replace(teacher.config, prediction_type="sample", sampling_steps=1)
+    student = KeypointDiffusionModel(config, normalizer=teacher.normalizer)
+    student.load_state_dict(teacher.state_dict())  # same shapes: a warm start from the teacher's features
+    return student
+
+
+def distill(teacher, starts, goals, out_dir, config: DistillConfig | None = None, *, extra: dict | None = None,
+            log=print) -> dict:
+    """Train a one-step student of ``teacher`` on (start, goal) conditions; save it to
+    ``out_dir`` (a checkpoint) and return a summary (pool time, losses, final loss)."""
+    from .checkpoint import save_checkpoint
+
+    config = config or DistillConfig()
+    starts, goals = np.asarray(starts, np.float32), np.asarray(goals, np.float32)
+    if starts.ndim != 2 or starts.shape != goals.shape or starts.shape[1] != teacher.config.action_dim or not len(starts):
+        raise ConfigError(f"starts/goals: expected two (N, {teacher.config.action_dim}) arrays of the same shape, "
+                          f"got {starts.shape} and {goals.shape}")
+    student = make_student(teacher)
+    t0 = time.perf_counter()
+    pool = teacher_pool(teacher, starts, goals, config)
+    pool_seconds = time.perf_counter() - t0
+    log(f"[distill] pool of {config.pool} teacher plans (DDIM-{config.teacher_steps}) in {pool_seconds:.0f} s")
+    t_first = student.scheduler.timesteps(1)[0]
+    params = [p for p in student.parameters() if p.requires_grad]
+    opt = torch.optim.AdamW(params, lr=config.lr, weight_decay=1e-6)
+    gen = torch.Generator().manual_seed(config.seed + 1)
+    losses = []
+    student.train()
+    t1 = time.perf_counter()
+    for step in range(config.steps):
+        warm = min(1.0, (step + 1) / max(1, config.warmup_steps))
+        frac = max(0.0, (step - config.warmup_steps) / max(1, config.steps - config.warmup_steps))
+        for group in opt.param_groups:
+            group["lr"] = config.lr * warm * 0.5 * (1 + math.cos(math.pi * frac))
+        i = torch.randint(0, config.pool, (config.batch_size,), generator=gen)
+        cond = student.global_condition(pool["start"][i], pool["goal"][i], None)
+        t = torch.full((config.batch_size,), t_first, dtype=torch.long)
+        prediction = student.unet(pool["noise"][i], t, cond)
+        loss = torch.nn.functional.mse_loss(prediction, pool["target"][i])
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        losses.append(loss.item())
+        if (step + 1) % max(1, config.steps // 10) == 0:
+            log(f"[distill] step {step + 1}/{config.steps}: loss {np.mean(losses[-50:]):.5f}")
+    student.eval()
+    summary = {"pool_seconds": pool_seconds, "train_seconds": time.perf_counter() - t1,
+               "final_loss": float(np.mean(losses[-50:])), "config": config.__dict__ | {}}
+    save_checkpoint(student, Path(out_dir), {"distilled": summary, **(extra or {})})
+    return summary
+
+
+__all__ = ["DistillConfig", "distill", "make_student", "teacher_pool"]

@@ -1,0 +1,75 @@
+"""Few-step sampling: a one-step student distilled from a (tiny) teacher."""
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from nicol_drake.errors import ConfigError  # noqa: E402
+from nicol_drake.learning.config import ModelConfig  # noqa: E402
+from nicol_drake.learning.distill import DistillConfig, distill, make_student, teacher_pool  # noqa: E402
+from nicol_drake.learning.model import KeypointDiffusionModel  # noqa: E402
+from nicol_drake.robot import ARM_LOWER, ARM_UPPER, HOME  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def teacher():
+    torch.manual_seed(0)
+    return KeypointDiffusionModel(ModelConfig(down_dims=(16, 32), step_embed_dim=16)).eval()
+
+
+def _conditions(n=64, seed=0):
+    rng = np.random.default_rng(seed)
+    return rng.uniform(ARM_LOWER, ARM_UPPER, (n, 8)), rng.uniform(ARM_LOWER, ARM_UPPER, (n, 8))
+
+
+def test_the_student_learns_the_teachers_map_and_samples_in_one_step(teacher, tmp_path):
+    from nicol_drake.learning.checkpoint import load_checkpoint
+
+    starts, goals = _conditions()
+    config = DistillConfig(pool=512, steps=300, batch_size=64, lr=2e-3, warmup_steps=10)
+    pool = teacher_pool(teacher, starts, goals, config)
+    untrained = make_student(teacher)
+    t = torch.full((512,), untrained.scheduler.timesteps(1)[0], dtype=torch.long)
+
+    def error(model):
+        with torch.no_grad():
+            cond = model.global_condition(pool["start"], pool["goal"], None)
+            return float(torch.nn.functional.mse_loss(model.unet(pool["noise"], t, cond), pool["target"]))
+
+    before = error(untrained)
+    summary = distill(teacher, starts, goals, tmp_path / "student", config, log=lambda *_: None)
+    student = load_checkpoint(tmp_path / "student")
+    assert student.config.sampling_steps == 1 and student.config.prediction_type == "sample"
+    assert error(student) < 0.7 * before and summary["final_loss"] < before
+    # one network evaluation: the planners' default steps for this checkpoint
+    calls = []
+    hook = student.unet.register_forward_hook(lambda *a: calls.append(1))
+    plans = student.sample(torch.tensor(starts[:4]).float(), torch.tensor(goals[:4]).float())
+    hook.remove()
+    assert len(calls) == 1 and plans.shape == (4, 16, 8)
+    assert torch.all(plans >= torch.tensor(ARM_LOWER).float() - 1e-5)
+    assert torch.all(plans <= torch.tensor(ARM_UPPER).float() + 1e-5)
+
+
+def test_the_student_plans_an_easy_query(teacher, tmp_path):
+    from nicol_drake.collision import CollisionChecker
+    from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
+
+    student = make_student(teacher)
+    res = DiffusionPlanner(student, CollisionChecker(), DiffusionSettings(batch_size=8, max_rounds=2)).plan(
+        HOME, HOME + np.r_[0.05, 0, 0, 0, 0, 0, 0, 0])
+    assert res.status in ("success", "no_plan_found") and set(res.statistics) >= {"rounds"}
+
+
+def test_bad_distill_settings_are_config_errors(teacher):
+    with pytest.raises(ConfigError, match="pool"):
+        DistillConfig(pool=0)
+    with pytest.raises(ConfigError, match="distill config: unknown key"):
+        DistillConfig.from_dict({"pools": 3})
+    pc = KeypointDiffusionModel(ModelConfig(down_dims=(16, 32), step_embed_dim=16, use_point_cloud=True,
+                                            freeze_encoder=False, num_points=64))
+    with pytest.raises(ConfigError, match="scene-conditioned"):
+        make_student(pc)
+    with pytest.raises(ConfigError, match="starts/goals"):
+        distill(teacher, np.zeros((3, 7)), np.zeros((3, 7)), "/tmp/never")

@@ -1,0 +1,85 @@
+"""How much a scene-conditioned checkpoint listens to its scene.
+
+With the same starts, goals and noise, the checkpoint samples a batch for each of several scenes;
+the table gives, per query (rad, mean absolute joint difference over keypoints and joints):
+
+- ``between scenes``: how far the samples for two different scenes are apart (mean over pairs),
+- ``spread``: how far the samples of one batch are from their mean (the noise's own effect),
+- ``zero embedding``: how far the samples move when the scene embedding is replaced by zeros,
+- ``ratio``: between scenes / spread (a model that uses the scene moves its samples by more than
+  the noise does where the scenes differ; one that ignores it has a ratio near 0).
+
+Scenes come from the scene families (``--families``), starts and goals from the side-grasp
+sampler in the robot-only scene (the same for every scene, so only the scene changes).
+
+    python tools/bench_scene_sensitivity.py [--checkpoint keypoints_pc] [--scenes 6] [--queries 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+
+import numpy as np
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--checkpoint", default="keypoints_pc")
+    ap.add_argument("--scenes", type=int, default=6, help="scenes per family")
+    ap.add_argument("--families", default="tabletop,clutter,shelf,bin")
+    ap.add_argument("--queries", type=int, default=10)
+    ap.add_argument("--batch", type=int, default=32)
+    ap.add_argument("--steps", type=int, default=10, help="DDIM steps")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+
+    import torch
+
+    from nicol_drake.collision import CollisionChecker, home_is_free
+    from nicol_drake.ik import SideGraspSampler
+    from nicol_drake.learning.checkpoint import load_checkpoint
+    from nicol_drake.scene import SceneSamplingConfig, sample_scene
+
+    torch.set_num_threads(1)
+    model = load_checkpoint(args.checkpoint)
+    if not model.config.use_point_cloud:
+        raise SystemExit(f"{args.checkpoint}: not a scene-conditioned checkpoint")
+    rng = np.random.default_rng(args.seed)
+    scenes = [(fam, sample_scene(rng, SceneSamplingConfig(family=fam), is_valid=home_is_free))
+              for fam in args.families.split(",") for _ in range(args.scenes)]
+    with torch.no_grad():
+        embeddings = [model.embed_scene(torch.from_numpy(s.point_cloud(model.config.num_points,
+                                                                       np.random.default_rng(0)))[None])
+                      for _, s in scenes]
+    sampler = SideGraspSampler(CollisionChecker())
+    rows = []
+    for q in range(args.queries):
+        a, b = (s.q for s in sampler.sample(rng, 2))
+        start = torch.from_numpy(np.repeat(a[None], args.batch, 0)).float()
+        goal = torch.from_numpy(np.repeat(b[None], args.batch, 0)).float()
+
+        def draw(embedding):
+            g = torch.Generator().manual_seed(args.seed + q)
+            return model.sample(start, goal, sampler="ddim", steps=args.steps, generator=g,
+                                scene_embedding=embedding).double().numpy()
+
+        samples = [draw(e) for e in embeddings]
+        between = np.mean([np.abs(x - y).mean() for x, y in itertools.combinations(samples, 2)])
+        spread = np.mean([np.abs(x - x.mean(axis=0)).mean() for x in samples])
+        zero = np.mean([np.abs(draw(torch.zeros_like(e)) - x).mean() for e, x in zip(embeddings[:3], samples[:3])])
+        rows.append((between, spread, zero))
+    rows = np.array(rows)
+    norms = torch.cat(embeddings).norm(dim=1)
+    pair = np.mean([float((x - y).norm()) for x, y in itertools.combinations(embeddings, 2)])
+    print(f"checkpoint {args.checkpoint}: {len(scenes)} scenes ({args.families}), {args.queries} queries, "
+          f"batch {args.batch}, DDIM-{args.steps}; embedding norm {float(norms.mean()):.3f}, mean distance "
+          f"between two scenes' embeddings {pair:.3f}")
+    print("| between scenes (rad) | spread (rad) | zero embedding (rad) | ratio between / spread |")
+    print("| ---: | ---: | ---: | ---: |")
+    b, s, z = rows.mean(axis=0)
+    print(f"| {b:.4f} | {s:.4f} | {z:.4f} | {b / s:.3f} |")
+
+
+if __name__ == "__main__":
+    main()
