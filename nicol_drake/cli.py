@@ -321,7 +321,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="keypoints a plan needs to be in the refined subset (5: the paper's > 4)")
     p.add_argument("--point-cloud", action=argparse.BooleanOptionalAction, default=False, help="condition on the scene point cloud")
     p.add_argument("--encoder", help="pre-trained encoder directory (pretrain-encoder --out)")
-    p.add_argument("--config", help="JSON file: {\"model\": {ModelConfig fields}, \"train\": {TrainConfig fields}}")
+    p.add_argument("--config", default="cpu_small",
+                   help="JSON file {\"model\": {ModelConfig fields}, \"train\": {TrainConfig fields}}, or the name "
+                        "of a shipped recipe (models/configs/: cpu_small is the shipped checkpoints')")
     p.add_argument("--steps", type=int, help="override TrainConfig.steps")
     p.add_argument("--seed", type=int, help="override TrainConfig.seed")
     p.add_argument("--device", help="torch device (default: CUDA when present, else CPU)")

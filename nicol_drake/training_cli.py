@@ -8,11 +8,32 @@ import numpy as np
 from .errors import ConfigError
 
 
+#: The recipe of the shipped checkpoints (``models/configs/cpu_small.json``): ``train``'s default.
+DEFAULT_RECIPE = "cpu_small"
+
+
+def recipe_path(path_or_name):
+    """A training recipe file: an existing path, else a recipe shipped in ``models/configs/``."""
+    from pathlib import Path
+
+    from .resources import models_dir
+
+    path = Path(path_or_name)
+    if path.exists() or path.suffix == ".json" or "/" in str(path_or_name):
+        return path
+    shipped = models_dir() / "configs" / f"{path_or_name}.json"
+    if not shipped.is_file():
+        names = sorted(p.stem for p in (models_dir() / "configs").glob("*.json"))
+        raise ConfigError(f"--config: no file {path_or_name!r} and no shipped recipe of that name (shipped: {names})")
+    return shipped
+
+
 def read_config_file(path) -> dict:
     if path is None:
         return {}
     from .io import read_json
 
+    path = recipe_path(path)
     data = read_json(path, "--config", expect=None)
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: expected a JSON object with 'model' and/or 'train'")

@@ -162,3 +162,12 @@ def test_planner_config_errors_name_the_key(capsys, files):
 def test_a_paper_variant_name_says_which_variant_it_is(capsys, tmp_path):
     code, err = run(capsys, ["evaluate", "--data", str(tmp_path), "--out", str(tmp_path / "r"), "--variants", "ablation"])
     assert code == 2 and "'ablation' is the paper's name of the variant 'keypoints'" in err
+
+
+def test_train_defaults_to_the_shipped_recipe_and_names_unknown_ones(capsys, tmp_path):
+    from nicol_drake.training_cli import read_config_file
+
+    recipe = read_config_file("cpu_small")
+    assert recipe["model"]["down_dims"] == [32, 64, 128] and recipe["train"]["steps"] == 4000
+    code, err = run(capsys, ["train", "--data", str(tmp_path), "--out", str(tmp_path / "r"), "--config", "gpu_huge"])
+    assert code == 2 and "no shipped recipe of that name (shipped: ['cpu_small'])" in err

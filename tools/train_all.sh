@@ -11,7 +11,7 @@ DATA=${1:?dataset directory}
 RUNS=${2:?runs directory}
 STEPS=${3:-4000}
 STEPS_OTHER=${4:-$STEPS}
-CONFIG=tools/configs/cpu_small.json
+CONFIG=cpu_small  # models/configs/cpu_small.json
 mkdir -p "$RUNS"
 [ -f "$RUNS/encoder/encoder.json" ] || nicol-drake pretrain-encoder --scenes 1000 --out "$RUNS/encoder" --steps 600
 run() {  # name, steps, extra args...; a finished run is a no-op (train resumes or returns)
