@@ -207,8 +207,17 @@ def cmd_evaluate(args) -> int:
         variants[name] = ckpt or VARIANTS[name]
     config = EvalConfig.from_dict(parse_json_option(args.config, "--config") if args.config else {})
     shootout = tuple(args.shootout.split(",")) if args.shootout else SHOOTOUT
+    from .planning.registry import PlannerSpec
+
+    extra = {}
+    for item in args.shootout_spec or []:
+        label, sep, text = item.partition("=")
+        if not (label and sep):
+            raise ConfigError(f"--shootout-spec: expected LABEL=JSON, got {item!r}")
+        extra[label] = PlannerSpec.from_dict(parse_json_option(text, f"--shootout-spec {label}"),
+                                             f"--shootout-spec {label}")
     report = evaluate(args.data, args.out, variants=variants, shootout=shootout,
-                      shootout_checkpoint=args.shootout_checkpoint, config=config)
+                      shootout_checkpoint=args.shootout_checkpoint, extra_shootout=extra, config=config)
     print((Path(args.out) / "report.md").read_text())
     return 0 if report["dense_recheck_failures"] == 0 and report["uncertified_successes"] == 0 else 1
 
@@ -352,6 +361,8 @@ def build_parser() -> argparse.ArgumentParser:
                                                  "default: the shipped ones")
     p.add_argument("--shootout", help="comma-separated planners (default: all)")
     p.add_argument("--shootout-checkpoint", help="checkpoint of the diffusion and hybrid shoot-out rows (default: the first variant)")
+    p.add_argument("--shootout-spec", nargs="*", help='further shoot-out rows, LABEL=JSON of a PlannerSpec, e.g. '
+                                                      '\'hybrid-1step={"name": "hybrid", "checkpoint": "runs/student"}\'')
     p.add_argument("--config", help="JSON object of EvalConfig fields")
     p.set_defaults(func=cmd_evaluate)
 

@@ -171,3 +171,9 @@ def test_train_defaults_to_the_shipped_recipe_and_names_unknown_ones(capsys, tmp
     assert recipe["model"]["down_dims"] == [32, 64, 128] and recipe["train"]["steps"] == 4000
     code, err = run(capsys, ["train", "--data", str(tmp_path), "--out", str(tmp_path / "r"), "--config", "gpu_huge"])
     assert code == 2 and "no shipped recipe of that name (shipped: ['cpu_small'])" in err
+
+
+def test_a_bad_shootout_spec_names_its_label(capsys, tmp_path):
+    code, err = run(capsys, ["evaluate", "--data", str(tmp_path), "--out", str(tmp_path / "r"),
+                             "--shootout-spec", 'fast={"name": "rrtconnect", "numeric": {"tme": 1}}'])
+    assert code == 2 and "--shootout-spec fast.numeric: unknown key(s) ['tme']" in err

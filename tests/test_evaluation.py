@@ -161,8 +161,13 @@ def test_evaluation_reports_every_metric_per_scene_family(tmp_path, tiny):
                      data, workers=0, progress=False)
     config = EvalConfig.from_dict({"max_queries": 6, "shootout_queries": 6,
                                    "diffusion": {"batch_size": 4, "steps": 2, "max_rounds": 1}})
+    from nicol_drake.planning import PlannerSpec
+
     report = evaluate(data, tmp_path / "report", variants={"ablation": str(ckpt)}, shootout=("rrtconnect",),
+                      extra_shootout={"rrt-half-second": PlannerSpec.from_dict(
+                          {"name": "rrtconnect", "numeric": {"time_budget": 0.5}})},
                       config=config, progress=False)
+    assert list(report["shootout"]) == ["rrtconnect", "rrt-half-second"]
     by_family = report["variants"]["ablation"]["by_family"]
     assert set(by_family) == set(report["queries_by_family"]) and sum(report["queries_by_family"].values()) == \
         report["queries"]

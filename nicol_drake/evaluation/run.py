@@ -61,7 +61,8 @@ def _shootout(shootout, config: EvalConfig, checkpoint) -> dict:
 
 
 def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shootout=SHOOTOUT,
-             shootout_checkpoint: str | None = None, config: EvalConfig | None = None, progress: bool = True) -> dict:
+             shootout_checkpoint: str | None = None, extra_shootout: dict | None = None,
+             config: EvalConfig | None = None, progress: bool = True) -> dict:
     """Run the evaluation; writes ``report.json``, ``report.md`` and PNG plots to ``out_dir``.
 
     Args:
@@ -70,6 +71,8 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
             label -> :class:`~nicol_drake.planning.PlannerSpec` to compare any planners.
         shootout_checkpoint: checkpoint of the learned shoot-out rows (default: the first
             variant's); without one, those rows are left out.
+        extra_shootout: label -> :class:`~nicol_drake.planning.PlannerSpec` rows added after
+            those of ``shootout`` (e.g. a hybrid with another checkpoint).
     """
     from ..collision import CollisionChecker
     from ..planning.registry import PlannerSpec, make_planner
@@ -109,7 +112,7 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
 
     m = min(config.shootout_queries, int(rnd.sum()))
     ckpt = shootout_checkpoint or next(iter(variants.values()), None)
-    specs = _shootout(shootout, config, None if ckpt is None else str(ckpt))
+    specs = {**_shootout(shootout, config, None if ckpt is None else str(ckpt)), **(extra_shootout or {})}
     shoot_rows = {}
     if specs and m:
         for name, spec in specs.items():
