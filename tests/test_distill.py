@@ -73,3 +73,27 @@ def test_bad_distill_settings_are_config_errors(teacher):
         make_student(pc)
     with pytest.raises(ConfigError, match="starts/goals"):
         distill(teacher, np.zeros((3, 7)), np.zeros((3, 7)), "/tmp/never")
+
+
+def test_the_planner_samples_the_student_and_refines_with_the_teacher(teacher, tmp_path):
+    from nicol_drake.collision import CollisionChecker
+    from nicol_drake.learning.checkpoint import save_checkpoint
+    from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
+
+    save_checkpoint(make_student(teacher), tmp_path / "student")
+    calls = {"student": 0, "teacher": 0}
+    planner = DiffusionPlanner(teacher, CollisionChecker(), DiffusionSettings(
+        batch_size=4, max_rounds=1, student=str(tmp_path / "student"), refine_from=10, refine_steps=2))
+    h1 = planner.student.unet.register_forward_hook(lambda *a: calls.__setitem__("student", calls["student"] + 1))
+    h2 = teacher.unet.register_forward_hook(lambda *a: calls.__setitem__("teacher", calls["teacher"] + 1))
+    res = planner.plan(HOME, HOME + np.r_[0.3, 0, 0, 0, 0, 0, 0, 0])
+    h1.remove(), h2.remove()
+    assert calls == {"student": 1, "teacher": 2} and res.status in ("success", "no_plan_found")
+    with pytest.raises(ConfigError, match="refine_steps"):
+        DiffusionSettings(refine_from=1, refine_steps=3)
+    with pytest.raises(ConfigError, match="student"):
+        DiffusionSettings(student="")
+    plans = teacher.refine(torch.zeros(2, 16, 8), torch.zeros(2, 8), torch.zeros(2, 8), t_start=5, steps=2)
+    assert plans.shape == (2, 16, 8)
+    with pytest.raises(Exception, match="t_start"):
+        teacher.refine(torch.zeros(2, 16, 8), torch.zeros(2, 8), torch.zeros(2, 8), t_start=100)

@@ -8,7 +8,11 @@ evaluations per round, median inference time of a query and median total time, w
 check).
 
     python tools/bench_sampling.py --data data/nicol_2000x10 [--checkpoint keypoints] [--queries 100]
-        [--settings 32x10,32x4,32x2,32x1,32xddpm]
+        [--settings 32x10,32x4,32x2,32x1,32xddpm] [--student runs/keypoints_1step]
+
+With ``--student`` (a one-step student of the checkpoint, ``nicol-drake distill``) three more rows:
+the student alone, and the student finished by 1 (from step 20) or 2 (from step 30) DDIM steps of
+the checkpoint (``DiffusionSettings.student``, ``refine_from``, ``refine_steps``).
 """
 
 from __future__ import annotations
@@ -33,11 +37,14 @@ def main() -> None:
     ap.add_argument("--queries", type=int, default=100)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--settings", default=SETTINGS, help="comma-separated BATCHxSTEPS (STEPS: a number or ddpm)")
+    ap.add_argument("--student", help="a one-step student of --checkpoint: adds the student rows")
     args = ap.parse_args()
     settings = []
     for item in args.settings.split(","):
         batch, _, steps = item.partition("x")
         settings.append((int(batch), steps if steps == "ddpm" else int(steps)))
+    if args.student:
+        settings += [(32, ("student", 0, 0)), (32, ("student", 20, 1)), (32, ("student", 30, 2))]
     queries = select_queries(args.data, EvalConfig(max_queries=args.queries, seed=args.seed))
     n = int(queries["random"].sum())
     blocked = queries["blocked"][:n]
@@ -45,7 +52,10 @@ def main() -> None:
     checker = CollisionChecker()
     rows = []
     for batch, steps in settings:
-        kw = {"sampler": "ddpm"} if steps == "ddpm" else {"steps": steps}
+        if isinstance(steps, tuple):
+            kw = {"student": args.student, "refine_from": steps[1], "refine_steps": steps[2]}
+        else:
+            kw = {"sampler": "ddpm"} if steps == "ddpm" else {"steps": steps}
         planner = DiffusionPlanner(model, checker, DiffusionSettings(batch_size=batch, seed=args.seed, **kw))
         ok, inference, total = [], [], []
         t = time.perf_counter()
@@ -64,7 +74,11 @@ def main() -> None:
           "median inference (s) | x first row | median total (s) | x first row |")
     print("| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
     for batch, steps, s_all, s_blk, inf, tot, _ in rows:
-        label, evals = ("DDPM", model.config.num_train_timesteps) if steps == "ddpm" else (f"DDIM-{steps}", steps)
+        if isinstance(steps, tuple):
+            label = "student" + (f" + {steps[2]} step(s) from t={steps[1]}" if steps[2] else " alone")
+            evals = 1 + steps[2]
+        else:
+            label, evals = ("DDPM", model.config.num_train_timesteps) if steps == "ddpm" else (f"DDIM-{steps}", steps)
         print(f"| {batch} | {label} | {evals} | {100 * s_all:.1f}% | {100 * s_blk:.1f}% | {inf:.3f} | "
               f"{inf / base[4]:.2f} | {tot:.3f} | {tot / base[5]:.2f} |")
 

@@ -171,6 +171,31 @@ class KeypointDiffusionModel(nn.Module):
 
     # -- inference ------------------------------------------------------------------------------------
     @torch.no_grad()
+    def refine(self, plans, start, goal, point_cloud=None, *, t_start: int = 20, steps: int = 1,
+               generator: torch.Generator | None = None, scene_embedding=None) -> torch.Tensor:
+        """Plans ``(B, horizon, D)`` (rad) noised to step ``t_start`` of the schedule and denoised
+        again by ``steps`` DDIM steps of this model (SDEdit): how a one-step student's coarse plans
+        are finished by their teacher. ``t_start`` in [0, num_train_timesteps)."""
+        cfg = self.config
+        start = self._as_tensor(start, "start", (cfg.action_dim,), None)
+        batch = start.shape[0]
+        goal = self._as_tensor(goal, "goal", (cfg.action_dim,), batch)
+        plans = self._as_tensor(plans, "plans", (cfg.horizon, cfg.action_dim), batch)
+        if isinstance(t_start, bool) or not isinstance(t_start, int) or not 0 <= t_start < cfg.num_train_timesteps:
+            raise InputError(f"t_start: expected an integer in [0, {cfg.num_train_timesteps}), got {t_start!r}")
+        if isinstance(steps, bool) or not isinstance(steps, int) or not 1 <= steps <= t_start + 1:
+            raise InputError(f"steps: expected an integer in [1, {t_start + 1}], got {steps!r}")
+        cond = self.global_condition(start, goal, point_cloud, scene_embedding=scene_embedding)
+        x0 = self.normalizer.normalize(plans)
+        abar = self.scheduler.alphas_cumprod[t_start].to(x0.device)
+        x = abar.sqrt() * x0 + (1 - abar).sqrt() * randn_like(x0, generator)
+        timesteps = [int(round(t_start - i * (t_start + 1) / steps)) for i in range(steps)] + [-1]
+        for t, t_prev in zip(timesteps[:-1], timesteps[1:]):
+            output = self.unet(x, torch.full((batch,), t, device=x.device, dtype=torch.long), cond)
+            x = self.scheduler.ddim_step(output, t, t_prev, x)
+        return self.normalizer.unnormalize(x.clamp(-1.0, 1.0))
+
+    @torch.no_grad()
     def sample(self, start, goal, point_cloud=None, *, sampler: str = "ddim", steps: int | None = None,
                generator: torch.Generator | None = None, scene_embedding=None, noise=None) -> torch.Tensor:
         """Plans ``(B, horizon, D)`` in radians for ``start``, ``goal`` (B, D) [and clouds (B or 1,

@@ -37,6 +37,11 @@ class DiffusionSettings:
     core). One thread keeps the planning time flat when other processes load the machine, where
     torch's default threads wait on each other (``tools/bench_latency.py``); the previous
     setting is restored after each query.
+    student: a one-step student of the model (a checkpoint made by ``nicol-drake distill`` from
+    this model; ``None``: off). Each round then samples the student (one network evaluation) and
+    finishes its plans with ``refine_steps`` DDIM steps of the model from step ``refine_from``
+    of the schedule (:meth:`~nicol_drake.learning.model.KeypointDiffusionModel.refine`):
+    ``1 + refine_steps`` evaluations instead of ``steps``.
     repair_steps: when no candidate is certified, the ``repair_candidates`` shortest plans that
     reached the goal get this many gradient steps on the sphere model's penetration cost
     (:mod:`nicol_drake.planning.repair`; 0: off) and are certified again (``times["repair"]``).
@@ -51,6 +56,9 @@ class DiffusionSettings:
     threads: int | None = 1
     repair_steps: int = 0
     repair_candidates: int = 4
+    student: str | None = None
+    refine_from: int = 20
+    refine_steps: int = 1
 
     def __post_init__(self):
         if self.sampler not in ("ddim", "ddpm"):
@@ -70,6 +78,14 @@ class DiffusionSettings:
         if self.sampler == "ddpm" and self.steps is not None:
             raise ConfigError(f"steps: the ddpm sampler runs every step of the training schedule; steps = "
                               f"{self.steps!r} applies to ddim only (use sampler 'ddim' for fewer steps)")
+        if self.student is not None and (not isinstance(self.student, str) or not self.student):
+            raise ConfigError(f"student: expected a checkpoint name or directory, got {self.student!r}")
+        for name, low in (("refine_from", 0), ("refine_steps", 0)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < low:
+                raise ConfigError(f"{name}: expected an integer >= {low}, got {v!r}")
+        if self.refine_steps > self.refine_from + 1:
+            raise ConfigError(f"refine_steps: {self.refine_steps} exceeds refine_from + 1 ({self.refine_from + 1})")
         if self.threads is not None and (isinstance(self.threads, bool) or not isinstance(self.threads, int)
                                          or self.threads < 1):
             raise ConfigError(f"threads: expected an integer >= 1 or None, got {self.threads!r}")
@@ -109,6 +125,20 @@ class DiffusionPlanner:
         self._calls = 0
         self._repair_cost = None
         self._repair_scene = None
+        self.student = None
+        if self.settings.student is not None:
+            from ..learning.checkpoint import load_checkpoint
+
+            self.student = load_checkpoint(self.settings.student)
+            c, t = self.student.config, model.config
+            if t.use_point_cloud or c.use_point_cloud:
+                raise ConfigError("student: students of scene-conditioned models are not supported")
+            if (c.horizon, c.action_dim) != (t.horizon, t.action_dim):
+                raise ConfigError(f"student: its plans are {c.horizon} x {c.action_dim}, the model's "
+                                  f"{t.horizon} x {t.action_dim}")
+            if self.settings.refine_from >= t.num_train_timesteps:
+                raise ConfigError(f"refine_from: expected < {t.num_train_timesteps} (the model's schedule), "
+                                  f"got {self.settings.refine_from}")
 
     def _scene_embedding(self):
         """(1, E) embedding of the checker's scene (cached per scene), or None for models
@@ -183,8 +213,14 @@ class DiffusionPlanner:
             t = time.perf_counter()
             with torch.no_grad():
                 emb = self._scene_embedding()
-                out = self.model.sample(starts, goal[: len(active)], sampler=s.sampler, scene_embedding=emb,
-                                        steps=s.steps if s.sampler == "ddim" else None, generator=generator)
+                if self.student is not None:
+                    out = self.student.sample(starts, goal[: len(active)], generator=generator)
+                    if s.refine_steps:
+                        out = self.model.refine(out, starts, goal[: len(active)], t_start=s.refine_from,
+                                                steps=s.refine_steps, generator=generator)
+                else:
+                    out = self.model.sample(starts, goal[: len(active)], sampler=s.sampler, scene_embedding=emb,
+                                            steps=s.steps if s.sampler == "ddim" else None, generator=generator)
             times["inference"] += time.perf_counter() - t
             out = out.double().numpy()
             segments = []
