@@ -205,10 +205,11 @@ class DiffusionPlanner:
         goal = torch.from_numpy(np.repeat(q_goal[None], B, axis=0)).float()
         rounds = 0
         failed: list[np.ndarray] = []
-        for rounds in range(1, s.max_rounds + 1):
+        for round_index in range(1, s.max_rounds + 1):
             active = np.flatnonzero(alive & ~reached)
             if not active.size:
                 break
+            rounds = round_index  # rounds that sampled
             starts = torch.from_numpy(np.array([prefixes[b][-1] for b in active])).float()
             t = time.perf_counter()
             with torch.no_grad():
