@@ -85,3 +85,15 @@ def test_a_planner_that_breaks_the_contract_is_named():
 
     with pytest.raises(InputError, match="planner: expected a Planner"):
         PlannerSystem(planner=object(), checker=CollisionChecker())
+
+
+def test_the_shipped_checkpoint_plans_with_its_shipped_student_by_default(checker):
+    from nicol_drake.planning.registry import resolve_student
+    from nicol_drake.planning.diffusion import DiffusionSettings
+
+    planner = make_planner(PlannerSpec("diffusion"), checker)
+    assert planner.student is not None and planner.student.config.sampling_steps == 1
+    off = make_planner(PlannerSpec.from_dict({"name": "diffusion", "diffusion": {"student": None}}), checker)
+    assert off.student is None
+    assert resolve_student("keypoints_pc", DiffusionSettings()).student is None
+    assert resolve_student("keypoints", DiffusionSettings()).student == "keypoints_1step"

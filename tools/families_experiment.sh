@@ -25,9 +25,9 @@ VARIANTS=(shipped_keypoints=models/checkpoints/keypoints shipped_keypoints_pc=mo
           families_keypoints="$RUNS/keypoints/final" families_keypoints_pc="$RUNS/keypoints_pc/final")
 # the shipped teacher and its shipped one-step student, side by side on the same queries
 VARIANTS+=(student_alone=models/checkpoints/keypoints_1step)
-EXTRA=(--shootout-spec 'diffusion-shipped={"name": "diffusion", "checkpoint": "keypoints"}'
+EXTRA=(--shootout-spec 'diffusion-shipped={"name": "diffusion", "checkpoint": "keypoints", "diffusion": {"student": null}}'
        'diffusion-distilled={"name": "diffusion", "checkpoint": "keypoints", "diffusion": {"student": "keypoints_1step"}}'
-       'hybrid-shipped={"name": "hybrid", "checkpoint": "keypoints"}'
+       'hybrid-shipped={"name": "hybrid", "checkpoint": "keypoints", "diffusion": {"student": null}}'
        'hybrid-distilled={"name": "hybrid", "checkpoint": "keypoints", "diffusion": {"student": "keypoints_1step"}}')
 nicol-drake evaluate --data "$DATA" --out "$REPORT" --variants "${VARIANTS[@]}" \
   --shootout-checkpoint "$RUNS/keypoints/final" "${EXTRA[@]}"

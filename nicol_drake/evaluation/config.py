@@ -31,7 +31,8 @@ class EvalConfig:
         max_queries: random test queries (every hard test plan is added for the hard column).
         shootout_queries: the first this many of them are planned by every shoot-out planner.
         diffusion: the diffusion settings of every variant and learned shoot-out row (the DDPM
-            row takes the schedule's steps, the repair row adds ``REPAIR_STEPS``).
+            row takes the schedule's steps, the repair row adds ``REPAIR_STEPS``); by default
+            without a student (``student=None``), so a variant is its checkpoint alone.
         numeric: the numeric planners' settings (the shoot-out's and the hybrid's backup; the
             ``planner`` field is set per row).
         recheck_step: the step (rad) of Drake's independent re-check of every success.
@@ -40,7 +41,8 @@ class EvalConfig:
 
     max_queries: int = 300
     shootout_queries: int = 100
-    diffusion: DiffusionSettings = field(default_factory=DiffusionSettings)
+    # the variants are the checkpoints as they are: no student unless one is asked for
+    diffusion: DiffusionSettings = field(default_factory=lambda: DiffusionSettings(student=None))
     numeric: PlannerSettings = field(default_factory=PlannerSettings)
     recheck_step: float = 0.0005
     seed: int = 0

@@ -38,7 +38,9 @@ class DiffusionSettings:
     torch's default threads wait on each other (``tools/bench_latency.py``); the previous
     setting is restored after each query.
     student: a one-step student of the model (a checkpoint made by ``nicol-drake distill`` from
-    this model; ``None``: off). Each round then samples the student (one network evaluation) and
+    this model; ``None``: off; ``"auto"``, the default: the shipped student of a shipped
+    checkpoint when :func:`~nicol_drake.planning.make_planner` builds the planner -- ``keypoints``
+    has ``keypoints_1step`` -- and off otherwise). Each round then samples the student (one network evaluation) and
     finishes its plans with ``refine_steps`` DDIM steps of the model from step ``refine_from``
     of the schedule (:meth:`~nicol_drake.learning.model.KeypointDiffusionModel.refine`):
     ``1 + refine_steps`` evaluations instead of ``steps``.
@@ -56,7 +58,7 @@ class DiffusionSettings:
     threads: int | None = 1
     repair_steps: int = 0
     repair_candidates: int = 4
-    student: str | None = None
+    student: str | None = "auto"
     refine_from: int = 20
     refine_steps: int = 1
 
@@ -126,7 +128,7 @@ class DiffusionPlanner:
         self._repair_cost = None
         self._repair_scene = None
         self.student = None
-        if self.settings.student is not None:
+        if self.settings.student not in (None, "auto"):  # "auto" is resolved by make_planner
             from ..learning.checkpoint import load_checkpoint
 
             self.student = load_checkpoint(self.settings.student)

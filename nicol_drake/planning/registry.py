@@ -26,6 +26,8 @@ from .numeric import PlannerSettings
 
 #: The checkpoint a learned planner uses when its spec names none (shipped with the package).
 DEFAULT_CHECKPOINT = "keypoints"
+#: Shipped checkpoints and their shipped one-step students (``DiffusionSettings.student="auto"``).
+SHIPPED_STUDENTS = {"keypoints": "keypoints_1step"}
 
 
 @dataclass(frozen=True)
@@ -127,11 +129,26 @@ def _numeric(spec: PlannerSpec, checker):
     return NumericPlanner(checker, spec.numeric)
 
 
+def resolve_student(checkpoint: str, settings):
+    """``settings`` with ``student="auto"`` resolved: the shipped student of ``checkpoint`` when it
+    is a shipped checkpoint that has one, else no student."""
+    if settings.student != "auto":
+        return settings
+    from ..learning.checkpoint import resolve_checkpoint
+
+    here = resolve_checkpoint(checkpoint).resolve()
+    student = next((s for t, s in SHIPPED_STUDENTS.items() if resolve_checkpoint(t).resolve() == here), None)
+    if student is not None and not resolve_checkpoint(student).is_dir():
+        student = None  # a build without the student's files plans with the teacher alone
+    return replace(settings, student=student)
+
+
 def _diffusion(spec: PlannerSpec, checker):
     from ..learning.checkpoint import load_checkpoint
     from .diffusion import DiffusionPlanner
 
-    return DiffusionPlanner(load_checkpoint(spec.checkpoint or DEFAULT_CHECKPOINT), checker, spec.diffusion)
+    checkpoint = spec.checkpoint or DEFAULT_CHECKPOINT
+    return DiffusionPlanner(load_checkpoint(checkpoint), checker, resolve_student(checkpoint, spec.diffusion))
 
 
 def _hybrid(spec: PlannerSpec, checker):
@@ -147,4 +164,5 @@ register_planner("diffusion", _diffusion, learned=True)
 for _name in NUMERIC_PLANNERS:
     register_planner(_name, _numeric)
 
-__all__ = ["PlannerSpec", "make_planner", "register_planner", "planner_names", "DEFAULT_CHECKPOINT"]
+__all__ = ["PlannerSpec", "make_planner", "register_planner", "planner_names", "resolve_student", "DEFAULT_CHECKPOINT",
+           "SHIPPED_STUDENTS"]
