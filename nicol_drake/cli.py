@@ -198,7 +198,7 @@ def cmd_evaluate(args) -> int:
     variants = {}
     # by default the variants whose checkpoints are shipped (the others need training first)
     default = [name for name, ckpt in VARIANTS.items() if resolve_checkpoint(ckpt).is_dir()]
-    for item in args.variants or default:
+    for item in default if args.variants is None else args.variants:  # "--variants" alone: none
         name, _, ckpt = item.partition("=")
         if name not in VARIANTS and not ckpt:
             ours = {paper: v for v, paper in PAPER_NAMES.items()}
@@ -358,7 +358,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--variants", nargs="*", help="variants, named as their checkpoints (fixed_step, keypoints_pc = "
                                                  "the paper's keypoints, keypoints = the paper's ablation, "
                                                  "keypoints_pc_refined, keypoints_refined), or NAME=CHECKPOINT; "
-                                                 "default: the shipped ones")
+                                                 "default: the shipped ones; --variants alone: none (the shoot-out only)")
     p.add_argument("--shootout", help="comma-separated planners (default: all)")
     p.add_argument("--shootout-checkpoint", help="checkpoint of the diffusion and hybrid shoot-out rows (default: the first variant)")
     p.add_argument("--shootout-spec", nargs="*", help='further shoot-out rows, LABEL=JSON of a PlannerSpec, e.g. '

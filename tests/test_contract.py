@@ -97,3 +97,12 @@ def test_the_shipped_checkpoint_plans_with_its_shipped_student_by_default(checke
     assert off.student is None
     assert resolve_student("keypoints_pc", DiffusionSettings()).student is None
     assert resolve_student("keypoints", DiffusionSettings()).student == "keypoints_1step"
+
+
+def test_the_hybrids_backup_gets_its_own_budget(checker):
+    hybrid = make_planner(PlannerSpec("hybrid"), checker)
+    assert hybrid.numeric.settings.time_budget == 5.0
+    spec = PlannerSpec.from_dict({"name": "hybrid", "backup_time_budget": None, "numeric": {"time_budget": 0.5}})
+    assert make_planner(spec, checker).numeric.settings.time_budget == 0.5
+    with pytest.raises(ConfigError, match="backup_time_budget"):
+        PlannerSpec(backup_time_budget=0)

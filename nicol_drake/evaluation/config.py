@@ -33,8 +33,9 @@ class EvalConfig:
         diffusion: the diffusion settings of every variant and learned shoot-out row (the DDPM
             row takes the schedule's steps, the repair row adds ``REPAIR_STEPS``); by default
             without a student (``student=None``), so a variant is its checkpoint alone.
-        numeric: the numeric planners' settings (the shoot-out's and the hybrid's backup; the
-            ``planner`` field is set per row).
+        numeric: the numeric planners' settings (the shoot-out's; the ``planner`` field is set
+            per row). The hybrid rows' backup takes ``PlannerSpec.backup_time_budget`` (5 s), the
+            hybrid's default.
         recheck_step: the step (rad) of Drake's independent re-check of every success.
         seed: the seed of the query sample.
     """

@@ -16,6 +16,7 @@ Adding a planner is one module with a class that keeps the contract of
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Callable
 
@@ -46,6 +47,10 @@ class PlannerSpec:
         diffusion: the diffusion planner's settings (``diffusion`` and ``hybrid``).
         smooth: ``hybrid``: shortcut the returned plan (every shortcut certified).
         direct_first: ``hybrid``: return the straight line at once when it is certified free.
+        backup_time_budget: ``hybrid``: the numeric backup's time budget (s), for the queries the
+            network did not solve (``None``: ``numeric.time_budget``). RRTConnect stops at its
+            first plan, so a longer budget costs time only on the hardest queries: on the family
+            test split 5 s took the hybrid from 96% to 100% (``reports/learned_planner.md``).
     """
 
     name: str = "hybrid"
@@ -54,6 +59,7 @@ class PlannerSpec:
     diffusion: DiffusionSettings = field(default_factory=DiffusionSettings)
     smooth: bool = True
     direct_first: bool = True
+    backup_time_budget: float | None = 5.0
 
     def __post_init__(self):
         if not isinstance(self.name, str) or self.name.lower() not in _BUILDERS:
@@ -67,6 +73,9 @@ class PlannerSpec:
         for name in ("smooth", "direct_first"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name}: expected true or false, got {getattr(self, name)!r}")
+        b = self.backup_time_budget
+        if b is not None and (isinstance(b, bool) or not isinstance(b, (int, float)) or not (math.isfinite(b) and b > 0)):
+            raise ConfigError(f"backup_time_budget: expected a finite number > 0 (s) or None, got {b!r}")
         if self.name in NUMERIC_PLANNERS and self.numeric.planner != self.name:
             object.__setattr__(self, "numeric", replace(self.numeric, planner=self.name))
 
@@ -155,7 +164,9 @@ def _hybrid(spec: PlannerSpec, checker):
     from .hybrid import HybridPlanner
     from .numeric import NumericPlanner
 
-    return HybridPlanner(_diffusion(spec, checker), NumericPlanner(checker, spec.numeric),
+    backup = spec.numeric if spec.backup_time_budget is None else replace(spec.numeric,
+                                                                         time_budget=spec.backup_time_budget)
+    return HybridPlanner(_diffusion(spec, checker), NumericPlanner(checker, backup),
                          smooth=spec.smooth, direct_first=spec.direct_first)
 
 
