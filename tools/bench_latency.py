@@ -1,7 +1,9 @@
 """Planning latency quiet and under load: the diffusion planner alone (shipped ``keypoints``
 checkpoint, batch 32, DDIM-10) on blocked side-grasp queries, with torch's default intra-op
-threads and with ``DiffusionSettings(threads=1)``, first with nothing else running, then with
-``--busy`` processes spinning on the CPU. Prints median times and the loaded / quiet ratio.
+threads, with ``DiffusionSettings(threads=1)``, with the shipped one-step student (2 network
+evaluations a round) and with it on a one-thread collision checker, first with nothing else
+running, then with ``--busy`` processes spinning on the CPU. Prints median times and the
+loaded / quiet ratio.
 Run: ``python tools/bench_latency.py [--queries 10] [--busy 2]``.
 """
 
@@ -58,8 +60,12 @@ def main() -> None:
     checker = CollisionChecker(sample_scene(np.random.default_rng(3)))
     qs = queries(checker, args.queries)
     model = load_checkpoint("keypoints")
+    checker1 = CollisionChecker(checker.scene, threads=1)
     planners = {f"torch default ({torch.get_num_threads()} threads)": DiffusionPlanner(model, checker, DiffusionSettings(threads=None)),
-                "threads=1": DiffusionPlanner(model, checker, DiffusionSettings(threads=1))}
+                "threads=1": DiffusionPlanner(model, checker, DiffusionSettings(threads=1)),
+                "threads=1, student": DiffusionPlanner(model, checker, DiffusionSettings(threads=1, student="keypoints_1step")),
+                "threads=1, student, checker 1 thread": DiffusionPlanner(
+                    model, checker1, DiffusionSettings(threads=1, student="keypoints_1step"))}
     for p in planners.values():
         p.plan(*qs[0])
     quiet = {name: run(p, qs) for name, p in planners.items()}
