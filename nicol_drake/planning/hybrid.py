@@ -11,15 +11,18 @@ import numpy as np
 from ..collision import interpolate_path
 from ..robot import validate_q
 from .result import PlanResult
-from .smoothing import shortcut
+from .smoothing import partial_shortcuts, shortcut
 
 
-def _smooth(checker, res: PlanResult) -> None:
-    """Shortcut ``res`` (a certified plan) in place: each segment of the result is a certified
-    shortcut or one of the plan's own segments, so the smoothed plan is certified too."""
+def _smooth(checker, res: PlanResult, rounds: int = 0) -> None:
+    """Shortcut ``res`` (a certified plan) in place: vertex reduction, then ``rounds`` rounds of
+    batched shortcuts between points inside segments; each segment of the result is a certified
+    shortcut or a piece of one of the plan's own segments, so the smoothed plan is certified too."""
     t = time.perf_counter()
     kp = shortcut(checker, res.keypoints)
-    if len(kp) < len(res.keypoints):
+    if rounds:
+        kp = partial_shortcuts(checker, kp, rounds=rounds)
+    if len(kp) != len(res.keypoints) or not np.array_equal(kp, res.keypoints):
         res.keypoints, res.path = kp, interpolate_path(kp, res.path_step)
     res.times["smoothing"] = res.times.get("smoothing", 0.0) + time.perf_counter() - t
 
@@ -32,6 +35,9 @@ class HybridPlanner:
         diffusion: a :class:`~nicol_drake.planning.diffusion.DiffusionPlanner`.
         numeric: a :class:`~nicol_drake.planning.numeric.NumericPlanner` on the same checker.
         smooth: shortcut the chosen plan (re-checked) before returning it.
+        smooth_rounds: rounds of shortcuts between points inside segments after the vertex
+            reduction (:func:`~nicol_drake.planning.smoothing.partial_shortcuts`, 16 certified
+            candidates a round in one batch).
         direct_first: check the straight segment start -> goal at the final check step first and
             return it (``planner == "direct"``) when it is free: no plan is shorter, and about half
             of the tabletop queries are direct. ``False`` gives the paper's loop.
@@ -39,7 +45,7 @@ class HybridPlanner:
 
     name = "hybrid"
 
-    def __init__(self, diffusion, numeric, *, smooth: bool = True, direct_first: bool = True):
+    def __init__(self, diffusion, numeric, *, smooth: bool = True, direct_first: bool = True, smooth_rounds: int = 0):
         if diffusion.checker is not numeric.checker:
             from ..errors import ConfigError
 
@@ -48,6 +54,7 @@ class HybridPlanner:
         self.numeric = numeric
         self.checker = diffusion.checker
         self.smooth = smooth
+        self.smooth_rounds = int(smooth_rounds)
         self.direct_first = direct_first
 
     def plan(self, q_start, q_goal) -> PlanResult:
@@ -73,6 +80,6 @@ class HybridPlanner:
             backup.candidates = res.candidates
             res = backup
         if res.success and self.smooth:
-            _smooth(self.checker, res)
+            _smooth(self.checker, res, self.smooth_rounds)
         res.times["total"] = time.perf_counter() - t0
         return res

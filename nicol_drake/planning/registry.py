@@ -46,6 +46,8 @@ class PlannerSpec:
             ``planner`` field is then set to ``name``), of the backup for ``hybrid``.
         diffusion: the diffusion planner's settings (``diffusion`` and ``hybrid``).
         smooth: ``hybrid``: shortcut the returned plan (every shortcut certified).
+        smooth_rounds: ``hybrid``: rounds of batched shortcuts between points inside segments
+            after the vertex reduction (0: vertices only).
         direct_first: ``hybrid``: return the straight line at once when it is certified free.
         backup_time_budget: ``hybrid``: the numeric backup's time budget (s), for the queries the
             network did not solve (``None``: ``numeric.time_budget``). RRTConnect stops at its
@@ -58,6 +60,7 @@ class PlannerSpec:
     numeric: PlannerSettings = field(default_factory=PlannerSettings)
     diffusion: DiffusionSettings = field(default_factory=DiffusionSettings)
     smooth: bool = True
+    smooth_rounds: int = 0
     direct_first: bool = True
     backup_time_budget: float | None = 5.0
 
@@ -73,6 +76,8 @@ class PlannerSpec:
         for name in ("smooth", "direct_first"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name}: expected true or false, got {getattr(self, name)!r}")
+        if isinstance(self.smooth_rounds, bool) or not isinstance(self.smooth_rounds, int) or self.smooth_rounds < 0:
+            raise ConfigError(f"smooth_rounds: expected an integer >= 0, got {self.smooth_rounds!r}")
         b = self.backup_time_budget
         if b is not None and (isinstance(b, bool) or not isinstance(b, (int, float)) or not (math.isfinite(b) and b > 0)):
             raise ConfigError(f"backup_time_budget: expected a finite number > 0 (s) or None, got {b!r}")
@@ -167,7 +172,7 @@ def _hybrid(spec: PlannerSpec, checker):
     backup = spec.numeric if spec.backup_time_budget is None else replace(spec.numeric,
                                                                          time_budget=spec.backup_time_budget)
     return HybridPlanner(_diffusion(spec, checker), NumericPlanner(checker, backup),
-                         smooth=spec.smooth, direct_first=spec.direct_first)
+                         smooth=spec.smooth, direct_first=spec.direct_first, smooth_rounds=spec.smooth_rounds)
 
 
 register_planner("hybrid", _hybrid, learned=True)
