@@ -104,7 +104,8 @@ def cmd_simulate(args) -> int:
 def cmd_train(args) -> int:
     from .training_cli import run_training
 
-    overrides = {k: v for k, v in (("steps", args.steps), ("seed", args.seed), ("device", args.device)) if v is not None}
+    overrides = {k: v for k, v in (("steps", args.steps), ("seed", args.seed), ("device", args.device),
+                                   ("threads", args.threads)) if v is not None}
     result = run_training(args.data, args.out, representation=args.representation, refined=args.refined,
                           point_cloud=args.point_cloud, config_file=args.config, encoder_dir=args.encoder,
                           command="nicol-drake " + " ".join(args.argv), overrides=overrides,
@@ -336,6 +337,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=int, help="override TrainConfig.steps")
     p.add_argument("--seed", type=int, help="override TrainConfig.seed")
     p.add_argument("--device", help="torch device (default: CUDA when present, else CPU)")
+    p.add_argument("--threads", type=int, help="torch intra-op threads (default: torch's, one per core; 1 for "
+                                               "runs side by side)")
     p.set_defaults(func=cmd_train)
 
     p = add("plan", help="plan one query or a batch of queries; write JSON results")

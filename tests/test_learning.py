@@ -379,12 +379,23 @@ def test_config_round_trip_and_unknown_keys():
     assert TrainConfig.from_dict(json.loads(json.dumps(train_config.to_dict()))) == train_config
     with pytest.raises(ConfigError, match="learning_rate"):
         TrainConfig.from_dict({"learning_rate": 1e-3})
-    for field, value in [("lr", 0.0), ("batch_size", 0), ("device", "tpu"), ("ema_max_decay", 1.0)]:
+    for field, value in [("lr", 0.0), ("batch_size", 0), ("device", "tpu"), ("ema_max_decay", 1.0), ("threads", 0),
+                         ("threads", True)]:
         with pytest.raises(ConfigError, match=field):
             TrainConfig(**{field: value})
 
 
 # -- training ---------------------------------------------------------------------------------------
+def test_the_thread_setting_is_honoured(tmp_path):
+    before = torch.get_num_threads()
+    try:
+        train(tiny_config(), quick_train_config(steps=2, checkpoint_every=2, threads=1), InterpolationDataset(32),
+              None, tmp_path / "run", "test")
+        assert torch.get_num_threads() == 1
+    finally:
+        torch.set_num_threads(before)
+
+
 def test_training_loss_falls_and_writes_outputs(tmp_path):
     dataset = InterpolationDataset(64, fixed=True)
     result = train(tiny_config(), quick_train_config(steps=200, batch_size=32, lr=2e-3, warmup_steps=10,

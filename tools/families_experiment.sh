@@ -17,8 +17,8 @@ nicol-drake generate-data --scenes "$SCENES" --plans-per-scene 10 --seed 1 --out
   --config '{"families": {"tabletop": 0.25, "clutter": 0.25, "shelf": 0.25, "bin": 0.25}}'
 [ -f "$RUNS/encoder/encoder.json" ] || nicol-drake pretrain-encoder --data "$DATA" --scenes 1000 --out "$RUNS/encoder" --steps 600
 # one intra-op thread each: two trainings side by side with torch's default threads run ~8x slower
-OMP_NUM_THREADS=1 nicol-drake train --data "$DATA" --out "$RUNS/keypoints" --steps "$STEPS" --representation keypoints --no-point-cloud &
-OMP_NUM_THREADS=1 nicol-drake train --data "$DATA" --out "$RUNS/keypoints_pc" --steps "$STEPS" --representation keypoints --point-cloud \
+nicol-drake train --data "$DATA" --out "$RUNS/keypoints" --steps "$STEPS" --threads 1 --representation keypoints --no-point-cloud &
+nicol-drake train --data "$DATA" --out "$RUNS/keypoints_pc" --steps "$STEPS" --threads 1 --representation keypoints --point-cloud \
   --encoder "$RUNS/encoder" &
 wait
 VARIANTS=(shipped_keypoints=models/checkpoints/keypoints shipped_keypoints_pc=models/checkpoints/keypoints_pc

@@ -132,6 +132,8 @@ def _train(model_config, cfg, train_dataset, val_dataset, out_dir, command, extr
                        "(it reaches %.2g of lr at the last step)", cfg.warmup_steps, cfg.steps,
                        lr_factor(cfg.steps - 1, cfg.warmup_steps, cfg.steps))
     device = resolve_device(cfg.device, dist_info)
+    if cfg.threads is not None:
+        torch.set_num_threads(cfg.threads)
     checkpoints_dir = out_dir / "checkpoints"
     log_path = out_dir / "log.csv"
     final_dir = out_dir / "final"

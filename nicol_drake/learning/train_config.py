@@ -49,6 +49,9 @@ class TrainConfig:
     num_workers: int = 0
     #: ``"auto"`` (CUDA when present, else CPU), ``"cpu"``, ``"cuda"`` or ``"cuda:N"``.
     device: str = "auto"
+    #: torch's intra-op threads for the run (``None``: torch's default, one per core). Two runs
+    #: side by side on a 2-core CPU with the default trained ~8x slower than with 1 each.
+    threads: int | None = None
 
     def __post_init__(self):
         for name in ("lr", "ema_max_decay", "ema_power"):
@@ -74,6 +77,9 @@ class TrainConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
                 raise ConfigError(f"{name}: expected an integer >= 0, got {value!r}")
+        if self.threads is not None and (isinstance(self.threads, bool) or not isinstance(self.threads, int)
+                                         or self.threads < 1):
+            raise ConfigError(f"threads: expected an integer >= 1 or None, got {self.threads!r}")
         if not isinstance(self.device, str) or not re.fullmatch(r"auto|cpu|cuda(:\d+)?", self.device):
             raise ConfigError(f"device: expected 'auto', 'cpu', 'cuda' or 'cuda:N', got {self.device!r}")
 
