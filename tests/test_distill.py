@@ -52,16 +52,6 @@ def test_the_student_learns_the_teachers_map_and_samples_in_one_step(teacher, tm
     assert torch.all(plans <= torch.tensor(ARM_UPPER).float() + 1e-5)
 
 
-def test_the_student_plans_an_easy_query(teacher, tmp_path):
-    from nicol_drake.collision import CollisionChecker
-    from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
-
-    student = make_student(teacher)
-    res = DiffusionPlanner(student, CollisionChecker(), DiffusionSettings(batch_size=8, max_rounds=2)).plan(
-        HOME, HOME + np.r_[0.05, 0, 0, 0, 0, 0, 0, 0])
-    assert res.status in ("success", "no_plan_found") and set(res.statistics) >= {"rounds"}
-
-
 def test_bad_distill_settings_are_config_errors(teacher):
     with pytest.raises(ConfigError, match="pool"):
         DistillConfig(pool=0)

@@ -180,3 +180,10 @@ def test_evaluation_reports_every_metric_per_scene_family(tmp_path, tiny):
     assert set(by_family) == {"tabletop", "bin"}
     text = (tmp_path / "report" / "report.md").read_text()
     assert "Per scene family" in text and "Shoot-out per scene family" in text
+
+
+def test_the_default_shootout_names_every_row():
+    from nicol_drake.evaluation import SHOOTOUT, shootout_specs
+
+    assert list(shootout_specs(EvalConfig(), "keypoints")) == list(SHOOTOUT)
+    assert all(not spec.learned for spec in shootout_specs(EvalConfig(), None).values())

@@ -16,7 +16,7 @@ VARIANTS = {name: name for name in ("fixed_step", "keypoints_pc", "keypoints", "
 #: The paper's name of each variant (its Table 2), shown beside ours in the report.
 PAPER_NAMES = {"fixed_step": "fixed-step", "keypoints_pc": "keypoints", "keypoints": "ablation",
                "keypoints_pc_refined": "keypoints-refined", "keypoints_refined": "ablation-refined"}
-#: The shoot-out rows run by default (labels of :func:`shootout_specs`).
+#: The shoot-out's rows, run by default: every label of :func:`shootout_specs`.
 SHOOTOUT = ("diffusion-ddpm", "diffusion-ddim", "diffusion-ddim-repair", "hybrid", "hybrid-no-direct", "rrtconnect",
             "prmstar", "aorrtc")
 #: Gradient steps of the ``*-repair`` rows (see :mod:`nicol_drake.planning.repair`).

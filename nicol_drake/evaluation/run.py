@@ -53,10 +53,9 @@ def _shootout(shootout, config: EvalConfig, checkpoint) -> dict:
     if isinstance(shootout, dict):
         return dict(shootout)
     specs = shootout_specs(config, checkpoint)
-    known = shootout_specs(config, "-")
-    unknown = [name for name in shootout if name not in known]
+    unknown = [name for name in shootout if name not in SHOOTOUT]
     if unknown:
-        raise ConfigError(f"shootout: unknown planner(s) {unknown}; expected some of {list(known)}")
+        raise ConfigError(f"shootout: unknown planner(s) {unknown}; expected some of {list(SHOOTOUT)}")
     return {name: specs[name] for name in shootout if name in specs}
 
 

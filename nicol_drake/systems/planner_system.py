@@ -30,7 +30,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from ..errors import InputError
-from ..planning.result import Planner, PlanResult
+from ..planning.result import PlanResult
 from ..robot import ARM_LOWER, ARM_UPPER, NUM_JOINTS, validate_q
 from ..timing import TimedPlan, TimingSettings, import_toppra, time_parameterize
 
@@ -207,7 +207,7 @@ class PlannerSystem(LeafSystem):
 
         if isinstance(planner, (PlannerSpec, str)):
             planner = make_planner(planner, checker)
-        if not isinstance(planner, Planner) and not callable(getattr(planner, "plan", None)):
+        if not callable(getattr(planner, "plan", None)):
             raise InputError(f"planner: expected a Planner (plan(q_start, q_goal) -> PlanResult) or a "
                              f"PlannerSpec, got {type(planner).__name__}")
         if not update_period > 0:
