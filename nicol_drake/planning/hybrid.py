@@ -22,7 +22,7 @@ def _smooth(checker, res: PlanResult, rounds: int = 0) -> None:
     kp = shortcut(checker, res.keypoints)
     if rounds:
         kp = partial_shortcuts(checker, kp, rounds=rounds)
-    if len(kp) != len(res.keypoints) or not np.array_equal(kp, res.keypoints):
+    if not np.array_equal(kp, res.keypoints):
         res.keypoints, res.path = kp, interpolate_path(kp, res.path_step)
     res.times["smoothing"] = res.times.get("smoothing", 0.0) + time.perf_counter() - t
 
