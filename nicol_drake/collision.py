@@ -322,6 +322,9 @@ class CollisionChecker:
     #: ``undecided`` (not certified): conservative advancement crawls where a motion slides along
     #: an obstacle just above the floor, and such a motion is rejected rather than proven slowly.
     SPHERE_STEPS = 2000
+    #: :meth:`check_edge` screens an edge (samples every :data:`SCREEN_STEP`) before advancing
+    #: along it; the answer is the same either way (``tools/bench_data.py --screen`` compares).
+    SCREEN_EDGES = True
     DRAKE_STEPS = 64  # Drake's steps where the sphere tier is stuck (with tier="drake": SPHERE_STEPS)
 
     def certify_paths(self, paths, *, screen: bool = True) -> list[PathCertificate]:
@@ -579,10 +582,18 @@ class CollisionChecker:
             # segment, its ends included (clearance >= floor at t = 0, then on every step)
             if np.array_equal(q1, q2):
                 return self.check_config(q1)
-            _, status, _ = self.spheres.advance(q1[None], q2[None], np.zeros(1), self.clearance_floor)
+            # screen first: most edges a sampling planner tries collide, and a sample every
+            # SCREEN_STEP that the sphere tier proves colliding rejects the edge at a fraction of
+            # advancement's cost (the certification below would reject it on the same sample)
             self.num_checks += 1
+            if self.SCREEN_EDGES:
+                dense = interpolate_path(np.vstack([q1, q2]), SCREEN_STEP)
+                if self.spheres.classify_paths(dense, np.array([0, len(dense)]))[0] == 0:
+                    return False
+            _, status, _ = self.spheres.advance(q1[None], q2[None], np.zeros(1), self.clearance_floor)
             if status[0] == 1:
                 return True
+            return self.certify_paths([np.vstack([q1, q2])], screen=not self.SCREEN_EDGES)[0].certified
         return self.certify_paths([np.vstack([q1, q2])])[0].certified
 
     def check_edges(self, Q1, Q2) -> np.ndarray:

@@ -225,3 +225,33 @@ def test_large_scenes_are_rebuilt_and_switching_back_works(rng):
         np.testing.assert_array_equal(two.check_configs(Q), drake.check_configs(Q))
         n = 0 if scene is None else len(scene.cuboids)
         assert (two._plant_scene is not None) == (n > CollisionChecker.REBUILD_ABOVE)
+
+
+def test_check_edge_screens_first_and_answers_as_certification(rng):
+    """check_edge rejects an edge the sphere tier proves colliding at a screening sample before
+    advancing; its answer is certify_paths' on every edge (free, colliding, grazing)."""
+    from nicol_drake.collision import SCREEN_STEP, home_is_free, interpolate_path
+    from nicol_drake.families import sample_family_scene
+    from nicol_drake.scene import SceneSamplingConfig
+
+    scene = sample_family_scene(np.random.default_rng([21, 2]), SceneSamplingConfig(family="shelf"),
+                                is_valid=home_is_free).scene
+    checker = CollisionChecker(scene)
+    free = [q for q in HOME + rng.normal(0, 0.6, size=(200, 8)) if checker.check_config(q)][:40]
+    edges = [(free[i], free[i + 1]) for i in range(0, len(free) - 1)]
+    answers = [checker.check_edge(a, b) for a, b in edges]
+    expected = [checker.certify_paths([np.vstack([a, b])])[0].certified for a, b in edges]
+    assert answers == expected
+    assert any(answers) and not all(answers)
+    # a colliding edge whose screen proves it: no advancement is asked for
+    screened = [(a, b) for (a, b), ok in zip(edges, answers) if not ok and checker.spheres.classify_paths(
+        d := interpolate_path(np.vstack([a, b]), SCREEN_STEP), np.array([0, len(d)]))[0] == 0]
+    assert screened
+    calls = []
+    advance = checker.spheres.advance
+    checker.spheres.advance = lambda *a, **k: calls.append(1) or advance(*a, **k)
+    try:
+        assert checker.check_edge(*screened[0]) is False
+    finally:
+        checker.spheres.advance = advance
+    assert not calls

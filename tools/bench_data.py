@@ -2,8 +2,12 @@
 the projected time of the paper's 5,000 scenes x 20 plans on this machine.
 
 Runs ``--scenes`` scenes in this process (one core, no Ray) and, side by side, the same scenes
-with ``restarts=1`` (a single RRTConnect + simplify per query) as the baseline.
-Run: ``python tools/bench_data.py [--scenes 6] [--plans-per-scene 10] [--cores 2]``.
+with ``restarts=1`` (a single RRTConnect + simplify per query) as the baseline. With ``--screen``
+the baseline is instead the default config with the edge screening of
+:meth:`~nicol_drake.collision.CollisionChecker.check_edge` switched off (same plans, since the
+answers are the same). ``--family`` draws every scene from one scene family.
+Run: ``python tools/bench_data.py [--scenes 6] [--plans-per-scene 10] [--cores 2] [--screen]
+[--family shelf]``.
 """
 
 from __future__ import annotations
@@ -11,11 +15,13 @@ from __future__ import annotations
 import argparse
 import time
 
+from nicol_drake.collision import CollisionChecker
 from nicol_drake.data.generate import DatasetConfig, generate_shard
 
 
-def measure(config: DatasetConfig) -> tuple[float, dict]:
-    generate_shard(DatasetConfig(**{**config.to_dict(), "scenes": 1, "scenes_per_shard": 1}), 0)  # warm-up
+def measure(config: DatasetConfig, screen: bool = True) -> tuple[float, dict]:
+    CollisionChecker.SCREEN_EDGES = screen
+    generate_shard(DatasetConfig.from_dict({**config.to_dict(), "scenes": 1, "scenes_per_shard": 1}), 0)  # warm-up
     t = time.perf_counter()
     plans = failures = 0
     for shard in range(config.num_shards):
@@ -32,15 +38,27 @@ def main() -> None:
     ap.add_argument("--cores", type=int, default=2, help="cores for the projection")
     ap.add_argument("--mix", default="mixed")
     ap.add_argument("--seed", type=int, default=100)
+    ap.add_argument("--screen", action="store_true",
+                    help="baseline: the default config without check_edge's screening")
+    ap.add_argument("--family", default=None, help="every scene of this family (default: tabletop)")
     args = ap.parse_args()
     base = dict(scenes=args.scenes, plans_per_scene=args.plans_per_scene, scenes_per_shard=1,
                 seed=args.seed, mix=args.mix)
+    if args.family:
+        base["families"] = {args.family: 1.0}
+    if args.screen:
+        runs = (("no edge screening (baseline)", DatasetConfig(**base), False),
+                ("default config", DatasetConfig(**base), True))
+    else:
+        runs = (("restarts=1 (baseline)", DatasetConfig(**base, restarts=1), True),
+                ("default config", DatasetConfig(**base), True))
     rows = []
-    for name, cfg in (("restarts=1 (baseline)", DatasetConfig(**base, restarts=1)),
-                      ("default config", DatasetConfig(**base))):
-        rate, info = measure(cfg)
+    for name, cfg, screen in runs:
+        rate, info = measure(cfg, screen)
         rows.append((name, cfg.restarts, rate, info))
-    print(f"mix {args.mix}, {args.scenes} scenes x {args.plans_per_scene} plans, one core")
+    CollisionChecker.SCREEN_EDGES = True
+    print(f"mix {args.mix}, family {args.family or 'tabletop'}, {args.scenes} scenes x "
+          f"{args.plans_per_scene} plans, one core")
     print("| config | restarts | plans/s/core | x baseline | paper scale (100,000 plans) on "
           f"{args.cores} cores |")
     print("| --- | ---: | ---: | ---: | ---: |")
