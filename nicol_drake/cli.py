@@ -109,7 +109,7 @@ def cmd_train(args) -> int:
     result = run_training(args.data, args.out, representation=args.representation, refined=args.refined,
                           point_cloud=args.point_cloud, config_file=args.config, encoder_dir=args.encoder,
                           command="nicol-drake " + " ".join(args.argv), overrides=overrides,
-                          refined_min_keypoints=args.refined_min_keypoints)
+                          refined_min_keypoints=args.refined_min_keypoints, init_from=args.init)
     print(f"trained steps {result.start_step}..{result.end_step}; final checkpoint: {result.final_dir}")
     return 0
 
@@ -331,6 +331,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="keypoints a plan needs to be in the refined subset (5: the paper's > 4)")
     p.add_argument("--point-cloud", action=argparse.BooleanOptionalAction, default=False, help="condition on the scene point cloud")
     p.add_argument("--encoder", help="pre-trained encoder directory (pretrain-encoder --out)")
+    p.add_argument("--init", help="fine-tune: start from this checkpoint's weights (a directory or shipped name, "
+                                  "e.g. keypoints; its model config must be the recipe's; a point-cloud model "
+                                  "keeps its encoder)")
     p.add_argument("--config", default="cpu_small",
                    help="JSON file {\"model\": {ModelConfig fields}, \"train\": {TrainConfig fields}}, or the name "
                         "of a shipped recipe (models/configs/: cpu_small is the shipped checkpoints')")

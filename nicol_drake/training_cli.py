@@ -45,7 +45,7 @@ def read_config_file(path) -> dict:
 
 def run_training(data_dir, out_dir, *, representation: str, refined: bool, point_cloud: bool,
                  config_file=None, encoder_dir=None, command: str = "", overrides: dict | None = None,
-                 refined_min_keypoints: int = 5):
+                 refined_min_keypoints: int = 5, init_from=None):
     import torch
 
     from .data.dataset import PlanDataset
@@ -56,7 +56,15 @@ def run_training(data_dir, out_dir, *, representation: str, refined: bool, point
     cfg = read_config_file(config_file)
     model_cfg = ModelConfig.from_dict({**cfg.get("model", {}), "use_point_cloud": point_cloud})
     train_cfg = TrainConfig.from_dict({**cfg.get("train", {}), **(overrides or {})})
+    if init_from is not None and point_cloud and encoder_dir:
+        raise ConfigError("--encoder: a fine-tuned point-cloud model keeps the encoder of --init; give one of the two")
     encoder = load_encoder(encoder_dir) if (point_cloud and encoder_dir) else None
+    if init_from is not None and point_cloud and model_cfg.freeze_encoder:  # the frozen encoder embeds the data
+        from .learning.checkpoint import load_checkpoint
+
+        encoder = load_checkpoint(init_from).encoder
+        if encoder is None:
+            raise ConfigError(f"--init: {init_from!r} has no point-cloud encoder; train it with --no-point-cloud")
     if point_cloud and encoder is None and model_cfg.freeze_encoder:
         raise ConfigError("--encoder: a point-cloud model with a frozen encoder needs a pre-trained encoder "
                           "(nicol-drake pretrain-encoder)")
@@ -79,7 +87,8 @@ def run_training(data_dir, out_dir, *, representation: str, refined: bool, point
              "representation": representation, "refined": refined,
              "refined_min_keypoints": refined_min_keypoints if refined else None, "train_samples": len(train_ds),
              "train_plans": train_ds.num_plans, "dataset_config": train_ds.manifest["config"]}
-    return train(model_cfg, train_cfg, train_ds, val_ds, out_dir, command, extra_config=extra, encoder=encoder)
+    return train(model_cfg, train_cfg, train_ds, val_ds, out_dir, command, extra_config=extra, encoder=encoder,
+                 init_from=init_from)
 
 
 def run_pretrain_encoder(data_dir, out_dir, *, scenes: int, steps: int, batch_size: int, num_points: int,

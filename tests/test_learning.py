@@ -396,6 +396,28 @@ def test_the_thread_setting_is_honoured(tmp_path):
         torch.set_num_threads(before)
 
 
+def test_fine_tuning_starts_from_the_checkpoint_weights(tmp_path):
+    dataset = InterpolationDataset(32)
+    base = train(tiny_config(), quick_train_config(steps=30, lr=2e-3, warmup_steps=2), dataset, None,
+                 tmp_path / "base", "base")
+    source = load_checkpoint(base.final_dir)
+    # a learning rate of ~0 changes nothing: the run ends with the source's weights, a fresh one does not
+    tuned = train(tiny_config(), quick_train_config(steps=3, lr=1e-12, warmup_steps=0), dataset, None,
+                  tmp_path / "tuned", "tuned", init_from=base.final_dir)
+    fresh = train(tiny_config(), quick_train_config(steps=3, lr=1e-12, warmup_steps=0), dataset, None,
+                  tmp_path / "fresh", "fresh")
+    weights = load_checkpoint(tuned.final_dir).state_dict()
+    for name, value in source.state_dict().items():
+        torch.testing.assert_close(weights[name], value, rtol=1e-4, atol=1e-6)
+    other = load_checkpoint(fresh.final_dir).state_dict()
+    assert any(not torch.allclose(other[k], v) for k, v in source.state_dict().items())
+    record = json.loads((tuned.final_dir / "config.json").read_text())["extra"]["init_from"]
+    assert record["checkpoint"] == str(base.final_dir) and record["files"]
+    with pytest.raises(ConfigError, match="init_from.*kernel_size"):
+        train(tiny_config(kernel_size=3), quick_train_config(steps=2), dataset, None, tmp_path / "x", "x",
+              init_from=base.final_dir)
+
+
 def test_training_loss_falls_and_writes_outputs(tmp_path):
     dataset = InterpolationDataset(64, fixed=True)
     result = train(tiny_config(), quick_train_config(steps=200, batch_size=32, lr=2e-3, warmup_steps=10,
@@ -494,3 +516,70 @@ def test_distributed_training_runs_on_two_cpu_processes(tmp_path):
     with open(tmp_path / "log.csv", newline="") as handle:
         assert [int(row["step"]) for row in csv.DictReader(handle)] == [1, 2, 3, 4]
     assert load_checkpoint(tmp_path / "final").config == tiny_config()
+
+
+# -- the voxel scene encoder ------------------------------------------------------------------------
+def test_occupancy_marks_the_cells_of_the_points_and_drops_the_rest():
+    from nicol_drake.learning.voxel import GRID_LOWER, GRID_SHAPE, GRID_UPPER, occupancy
+
+    lo, hi = torch.tensor(GRID_LOWER), torch.tensor(GRID_UPPER)
+    cell = (hi - lo) / torch.tensor(GRID_SHAPE)
+    inside = lo + cell * torch.tensor([[0.5, 0.5, 0.5], [3.5, 7.5, 2.5], [3.6, 7.2, 2.9]])
+    outside = torch.stack([lo - 0.01, hi + 0.01])
+    grid = occupancy(torch.cat([inside, outside])[None])
+    assert grid.shape == (1, 1, *GRID_SHAPE)
+    assert grid.sum() == 2 and grid[0, 0, 0, 0, 0] == 1 and grid[0, 0, 3, 7, 2] == 1
+    with pytest.raises(InputError, match="point_cloud"):
+        occupancy(torch.zeros(2, 5))
+
+
+def test_voxel_encoder_config_rules():
+    with pytest.raises(ConfigError, match="scene_encoder"):
+        tiny_config(scene_encoder="octree")
+    with pytest.raises(ConfigError, match="freeze_encoder"):
+        tiny_config(use_point_cloud=True, scene_encoder="voxel")
+    assert "scene_encoder" not in tiny_config().to_dict()  # the default stays out of saved configs
+    assert ModelConfig.from_dict(tiny_config(scene_encoder="voxel", freeze_encoder=False).to_dict()).scene_encoder == "voxel"
+
+
+class TwoSceneDataset(torch.utils.data.Dataset):
+    """One start and goal; the plan bends joint 3 up when the cloud is a box on the left, down
+    when it is on the right: only the scene tells which."""
+
+    def __init__(self, n: int = 64):
+        from nicol_drake.learning.voxel import GRID_LOWER, GRID_UPPER
+
+        g = torch.Generator().manual_seed(3)
+        self.start, self.goal = random_configs(1, g)[0] * 0.3, random_configs(1, g)[0] * 0.3
+        lo, hi = torch.tensor(GRID_LOWER), torch.tensor(GRID_UPPER)
+        self.clouds = [lo + (hi - lo) * (torch.tensor(c) + 0.15 * torch.rand(NUM_POINTS, 3, generator=g))
+                       for c in ((0.2, 0.1, 0.3), (0.6, 0.75, 0.5))]
+        s = torch.linspace(0.0, 1.0, 16)[:, None]
+        line = self.start * (1 - s) + self.goal * s
+        bump = torch.zeros(16, 8)
+        bump[:, 3] = 0.8 * torch.sin(torch.pi * s[:, 0])
+        self.targets = [line + bump, line - bump]
+        self.n = n
+
+    def __len__(self):
+        return self.n
+
+    def __getitem__(self, i):
+        k = i % 2
+        return {"start": self.start, "goal": self.goal, "target": self.targets[k], "point_cloud": self.clouds[k]}
+
+
+def test_voxel_model_learns_what_the_scene_says(tmp_path):
+    data = TwoSceneDataset()
+    config = tiny_config(use_point_cloud=True, scene_encoder="voxel", freeze_encoder=False, down_dims=(32, 64),
+                         step_embed_dim=64)
+    result = train(config, quick_train_config(steps=600, batch_size=32, lr=1e-3, warmup_steps=10, checkpoint_every=600),
+                   data, None, tmp_path, "voxel")
+    model = load_checkpoint(result.final_dir)
+    assert model.config.scene_encoder == "voxel"
+    middle = []
+    for cloud in data.clouds:
+        plans = model.sample(data.start.expand(8, 8), data.goal.expand(8, 8), cloud[None].expand(8, -1, -1),
+                             generator=torch.Generator().manual_seed(0), sampler="ddpm", steps=100)
+        middle.append(float((plans[:, 8, 3] - (data.start[3] + data.goal[3]) / 2).mean()))
+    assert middle[0] > 0.3 and middle[1] < -0.3, middle

@@ -12,6 +12,7 @@ from ..errors import ConfigError
 
 BETA_SCHEDULES = ("squaredcos_cap_v2", "linear")
 PREDICTION_TYPES = ("epsilon", "sample")
+SCENE_ENCODERS = ("pointnet", "voxel")
 
 
 def _positive_int(value, name: str) -> None:
@@ -53,6 +54,10 @@ class ModelConfig:
     num_points: int = 4096
     #: Keep the (pre-trained) encoder's weights fixed while training the diffusion model.
     freeze_encoder: bool = True
+    #: The encoder: ``"pointnet"`` (the paper's, pre-trained and usually frozen) or ``"voxel"``
+    #: (:mod:`nicol_drake.learning.voxel`: an occupancy grid and a 3-D CNN trained end to end,
+    #: so ``freeze_encoder`` must be false).
+    scene_encoder: str = "pointnet"
 
     # -- Diffusion process ------------------------------------------------------------------------
     #: Steps of the forward (noising) process; DDPM sampling runs all of them.
@@ -93,6 +98,11 @@ class ModelConfig:
         for name in ("use_point_cloud", "freeze_encoder", "clip_sample"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name}: expected true or false, got {getattr(self, name)!r}")
+        if self.scene_encoder not in SCENE_ENCODERS:
+            raise ConfigError(f"scene_encoder: expected one of {SCENE_ENCODERS}, got {self.scene_encoder!r}")
+        if self.scene_encoder == "voxel" and self.freeze_encoder:
+            raise ConfigError("freeze_encoder: the voxel scene encoder is trained end to end (nothing pre-trains "
+                              "it); set freeze_encoder to false")
         _positive_int(self.point_cloud_embed_dim, "point_cloud_embed_dim")
         _positive_int(self.num_points, "num_points")
         _positive_int(self.num_train_timesteps, "num_train_timesteps")
@@ -118,6 +128,8 @@ class ModelConfig:
         """JSON-ready dict (tuples become lists)."""
         d = asdict(self)
         d["down_dims"] = list(self.down_dims)
+        if d["scene_encoder"] == "pointnet":
+            del d["scene_encoder"]  # the default: configs (and checkpoints) stay as before it existed
         return d
 
     @classmethod

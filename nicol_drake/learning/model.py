@@ -26,13 +26,22 @@ SAMPLERS = ("ddim", "ddpm")
 DEFAULT_DDIM_STEPS = 10
 
 
+def _new_encoder(config: ModelConfig) -> nn.Module:
+    if config.scene_encoder == "voxel":
+        from .voxel import VoxelEncoder
+
+        return VoxelEncoder(config.point_cloud_embed_dim)
+    return PointNetEncoder(config.point_cloud_embed_dim)
+
+
 class KeypointDiffusionModel(nn.Module):
     """A conditional DDPM over ``(horizon, action_dim)`` plans.
 
     Submodules: ``unet`` (:class:`ConditionalUnet1D`), ``scheduler`` (:class:`NoiseSchedule`,
     no saved state), ``normalizer`` (:class:`JointNormalizer`, buffers saved with the weights) and,
     with ``config.use_point_cloud``, ``encoder`` (:class:`PointNetEncoder`, frozen if
-    ``config.freeze_encoder``). ``forward`` is :meth:`compute_loss`, so the model can be wrapped in
+    ``config.freeze_encoder``, or with ``config.scene_encoder == "voxel"`` a
+    :class:`~nicol_drake.learning.voxel.VoxelEncoder` trained with the model). ``forward`` is :meth:`compute_loss`, so the model can be wrapped in
     ``DistributedDataParallel``.
 
     ``encoder`` is normally the encoder of a pre-trained
@@ -56,7 +65,9 @@ class KeypointDiffusionModel(nn.Module):
                                       kernel_size=config.kernel_size, n_groups=config.n_groups)
         if config.use_point_cloud:
             if encoder is None:
-                encoder = PointNetEncoder(config.point_cloud_embed_dim)
+                encoder = _new_encoder(config)
+            elif config.scene_encoder == "voxel":
+                raise InputError("encoder: given, but config.scene_encoder is 'voxel' (built and trained with the model)")
             elif encoder.embed_dim != config.point_cloud_embed_dim:
                 raise InputError(f"encoder: embeds to {encoder.embed_dim}, config.point_cloud_embed_dim is "
                                  f"{config.point_cloud_embed_dim}")
@@ -103,11 +114,11 @@ class KeypointDiffusionModel(nn.Module):
         return self._as_tensor(x, "point_cloud", (self.config.num_points, 3), 1 if x.shape[:1] == (1,) else batch)
 
     def embed_scene(self, point_cloud) -> torch.Tensor:
-        """Scene embedding ``(B, point_cloud_embed_dim)`` of clouds (B, N, 3) (no grad if frozen)."""
+        """Scene embedding ``(B, point_cloud_embed_dim)`` of clouds (B, N, 3) (no grad if frozen or in eval mode)."""
         if self.encoder is None:
             raise InputError("point_cloud: the model was configured without point clouds")
         cloud = self._as_tensor(point_cloud, "point_cloud", (self.config.num_points, 3), None)
-        if self.config.freeze_encoder:
+        if self.config.freeze_encoder or not self.training:
             with torch.no_grad():
                 return self.encoder(cloud)
         return self.encoder(cloud)

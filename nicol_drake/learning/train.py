@@ -90,10 +90,33 @@ def evaluate(model: KeypointDiffusionModel, dataset, *, batch_size: int, seed: i
     return total / max(count, 1)
 
 
+def _init_record(init_from) -> dict:
+    """Where a fine-tuned run's first weights came from: the directory and its weights' SHA-256."""
+    from .checkpoint import read_checkpoint_config, resolve_checkpoint
+
+    directory = resolve_checkpoint(init_from)
+    _, data = read_checkpoint_config(directory)
+    return {"checkpoint": str(directory), "files": data.get("files")}
+
+
+def _init_weights(model: KeypointDiffusionModel, model_config: ModelConfig, init_from) -> dict:
+    """Copy a checkpoint's weights (normaliser and encoder included) into ``model``."""
+    from .checkpoint import load_checkpoint
+
+    source = load_checkpoint(init_from)
+    mine, theirs = model_config.to_dict(), source.config.to_dict()
+    differ = sorted(k for k in set(mine) | set(theirs) if mine.get(k) != theirs.get(k))
+    if differ:
+        raise ConfigError(f"init_from: {init_from!r} has another model config (differs in "
+                          + ", ".join(f"{k}: {theirs.get(k)!r} vs {mine.get(k)!r}" for k in differ) + ")")
+    model.load_state_dict(source.state_dict())
+    return _init_record(init_from)
+
+
 # -- the loop -----------------------------------------------------------------------------------------
 def train(model_config: ModelConfig, train_config: TrainConfig, train_dataset, val_dataset, out_dir,
           command: str, *, extra_config: dict | None = None, normalizer: JointNormalizer | None = None,
-          encoder: PointNetEncoder | None = None) -> TrainResult:
+          encoder: PointNetEncoder | None = None, init_from=None) -> TrainResult:
     """Train (or resume training) a :class:`KeypointDiffusionModel`; return a :class:`TrainResult`.
 
     ``train_dataset``/``val_dataset`` (``val_dataset`` may be None) are map-style torch datasets
@@ -102,6 +125,11 @@ def train(model_config: ModelConfig, train_config: TrainConfig, train_dataset, v
     ``extra_config`` (e.g. ``{"dataset_manifest_hash": ...}``; a dataset's ``manifest_hash``
     attribute is recorded too) go into every ``config.json``. ``normalizer`` defaults to the
     joint limits; ``encoder`` is an optional pre-trained PointNet.
+
+    ``init_from`` (a checkpoint directory or shipped name) fine-tunes: a fresh run starts from
+    that checkpoint's weights (its EMA weights, normaliser and encoder included) instead of a
+    random initialisation; its model config must equal ``model_config`` (a clear error
+    otherwise). A resumed run ignores it (the training checkpoint holds the weights).
     """
     if not isinstance(model_config, ModelConfig):
         raise ConfigError(f"model_config: expected a ModelConfig, got {type(model_config).__name__}")
@@ -114,13 +142,13 @@ def train(model_config: ModelConfig, train_config: TrainConfig, train_dataset, v
     dist_info = init_distributed(requested)
     try:
         return _train(model_config, cfg, train_dataset, val_dataset, Path(out_dir), command, extra_config,
-                      normalizer, encoder, dist_info)
+                      normalizer, encoder, dist_info, init_from)
     finally:
         finish_distributed(dist_info)
 
 
 def _train(model_config, cfg, train_dataset, val_dataset, out_dir, command, extra_config, normalizer,
-           encoder, dist_info: DistInfo) -> TrainResult:
+           encoder, dist_info: DistInfo, init_from=None) -> TrainResult:
     from torch.utils.data import DataLoader, DistributedSampler
     from tqdm import tqdm
 
@@ -143,11 +171,15 @@ def _train(model_config, cfg, train_dataset, val_dataset, out_dir, command, extr
 
     torch.manual_seed(cfg.seed)
     model = KeypointDiffusionModel(model_config, normalizer=normalizer, encoder=encoder).to(device)
+    resume_dir = latest_checkpoint(checkpoints_dir)
+    init_info = None
+    if init_from is not None:
+        init_info = _init_weights(model, model_config, init_from) if resume_dir is None else \
+            _init_record(init_from)
     optimizer = make_optimizer(model, cfg)
     ema = EMAModel(model, max_decay=cfg.ema_max_decay, power=cfg.ema_power)
 
     start_step = 0
-    resume_dir = latest_checkpoint(checkpoints_dir)
     if resume_dir is not None:
         start_step = load_training_checkpoint(resume_dir, model, ema, optimizer, model_config)
         logger.info("resuming %s at step %d", resume_dir, start_step)
@@ -158,6 +190,8 @@ def _train(model_config, cfg, train_dataset, val_dataset, out_dir, command, extr
                          "val_size": len(val_dataset) if val_dataset is not None else 0,
                          "manifest_hash": getattr(train_dataset, "manifest_hash", None)},
              **dict(extra_config or {})}
+    if init_info is not None:
+        extra["init_from"] = init_info
     if dist_info.is_main:
         prepare_log(log_path, start_step)
 

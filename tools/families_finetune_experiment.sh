@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# More scenes, fewer plans per scene, and fine-tuning (reports/learned_planner.md, section 5),
+# resumable step by step:
+#   tools/families_finetune_experiment.sh [DATA_DIR] [RUNS_DIR] [REPORT_DIR]
+# 1. a dataset of the four scene families, a quarter each: SCENES=3000 scenes x PLANS=3 plans
+#    (the same number of plans per family as 900 x 10, but 3.3x the scenes);
+# 2. three models (the shipped recipe, 4,000 steps, one intra-op thread each, two at a time): the
+#    start/goal model fine-tuned from the shipped `keypoints` (--init), the start/goal model from
+#    scratch, and the scene-conditioned model with the voxel encoder trained end to end
+#    (models/configs/cpu_small_voxel.json), from scratch;
+# 3. the one-step student of the fine-tuned start/goal model (nicol-drake distill);
+# 4. the evaluation on the test split, per family: the shipped checkpoints and the three new ones;
+# 5. the shoot-out on the test split: RRTConnect, AORRTC and the distilled hybrid and diffusion
+#    planners of the shipped and of the fine-tuned model (each with its student), in one process.
+set -euo pipefail
+SCENES=${SCENES:-3000}
+PLANS=${PLANS:-3}
+DATA=${1:-data/families_${SCENES}x${PLANS}}
+RUNS=${2:-runs/families_${SCENES}x${PLANS}}
+REPORT=${3:-reports/families_${SCENES}x${PLANS}}
+STEPS=${STEPS:-4000}
+FAMILIES='"families": {"tabletop": 0.25, "clutter": 0.25, "shelf": 0.25, "bin": 0.25}'
+nicol-drake generate-data --scenes "$SCENES" --plans-per-scene "$PLANS" --seed 1 --out "$DATA" --workers 2 \
+  --no-progress --config "{\"scenes_per_shard\": 30, $FAMILIES}"
+# one intra-op thread each: two trainings side by side with torch's default threads run ~8x slower
+nicol-drake train --data "$DATA" --out "$RUNS/keypoints_ft" --steps "$STEPS" --threads 1 --no-point-cloud --init keypoints &
+nicol-drake train --data "$DATA" --out "$RUNS/keypoints_voxel" --steps "$STEPS" --threads 1 --point-cloud \
+  --config models/configs/cpu_small_voxel.json &
+wait -n
+nicol-drake train --data "$DATA" --out "$RUNS/keypoints" --steps "$STEPS" --threads 1 --no-point-cloud &
+wait
+[ -f "$RUNS/keypoints_ft_1step/config.json" ] || OMP_NUM_THREADS=2 nicol-drake distill --teacher "$RUNS/keypoints_ft/final" \
+  --data "$DATA" --out "$RUNS/keypoints_ft_1step" --grasp-pairs 5000 --config '{"pool": 40000, "steps": 3000, "batch_size": 256}'
+[ -f "$REPORT/eval/report.json" ] || nicol-drake evaluate --data "$DATA" --out "$REPORT/eval" --config '{"shootout_queries": 0}' \
+  --variants shipped_keypoints=models/checkpoints/keypoints shipped_keypoints_pc=models/checkpoints/keypoints_pc \
+  finetuned_keypoints="$RUNS/keypoints_ft/final" scratch_keypoints="$RUNS/keypoints/final" \
+  scratch_keypoints_voxel="$RUNS/keypoints_voxel/final"
+nicol-drake evaluate --data "$DATA" --out "$REPORT/shootout" --variants --shootout rrtconnect,aorrtc \
+  --shootout-spec 'hybrid-shipped={"name": "hybrid", "checkpoint": "keypoints", "diffusion": {"student": "keypoints_1step"}}' \
+  "hybrid-finetuned={\"name\": \"hybrid\", \"checkpoint\": \"$RUNS/keypoints_ft/final\", \"diffusion\": {\"student\": \"$RUNS/keypoints_ft_1step\"}}" \
+  'diffusion-shipped={"name": "diffusion", "checkpoint": "keypoints", "diffusion": {"student": "keypoints_1step"}}' \
+  "diffusion-finetuned={\"name\": \"diffusion\", \"checkpoint\": \"$RUNS/keypoints_ft/final\", \"diffusion\": {\"student\": \"$RUNS/keypoints_ft_1step\"}}"
