@@ -170,7 +170,16 @@ def test_train_defaults_to_the_shipped_recipe_and_names_unknown_ones(capsys, tmp
     recipe = read_config_file("cpu_small")
     assert recipe["model"]["down_dims"] == [32, 64, 128] and recipe["train"]["steps"] == 4000
     code, err = run(capsys, ["train", "--data", str(tmp_path), "--out", str(tmp_path / "r"), "--config", "gpu_huge"])
-    assert code == 2 and "no shipped recipe of that name (shipped: ['cpu_small'])" in err
+    assert code == 2 and "no shipped recipe of that name (shipped: ['cpu_small', 'cpu_small_voxel'])" in err
+
+
+def test_fine_tuning_a_point_cloud_model_keeps_its_encoder(capsys, tmp_path):
+    code, err = run(capsys, ["train", "--data", str(tmp_path), "--out", str(tmp_path / "r"), "--point-cloud",
+                             "--init", "keypoints_pc", "--encoder", str(tmp_path)])
+    assert code == 2 and "keeps the encoder of --init" in err
+    code, err = run(capsys, ["train", "--data", str(tmp_path), "--out", str(tmp_path / "r"), "--point-cloud",
+                             "--init", "keypoints"])
+    assert code == 2 and "'keypoints' has no point-cloud encoder" in err
 
 
 def test_a_bad_shootout_spec_names_its_label(capsys, tmp_path):

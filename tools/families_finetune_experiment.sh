@@ -2,8 +2,8 @@
 # More scenes, fewer plans per scene, and fine-tuning (reports/learned_planner.md, section 5),
 # resumable step by step:
 #   tools/families_finetune_experiment.sh [DATA_DIR] [RUNS_DIR] [REPORT_DIR]
-# 1. a dataset of the four scene families, a quarter each: SCENES=3000 scenes x PLANS=3 plans
-#    (the same number of plans per family as 900 x 10, but 3.3x the scenes);
+# 1. a dataset of the four scene families, a quarter each: SCENES=2400 scenes x PLANS=3 plans
+#    (2.4x the plans and 8x the scenes of section 3's 300 x 10);
 # 2. three models (the shipped recipe, 4,000 steps, one intra-op thread each, two at a time): the
 #    start/goal model fine-tuned from the shipped `keypoints` (--init), the start/goal model from
 #    scratch, and the scene-conditioned model with the voxel encoder trained end to end
@@ -13,7 +13,7 @@
 # 5. the shoot-out on the test split: RRTConnect, AORRTC and the distilled hybrid and diffusion
 #    planners of the shipped and of the fine-tuned model (each with its student), in one process.
 set -euo pipefail
-SCENES=${SCENES:-3000}
+SCENES=${SCENES:-2400}
 PLANS=${PLANS:-3}
 DATA=${1:-data/families_${SCENES}x${PLANS}}
 RUNS=${2:-runs/families_${SCENES}x${PLANS}}
