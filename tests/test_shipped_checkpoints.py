@@ -24,7 +24,7 @@ def easy_query():
     raise AssertionError("no free side-grasp pair found")
 
 
-@pytest.mark.parametrize("name", ["keypoints", "keypoints_pc"])
+@pytest.mark.parametrize("name", ["keypoints", "keypoints_pc", "keypoints_families"])
 def test_shipped_checkpoint_loads_and_samples(name, easy_query):
     _, a, b = easy_query
     model = load_checkpoint(name)

@@ -8,8 +8,8 @@
 #    start/goal model fine-tuned from the shipped `keypoints` (--init), the start/goal model from
 #    scratch, and the scene-conditioned model with the voxel encoder trained end to end
 #    (models/configs/cpu_small_voxel.json), from scratch;
-# 3. the one-step student of the fine-tuned start/goal model (nicol-drake distill);
-# 4. the evaluation on the test split, per family: the shipped checkpoints and the three new ones;
+# 3. the evaluation on the test split, per family: the shipped checkpoints and the three new ones;
+# 4. the one-step student of the fine-tuned start/goal model (nicol-drake distill);
 # 5. the shoot-out on the test split: RRTConnect, AORRTC and the distilled hybrid and diffusion
 #    planners of the shipped and of the fine-tuned model (each with its student), in one process.
 set -euo pipefail
@@ -29,12 +29,12 @@ nicol-drake train --data "$DATA" --out "$RUNS/keypoints_voxel" --steps "$STEPS" 
 wait -n
 nicol-drake train --data "$DATA" --out "$RUNS/keypoints" --steps "$STEPS" --threads 1 --no-point-cloud &
 wait
-[ -f "$RUNS/keypoints_ft_1step/config.json" ] || OMP_NUM_THREADS=2 nicol-drake distill --teacher "$RUNS/keypoints_ft/final" \
-  --data "$DATA" --out "$RUNS/keypoints_ft_1step" --grasp-pairs 5000 --config '{"pool": 40000, "steps": 3000, "batch_size": 256}'
 [ -f "$REPORT/eval/report.json" ] || nicol-drake evaluate --data "$DATA" --out "$REPORT/eval" --config '{"shootout_queries": 0}' \
   --variants shipped_keypoints=models/checkpoints/keypoints shipped_keypoints_pc=models/checkpoints/keypoints_pc \
   finetuned_keypoints="$RUNS/keypoints_ft/final" scratch_keypoints="$RUNS/keypoints/final" \
   scratch_keypoints_voxel="$RUNS/keypoints_voxel/final"
+[ -f "$RUNS/keypoints_ft_1step/config.json" ] || OMP_NUM_THREADS=2 nicol-drake distill --teacher "$RUNS/keypoints_ft/final" \
+  --data "$DATA" --out "$RUNS/keypoints_ft_1step" --grasp-pairs 5000 --config '{"pool": 40000, "steps": 3000, "batch_size": 256}'
 nicol-drake evaluate --data "$DATA" --out "$REPORT/shootout" --variants --shootout rrtconnect,aorrtc \
   --shootout-spec 'hybrid-shipped={"name": "hybrid", "checkpoint": "keypoints", "diffusion": {"student": "keypoints_1step"}}' \
   "hybrid-finetuned={\"name\": \"hybrid\", \"checkpoint\": \"$RUNS/keypoints_ft/final\", \"diffusion\": {\"student\": \"$RUNS/keypoints_ft_1step\"}}" \

@@ -91,12 +91,13 @@ def evaluate(model: KeypointDiffusionModel, dataset, *, batch_size: int, seed: i
 
 
 def _init_record(init_from) -> dict:
-    """Where a fine-tuned run's first weights came from: the directory and its weights' SHA-256."""
+    """Where a fine-tuned run's first weights came from: the checkpoint as given (a directory or a
+    shipped name) and its files' SHA-256."""
     from .checkpoint import read_checkpoint_config, resolve_checkpoint
 
     directory = resolve_checkpoint(init_from)
     _, data = read_checkpoint_config(directory)
-    return {"checkpoint": str(directory), "files": data.get("files")}
+    return {"checkpoint": str(init_from), "files": data.get("files")}
 
 
 def _init_weights(model: KeypointDiffusionModel, model_config: ModelConfig, init_from) -> dict:
