@@ -322,10 +322,17 @@ class CollisionChecker:
     #: ``undecided`` (not certified): conservative advancement crawls where a motion slides along
     #: an obstacle just above the floor, and such a motion is rejected rather than proven slowly.
     SPHERE_STEPS = 2000
-    #: :meth:`check_edge` screens an edge (samples every :data:`SCREEN_STEP`) before advancing
-    #: along it; the answer is the same either way (``tools/bench_data.py --screen`` compares).
-    SCREEN_EDGES = True
     DRAKE_STEPS = 64  # Drake's steps where the sphere tier is stuck (with tier="drake": SPHERE_STEPS)
+    #: :meth:`check_edge` screens an edge (:meth:`_screen`) before advancing along it; the answer
+    #: is the same either way (``tools/bench_data.py --screen`` compares rates and plans).
+    SCREEN_EDGES = True
+
+    def _screen(self, paths) -> np.ndarray:
+        """Per path (K, 8), sampled every :data:`SCREEN_STEP`: 0 where the sphere tier proves a
+        sample colliding, 1 all proven free, -1 else (one batched call)."""
+        dense = [interpolate_path(p, SCREEN_STEP) for p in paths]
+        offsets = np.concatenate([[0], np.cumsum([len(d) for d in dense])])
+        return self.spheres.classify_paths(np.vstack(dense), offsets)
 
     def certify_paths(self, paths, *, screen: bool = True) -> list[PathCertificate]:
         """Certify each path (K, 8) of ``paths``: see the module docstring.
@@ -359,10 +366,7 @@ class CollisionChecker:
                     certs[i] = PathCertificate("collision", floor, verts[r].copy())
         live = [i for i, c in enumerate(certs) if c.certified]
         if screen and self.spheres is not None and live:
-            dense = [interpolate_path(paths[i], SCREEN_STEP) for i in live]
-            offsets = np.concatenate([[0], np.cumsum([len(d) for d in dense])])
-            verdict = self.spheres.classify_paths(np.vstack(dense), offsets)
-            for i, v in zip(live, verdict):
+            for i, v in zip(live, self._screen([paths[i] for i in live])):
                 if v == 0:
                     certs[i] = PathCertificate("collision", floor, None)
         live = [i for i, c in enumerate(certs) if c.certified]
@@ -586,10 +590,8 @@ class CollisionChecker:
             # SCREEN_STEP that the sphere tier proves colliding rejects the edge at a fraction of
             # advancement's cost (the certification below would reject it on the same sample)
             self.num_checks += 1
-            if self.SCREEN_EDGES:
-                dense = interpolate_path(np.vstack([q1, q2]), SCREEN_STEP)
-                if self.spheres.classify_paths(dense, np.array([0, len(dense)]))[0] == 0:
-                    return False
+            if self.SCREEN_EDGES and self._screen([np.vstack([q1, q2])])[0] == 0:
+                return False
             _, status, _ = self.spheres.advance(q1[None], q2[None], np.zeros(1), self.clearance_floor)
             if status[0] == 1:
                 return True

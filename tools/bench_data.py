@@ -24,11 +24,13 @@ def measure(config: DatasetConfig, screen: bool = True) -> tuple[float, dict]:
     generate_shard(DatasetConfig.from_dict({**config.to_dict(), "scenes": 1, "scenes_per_shard": 1}), 0)  # warm-up
     t = time.perf_counter()
     plans = failures = 0
+    paths = []
     for shard in range(config.num_shards):
-        _, summary = generate_shard(config, shard)
+        arrays, summary = generate_shard(config, shard)
         plans += summary["plans"]
         failures += summary["failures"]
-    return plans / (time.perf_counter() - t), {"plans": plans, "failures": failures}
+        paths.append(arrays["plans/path"])
+    return plans / (time.perf_counter() - t), {"plans": plans, "failures": failures, "paths": paths}
 
 
 def main() -> None:
@@ -65,6 +67,11 @@ def main() -> None:
     for name, restarts, rate, info in rows:
         hours = 100_000 / (rate * args.cores) / 3600
         print(f"| {name} | {restarts} | {rate:.2f} | {rate / rows[0][2]:.2f} | {hours:.2f} h |")
+    if args.screen:
+        a, b = rows[0][3]["paths"], rows[1][3]["paths"]
+        same = len(a) == len(b) and all(x.shape == y.shape and (x == y).all() for x, y in zip(a, b))
+        print(f"same plans with and without screening: {'yes' if same else 'no'} "
+              f"({rows[1][3]['plans']} plans)")
 
 
 if __name__ == "__main__":
