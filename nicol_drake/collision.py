@@ -345,6 +345,14 @@ class CollisionChecker:
         to the sphere tier after it. :attr:`SPHERE_STEPS` and :attr:`DRAKE_STEPS` cap the work per
         segment; a segment that needs more is ``undecided`` (not certified).
         """
+        return self._certify(paths, screen=screen)
+
+    def _certify(self, paths, *, screen: bool = True, stop_first: bool = False,
+                 drake_budget: int | None = None) -> list[PathCertificate]:
+        """:meth:`certify_paths`, with two ways to stop sooner for :meth:`first_certified`:
+        ``stop_first`` stops as soon as the first certified path in the given order is known
+        (every path before it failed; the paths after it are left ``undecided``), and
+        ``drake_budget`` caps Drake's steps per segment below :attr:`DRAKE_STEPS`."""
         floor = self.clearance_floor
         paths = [validate_configs(p, f"paths[{i}]") for i, p in enumerate(paths)]
         certs = [PathCertificate("certified", floor) for _ in paths]
@@ -388,9 +396,12 @@ class CollisionChecker:
         active = np.ones(len(A), bool)
         drake_steps = np.zeros(len(A), int)
         sphere_steps = np.zeros(len(A), int)
-        drake_budget = self.DRAKE_STEPS if self.spheres is not None else self.SPHERE_STEPS
+        if drake_budget is None:
+            drake_budget = self.DRAKE_STEPS if self.spheres is not None else self.SPHERE_STEPS
         with_drake = np.full(len(A), self.spheres is None)
         while active.any():
+            if stop_first and self._first_known(certs, seg_owner, active):
+                break
             idx = np.flatnonzero(active & ~with_drake)
             if self.spheres is not None and idx.size:
                 t_new, status, steps = self.spheres.advance(A[idx], B[idx], t[idx], floor,
@@ -429,7 +440,59 @@ class CollisionChecker:
             # a path that failed stops all of its segments
             failed = np.array([not certs[i].certified for i in seg_owner])
             active &= ~failed
+        if stop_first and active.any():  # the paths cut short are not certified
+            for i in set(seg_owner[active].tolist()):
+                if certs[i].certified:
+                    certs[i] = PathCertificate("undecided", floor, None, certs[i].sphere_steps, certs[i].drake_steps)
         return certs
+
+    @staticmethod
+    def _first_known(certs, seg_owner, active) -> bool:
+        """Whether the first path (in order) that is not failed has no segment left to advance,
+        i.e. it is certified and every path before it failed."""
+        for i, c in enumerate(certs):
+            if c.certified:
+                return not active[seg_owner == i].any()
+        return False
+
+    #: Drake's steps per segment in :meth:`first_certified`'s first pass (grazing candidates wait).
+    FIRST_PASS_DRAKE_STEPS = 8
+
+    def first_certified(self, paths, *, chunk: int = 4) -> int:
+        """Index of a path of ``paths`` that :meth:`certify_paths` certifies, the first in the given
+        order that is certified cheaply, or -1 when none is certified. Callers order the paths by
+        preference (shortest first, farthest shortcut first).
+
+        All paths are screened in one batched call (the sphere tier's proven collisions every
+        :data:`SCREEN_STEP` rad); the rest are certified ``chunk`` at a time in order, each chunk
+        stopping as soon as its first certified path is known. In this first pass a segment gets
+        :attr:`FIRST_PASS_DRAKE_STEPS` of Drake's exact steps (where the sphere tier's bound is
+        too loose, i.e. the path grazes an obstacle); paths that ran out of them are certified
+        again, in order, with the full :attr:`DRAKE_STEPS`, when no path passed the first pass.
+        A returned index is certified exactly as :meth:`certify_paths` certifies."""
+        if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
+            raise ConfigError(f"chunk: expected an integer >= 1, got {chunk!r}")
+        paths = [validate_configs(p, f"paths[{i}]") for i, p in enumerate(paths)]
+        if not paths:
+            return -1
+        order = np.arange(len(paths))
+        if self.spheres is not None:
+            order = order[self._screen(paths) != 0]
+        first_budget = min(self.FIRST_PASS_DRAKE_STEPS, self.DRAKE_STEPS) if self.spheres is not None else None
+        deferred = []
+        for budget in (first_budget, None):
+            todo = order if budget is not None or first_budget is None else np.array(deferred, int)
+            for k in range(0, len(todo), chunk):
+                part = todo[k:k + chunk]
+                certs = self._certify([paths[i] for i in part], screen=False, stop_first=True, drake_budget=budget)
+                for i, c in zip(part, certs):
+                    if c.certified:
+                        return int(i)
+                    if budget is not None and c.status == "undecided" and c.drake_steps >= budget:
+                        deferred.append(int(i))
+            if first_budget is None or not deferred:
+                break
+        return -1
 
     def certify_trajectory(self, trajectory) -> PathCertificate:
         """Certify a piecewise-cubic Drake trajectory ``q(s)`` (e.g. the spline that

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from nicol_drake.collision import CollisionChecker
+from nicol_drake.collision import CollisionChecker, home_is_free
+from nicol_drake.errors import ConfigError
 from nicol_drake.robot import ARM_LOWER, ARM_UPPER, HOME
 from nicol_drake.scene import Cuboid, Scene, sample_scene
 from nicol_drake.spheres import SphereModel
@@ -255,3 +256,51 @@ def test_check_edge_screens_first_and_answers_as_certification(rng):
     finally:
         checker.spheres.advance = advance
     assert not calls
+
+
+def test_first_certified_returns_a_certified_path_cheap_first(rng, monkeypatch):
+    """first_certified returns a path certify_paths certifies (-1 only when none is); with the
+    first pass given the full Drake budget it is exactly the first certified path in order; a
+    grazing path that needs more Drake steps than the first pass gives is passed over for a
+    cheaper one, and is still found when it is the only certified path."""
+    from nicol_drake.families import sample_family_scene
+    from nicol_drake.scene import SceneSamplingConfig
+
+    scene = sample_family_scene(np.random.default_rng([21, 2]), SceneSamplingConfig(family="shelf"),
+                                is_valid=home_is_free).scene
+    checker = CollisionChecker(scene)
+    free = [q for q in HOME + rng.normal(0, 0.6, size=(200, 8)) if checker.check_config(q)][:24]
+    paths = [np.vstack([free[i], free[i + 1]]) for i in range(len(free) - 1)]
+    truth = [c.certified for c in checker.certify_paths(paths)]
+    assert any(truth) and not all(truth)
+    for k in range(len(paths)):
+        got = checker.first_certified(paths[k:], chunk=3)
+        assert got == -1 if not any(truth[k:]) else truth[k + got]
+    monkeypatch.setattr(CollisionChecker, "FIRST_PASS_DRAKE_STEPS", CollisionChecker.DRAKE_STEPS)
+    for k in range(len(paths)):
+        first = next((i - k for i in range(k, len(paths)) if truth[i]), -1)
+        assert checker.first_certified(paths[k:], chunk=2) == first
+    assert checker.first_certified([]) == -1
+    with pytest.raises(ConfigError, match="chunk"):
+        checker.first_certified(paths, chunk=0)
+
+
+def test_first_certified_defers_a_path_that_needs_drakes_steps(rng, monkeypatch):
+    """A certified path that needs Drake's exact steps (it passes an obstacle closely) waits for
+    the paths the sphere tier certifies alone in the first pass, and is found when it is the only
+    certified one."""
+    from nicol_drake.families import sample_family_scene
+    from nicol_drake.scene import SceneSamplingConfig
+
+    scene = sample_family_scene(np.random.default_rng([21, 2]), SceneSamplingConfig(family="shelf"),
+                                is_valid=home_is_free).scene
+    checker = CollisionChecker(scene)
+    free = [q for q in HOME + rng.normal(0, 0.6, size=(400, 8)) if checker.check_config(q)][:60]
+    paths = [np.vstack([free[i], free[i + 1]]) for i in range(len(free) - 1)]
+    certs = checker.certify_paths(paths)
+    close = [p for p, c in zip(paths, certs) if c.certified and c.drake_steps > 0]
+    clear = [p for p, c in zip(paths, certs) if c.certified and c.drake_steps == 0]
+    assert close and clear
+    monkeypatch.setattr(CollisionChecker, "FIRST_PASS_DRAKE_STEPS", 1)  # no Drake step in the first pass
+    assert checker.first_certified([close[0], clear[0]]) == 1
+    assert checker.first_certified([close[0]]) == 0

@@ -86,11 +86,105 @@ def test_diffusion_alone_reports_batch_rate(tiny_model, wall_query):
     from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
 
     checker, a, b = wall_query
-    res = DiffusionPlanner(tiny_model, checker, DiffusionSettings(batch_size=4, steps=2, max_rounds=2)).plan(a, b)
+    res = DiffusionPlanner(tiny_model, checker, DiffusionSettings(batch_size=4, steps=2, max_rounds=2,
+                                                                  selection="shortest")).plan(a, b)
     assert res.status in ("success", "no_plan_found")
     assert 0.0 <= res.statistics["in_batch_success_rate"] <= 1.0
     if res.success:
         assert checker.check_path(res.keypoints, 0.005)
+
+
+def _straight_plans(starts, goals, horizon=16):
+    """(B, horizon, 8): the straight line from each start to its goal, ending on it."""
+    f = torch.linspace(1.0 / horizon, 1.0, horizon)[None, :, None]
+    return starts[:, None] + f * (goals - starts)[:, None]
+
+
+def _fake_network(model, plans_fn):
+    """Make ``model.sample`` return ``plans_fn(start, goal)`` (counting calls)."""
+    calls = []
+
+    def sample(start, goal, *a, **k):
+        calls.append(1)
+        return plans_fn(torch.as_tensor(start).float(), torch.as_tensor(goal).float())
+
+    model.sample = sample
+    return calls
+
+
+@pytest.mark.parametrize("selection", ["first", "shortest"])
+def test_selection_returns_the_shortest_certified_candidate(tiny_model, selection):
+    """Both selections return the shortest certified candidate of a round: a batch of straight
+    lines and longer detours (all free) gives the straight line; ``first`` certifies fewer."""
+    import copy
+
+    from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
+
+    checker = CollisionChecker()
+    a, b = HOME.copy(), HOME.copy()
+    b[3] += 0.4
+    model = copy.copy(tiny_model)
+
+    def plans(starts, goals):
+        out = _straight_plans(starts, goals)
+        bump = torch.zeros_like(out)
+        bump[1:, 4:12, 5] = torch.arange(1, len(out)).float()[:, None] * 0.05  # detours, longer each
+        return out + bump
+
+    _fake_network(model, plans)
+    certified = []
+    certify = checker._certify  # what certify_paths and first_certified run
+    checker._certify = lambda paths, **k: certified.append(len(paths)) or certify(paths, **k)
+    res = DiffusionPlanner(model, checker, DiffusionSettings(batch_size=6, max_rounds=2, student=None,
+                                                             selection=selection)).plan(a, b)
+    assert res.success and res.certified
+    np.testing.assert_allclose(res.keypoints[[0, -1]], np.array([a, b]), atol=1e-9)
+    assert res.length == pytest.approx(np.linalg.norm(b - a))  # the straight candidate, not a detour
+    rate = res.statistics["in_batch_success_rate"]
+    if selection == "shortest":
+        assert rate == 1.0 and sum(certified) == 6
+    else:
+        assert np.isnan(rate) and 0 < sum(certified) <= 4  # one chunk: the straight line is in it
+
+
+def test_check_student_skips_refinement_when_the_students_plan_is_certified(tiny_model):
+    import copy
+
+    from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
+
+    checker = CollisionChecker()
+    a, b = HOME.copy(), HOME.copy()
+    b[3] += 0.4
+    planner = DiffusionPlanner(tiny_model, checker, DiffusionSettings(batch_size=4, max_rounds=1, student=None))
+    planner.student = copy.copy(tiny_model)
+    student_calls = _fake_network(planner.student, _straight_plans)
+    refined = []
+    planner.model = copy.copy(tiny_model)
+    planner.model.refine = lambda plans, *a, **k: refined.append(1) or plans
+    for check, refines in ((True, 0), (False, 1)):
+        planner.settings = DiffusionSettings(batch_size=4, max_rounds=1, student=None, check_student=check)
+        student_calls.clear(), refined.clear()
+        res = planner.plan(a, b)
+        assert res.success and res.certified and len(student_calls) == 1 and len(refined) == refines
+
+
+def test_traced_sampling_matches_eager_at_any_batch_size(tiny_model):
+    g = lambda: torch.Generator().manual_seed(3)  # noqa: E731
+    for batch in (4, 7, 1):
+        start, goal = torch.zeros(batch, 8), torch.full((batch, 8), 0.3)
+        eager = tiny_model.sample(start, goal, steps=3, generator=g())
+        traced = tiny_model.sample(start, goal, steps=3, generator=g(), traced=True)
+        torch.testing.assert_close(traced, eager, atol=1e-5, rtol=0)
+        r_eager = tiny_model.refine(eager, start, goal, t_start=10, generator=g())
+        r_traced = tiny_model.refine(eager, start, goal, t_start=10, generator=g(), traced=True)
+        torch.testing.assert_close(r_traced, r_eager, atol=1e-5, rtol=0)
+    assert len(tiny_model._traces) == 1  # one trace serves every batch size
+    # training mode and gradients use the module itself (and training drops the traces)
+    with torch.enable_grad():
+        assert tiny_model._denoiser(True, torch.zeros(2, 16, 8), torch.zeros(2, 16)) is tiny_model.unet
+    tiny_model.train()
+    tiny_model.eval()
+    assert not tiny_model._traces
 
 
 def test_settings_validation():
@@ -99,6 +193,12 @@ def test_settings_validation():
 
     with pytest.raises(ConfigError, match="sampler"):
         DiffusionSettings(sampler="euler")
+    with pytest.raises(ConfigError, match="selection"):
+        DiffusionSettings(selection="best")
+    with pytest.raises(ConfigError, match="traced"):
+        DiffusionSettings(traced="yes")
+    with pytest.raises(ConfigError, match="check_student"):
+        DiffusionSettings.from_dict({"check_student": 1})
     with pytest.raises(ConfigError, match="unknown key"):
         DiffusionSettings.from_dict({"batch": 3})
     with pytest.raises(ConfigError, match="checkpoint"):

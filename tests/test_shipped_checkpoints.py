@@ -44,10 +44,10 @@ def test_shipped_checkpoint_loads_and_samples(name, easy_query):
 
 
 def test_easy_query_succeeds_with_the_diffusion_planner_alone(easy_query):
-    from nicol_drake.planning.diffusion import DiffusionPlanner
+    from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
 
     checker, q_start, q_goal = easy_query
-    res = DiffusionPlanner(load_checkpoint("keypoints"), checker).plan(q_start, q_goal)
+    res = DiffusionPlanner(load_checkpoint("keypoints"), checker, DiffusionSettings(selection="shortest")).plan(q_start, q_goal)
     assert res.success and res.planner == "diffusion"
     assert res.statistics["in_batch_success_rate"] > 0.5
     assert checker.check_path(res.keypoints, 0.005)
@@ -58,7 +58,8 @@ def test_the_shipped_student_plans_the_easy_query_in_two_network_evaluations(eas
 
     checker, q_start, q_goal = easy_query
     teacher = load_checkpoint("keypoints")
-    planner = DiffusionPlanner(teacher, checker, DiffusionSettings(student="keypoints_1step"))
+    planner = DiffusionPlanner(teacher, checker, DiffusionSettings(student="keypoints_1step", traced=False,
+                                                                   selection="shortest"))
     assert planner.student.config.sampling_steps == 1 and planner.student.config.prediction_type == "sample"
     calls = []
     hooks = [m.unet.register_forward_hook(lambda *a: calls.append(1)) for m in (teacher, planner.student)]

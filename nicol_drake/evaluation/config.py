@@ -32,7 +32,8 @@ class EvalConfig:
         shootout_queries: the first this many of them are planned by every shoot-out planner.
         diffusion: the diffusion settings of every variant and learned shoot-out row (the DDPM
             row takes the schedule's steps, the repair row adds ``REPAIR_STEPS``); by default
-            without a student (``student=None``), so a variant is its checkpoint alone.
+            without a student (``student=None``), so a variant is its checkpoint alone, and with
+            ``selection="shortest"``: every candidate certified, for the in-batch success rate.
         numeric: the numeric planners' settings (the shoot-out's; the ``planner`` field is set
             per row). The hybrid rows' backup takes ``PlannerSpec.backup_time_budget`` (5 s), the
             hybrid's default.
@@ -43,7 +44,7 @@ class EvalConfig:
     max_queries: int = 300
     shootout_queries: int = 100
     # the variants are the checkpoints as they are: no student unless one is asked for
-    diffusion: DiffusionSettings = field(default_factory=lambda: DiffusionSettings(student=None))
+    diffusion: DiffusionSettings = field(default_factory=lambda: DiffusionSettings(student=None, selection="shortest"))
     numeric: PlannerSettings = field(default_factory=PlannerSettings)
     recheck_step: float = 0.0005
     seed: int = 0

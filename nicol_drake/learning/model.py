@@ -10,6 +10,8 @@ point clouds ``(B, N, 3)`` (m, world frame). The global condition is
 
 from __future__ import annotations
 
+import warnings
+
 import torch
 import torch.nn.functional as F
 from torch import nn
@@ -24,6 +26,17 @@ from .unet1d import ConditionalUnet1D
 SAMPLERS = ("ddim", "ddpm")
 #: DDIM steps when ``sample(steps=None)``; DDPM runs all training steps.
 DEFAULT_DDIM_STEPS = 10
+
+
+class _TraceCache(dict):
+    """The model's TorchScript traces of its U-Net, by input signature (see ``traced`` in
+    :meth:`KeypointDiffusionModel.sample`). Never copied or pickled: a copy traces afresh."""
+
+    def __deepcopy__(self, memo):
+        return _TraceCache()
+
+    def __reduce__(self):
+        return (_TraceCache, ())
 
 
 def _new_encoder(config: ModelConfig) -> nn.Module:
@@ -63,6 +76,7 @@ class KeypointDiffusionModel(nn.Module):
         self.unet = ConditionalUnet1D(config.action_dim, config.global_cond_dim,
                                       step_embed_dim=config.step_embed_dim, down_dims=config.down_dims,
                                       kernel_size=config.kernel_size, n_groups=config.n_groups)
+        self._traces = _TraceCache()
         if config.use_point_cloud:
             if encoder is None:
                 encoder = _new_encoder(config)
@@ -86,9 +100,32 @@ class KeypointDiffusionModel(nn.Module):
     def train(self, mode: bool = True):
         """Like ``nn.Module.train``, but a frozen encoder stays in eval mode."""
         super().train(mode)
+        if mode:
+            self._traces.clear()
         if self.encoder is not None and self.config.freeze_encoder:
             self.encoder.eval()
         return self
+
+    def _denoiser(self, traced: bool, x: torch.Tensor, cond: torch.Tensor):
+        """The U-Net, or with ``traced`` (in eval mode, without gradients) its TorchScript trace for
+        inputs like ``x`` and ``cond``: traced once per signature and kept, sharing the U-Net's
+        parameters; any batch size. Where tracing fails, the U-Net itself."""
+        if not traced or self.training or torch.is_grad_enabled():
+            return self.unet
+        key = (x.device, x.dtype, tuple(x.shape[1:]), cond.shape[-1])
+        net = self._traces.get(key)
+        if net is None:
+            t = torch.zeros(x.shape[0], dtype=torch.long, device=x.device)
+            try:
+                with warnings.catch_warnings():
+                    # torch.jit.trace's deprecation notice, and GroupNorm's batch-size check
+                    # traced as a constant (it only raises for a batch of one group)
+                    warnings.simplefilter("ignore")
+                    net = torch.jit.trace(self.unet, (x, t, cond), check_trace=False)
+            except Exception:  # noqa: BLE001 -- an untraceable build plans eagerly, as before
+                net = self.unet
+            self._traces[key] = net
+        return net
 
     # -- inputs ---------------------------------------------------------------------------------------
     def _as_tensor(self, value, name: str, shape_tail: tuple, batch: int | None) -> torch.Tensor:
@@ -183,10 +220,11 @@ class KeypointDiffusionModel(nn.Module):
     # -- inference ------------------------------------------------------------------------------------
     @torch.no_grad()
     def refine(self, plans, start, goal, point_cloud=None, *, t_start: int = 20, steps: int = 1,
-               generator: torch.Generator | None = None, scene_embedding=None) -> torch.Tensor:
+               generator: torch.Generator | None = None, scene_embedding=None, traced: bool = False) -> torch.Tensor:
         """Plans ``(B, horizon, D)`` (rad) noised to step ``t_start`` of the schedule and denoised
         again by ``steps`` DDIM steps of this model (SDEdit): how a one-step student's coarse plans
-        are finished by their teacher. ``t_start`` in [0, num_train_timesteps)."""
+        are finished by their teacher. ``t_start`` in [0, num_train_timesteps). ``traced``: as in
+        :meth:`sample`."""
         cfg = self.config
         start = self._as_tensor(start, "start", (cfg.action_dim,), None)
         batch = start.shape[0]
@@ -201,14 +239,16 @@ class KeypointDiffusionModel(nn.Module):
         abar = self.scheduler.alphas_cumprod[t_start].to(x0.device)
         x = abar.sqrt() * x0 + (1 - abar).sqrt() * randn_like(x0, generator)
         timesteps = [int(round(t_start - i * (t_start + 1) / steps)) for i in range(steps)] + [-1]
+        net = self._denoiser(traced, x, cond)
         for t, t_prev in zip(timesteps[:-1], timesteps[1:]):
-            output = self.unet(x, torch.full((batch,), t, device=x.device, dtype=torch.long), cond)
+            output = net(x, torch.full((batch,), t, device=x.device, dtype=torch.long), cond)
             x = self.scheduler.ddim_step(output, t, t_prev, x)
         return self.normalizer.unnormalize(x.clamp(-1.0, 1.0))
 
     @torch.no_grad()
     def sample(self, start, goal, point_cloud=None, *, sampler: str = "ddim", steps: int | None = None,
-               generator: torch.Generator | None = None, scene_embedding=None, noise=None) -> torch.Tensor:
+               generator: torch.Generator | None = None, scene_embedding=None, noise=None,
+               traced: bool = False) -> torch.Tensor:
         """Plans ``(B, horizon, D)`` in radians for ``start``, ``goal`` (B, D) [and clouds (B or 1,
         N, 3), or their embedding (B or 1, E) from :meth:`embed_scene`].
 
@@ -218,6 +258,9 @@ class KeypointDiffusionModel(nn.Module):
         ``"ddpm"`` (ancestral, default all ``num_train_timesteps`` steps as in the paper). The
         result is clipped to the normalised range [-1, 1] before un-normalising, i.e. inside the
         normaliser's bounds. ``noise`` (B, horizon, D), when given, is the starting noise.
+        ``traced``: run the U-Net as a TorchScript trace (the same arithmetic without Python's
+        per-module overhead: about 1.4x faster per evaluation on a CPU at batch 8-32,
+        ``tools/bench_sampling.py``); outputs equal the eager ones to float rounding.
         """
         if sampler not in SAMPLERS:
             raise InputError(f"sampler: expected one of {SAMPLERS}, got {sampler!r}")
@@ -234,8 +277,9 @@ class KeypointDiffusionModel(nn.Module):
             x = self._as_tensor(noise, "noise", (cfg.horizon, cfg.action_dim), batch).clone()
         else:
             x = randn_like(torch.empty(batch, cfg.horizon, cfg.action_dim, device=self.device), generator)
+        net = self._denoiser(traced, x, cond)
         for t, t_prev in zip(timesteps[:-1], timesteps[1:]):
-            output = self.unet(x, torch.full((batch,), t, device=x.device, dtype=torch.long), cond)
+            output = net(x, torch.full((batch,), t, device=x.device, dtype=torch.long), cond)
             if sampler == "ddim":
                 x = self.scheduler.ddim_step(output, t, t_prev, x)
             else:

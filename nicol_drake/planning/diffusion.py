@@ -23,6 +23,12 @@ from ..robot import validate_q
 from .result import PlanResult
 
 
+#: How a round's certified candidate is chosen (``DiffusionSettings.selection``).
+SELECTIONS = ("first", "shortest")
+#: ``check_student``: the student's shortest plans (to the goal) certified before refining.
+STUDENT_CHECKS = 4
+
+
 @dataclass(frozen=True)
 class DiffusionSettings:
     """Settings of :class:`DiffusionPlanner`.
@@ -47,6 +53,19 @@ class DiffusionSettings:
     repair_steps: when no candidate is certified, the ``repair_candidates`` shortest plans that
     reached the goal get this many gradient steps on the sphere model's penetration cost
     (:mod:`nicol_drake.planning.repair`; 0: off) and are certified again (``times["repair"]``).
+    check_student: with a student, ``refine_steps`` > 0 and ``selection="first"``, certify the
+    student's own plans first and refine the round only when none of those reaching the goal is
+    certified: one network evaluation instead of ``1 + refine_steps`` where the student is right.
+    traced: run the networks as TorchScript traces (``KeypointDiffusionModel.sample(traced=True)``:
+    the same outputs to float rounding, about 1.4x faster per network evaluation on a CPU, where
+    Python's per-module overhead is a large share of a small U-Net's time); ``False``: eagerly.
+    selection: ``first`` (default): each round, the candidates that reached the goal are
+    certified shortest first (:meth:`~nicol_drake.collision.CollisionChecker.first_certified`)
+    and the first certified one is returned at once; the others are certified only when none
+    is, to continue from. ``shortest``: every candidate of every round is certified and the
+    shortest certified plan over all rounds is returned (the paper's loop; it measures the
+    in-batch success rate, which ``first`` leaves NaN). Either way the returned plan is
+    certified; ``first`` returns the shortest certified candidate of the first round that has one.
     """
 
     batch_size: int = 32
@@ -61,8 +80,16 @@ class DiffusionSettings:
     student: str | None = "auto"
     refine_from: int = 20
     refine_steps: int = 1
+    selection: str = "first"
+    traced: bool = True
+    check_student: bool = False
 
     def __post_init__(self):
+        for name in ("traced", "check_student"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"{name}: expected true or false, got {getattr(self, name)!r}")
+        if self.selection not in SELECTIONS:
+            raise ConfigError(f"selection: expected one of {SELECTIONS}, got {self.selection!r}")
         if self.sampler not in ("ddim", "ddpm"):
             raise ConfigError(f"sampler: expected 'ddim' or 'ddpm', got {self.sampler!r}")
         for name in ("repair_steps", "repair_candidates"):
@@ -190,9 +217,10 @@ class DiffusionPlanner:
                               certified=status == "success", clearance_floor=self.checker.clearance_floor,
                               candidates=candidates)
 
-        if not self.checker.check_config(q_start):
+        valid = self.checker.check_configs(np.array([q_start, q_goal]))  # one batched call
+        if not valid[0]:
             return done("start_invalid")
-        if not self.checker.check_config(q_goal):
+        if not valid[1]:
             return done("goal_invalid")
         generator = torch.Generator()
         if s.seed is not None:
@@ -213,42 +241,50 @@ class DiffusionPlanner:
                 break
             rounds = round_index  # rounds that sampled
             starts = torch.from_numpy(np.array([prefixes[b][-1] for b in active])).float()
+            goal_b = goal[: len(active)]
             t = time.perf_counter()
             with torch.no_grad():
                 emb = self._scene_embedding()
                 if self.student is not None:
-                    out = self.student.sample(starts, goal[: len(active)], generator=generator)
+                    out = self.student.sample(starts, goal_b, generator=generator, traced=s.traced)
+                    if s.refine_steps and s.check_student and s.selection == "first":
+                        times["inference"] += time.perf_counter() - t
+                        won = self._accept_student(out, prefixes, active, q_goal, rounds, candidates, times)
+                        if won >= 0:  # a certified plan from the student alone: no refinement
+                            alive[:] = False
+                            alive[won] = reached[won] = True
+                            break
+                        t = time.perf_counter()
                     if s.refine_steps:
-                        out = self.model.refine(out, starts, goal[: len(active)], t_start=s.refine_from,
-                                                steps=s.refine_steps, generator=generator)
+                        out = self.model.refine(out, starts, goal_b, t_start=s.refine_from,
+                                                steps=s.refine_steps, generator=generator, traced=s.traced)
                 else:
-                    out = self.model.sample(starts, goal[: len(active)], sampler=s.sampler, scene_embedding=emb,
-                                            steps=s.steps if s.sampler == "ddim" else None, generator=generator)
+                    out = self.model.sample(starts, goal_b, sampler=s.sampler, scene_embedding=emb,
+                                            steps=s.steps if s.sampler == "ddim" else None, generator=generator,
+                                            traced=s.traced)
             times["inference"] += time.perf_counter() - t
-            out = out.double().numpy()
-            segments = []
-            for k, b in enumerate(active):
-                seq = np.vstack([prefixes[b][-1:], out[k]])
-                dist = np.linalg.norm(seq - q_goal, axis=1)
-                hit = np.flatnonzero(dist <= s.goal_tolerance)
-                if hit.size:
-                    seq = np.vstack([seq[: hit[0]], q_goal[None]]) if hit[0] > 0 else np.vstack([seq[:1], q_goal[None]])
-                    reached[b] = True
-                segments.append(_dedupe(seq))
+            segments, reach = self._cut(out, prefixes, active, q_goal)
+            reached[active[reach]] = True
             t = time.perf_counter()
-            ok = self.checker.check_paths(segments)
+            if s.selection == "first":
+                ok = self._certify_first(segments, prefixes, active, reached)
+            else:
+                ok = self.checker.check_paths(segments)
             times["collision"] += time.perf_counter() - t
             for k, b in enumerate(active):
-                candidates.append((segments[k], rounds, bool(ok[k])))
-                if ok[k]:
+                candidates.append((segments[k], rounds, bool(ok[k] == 1)))
+                if ok[k] == 1:
                     prefixes[b] = np.vstack([prefixes[b], segments[k][1:]])
                 else:
-                    if reached[b]:  # a whole plan to the goal that is not certified: repairable
+                    if reached[b] and ok[k] == 0:  # a whole plan to the goal, not certified: repairable
                         failed.append(_dedupe(np.vstack([prefixes[b], segments[k][1:]])))
                     alive[b] = False
                     reached[b] = False
+            if s.selection == "first" and (alive & reached).any():
+                break
         success = np.flatnonzero(alive & reached)
-        rate = len(success) / B
+        # with selection "first" only a round's first certified plan is known: no in-batch rate
+        rate = len(success) / B if s.selection == "shortest" else float("nan")
         if not success.size:
             repaired = self._repair(failed, q_start, q_goal, times)
             if repaired is not None:
@@ -258,6 +294,68 @@ class DiffusionPlanner:
         # to q_goal exactly: the shortest is a certified plan as it stands
         lengths = [np.linalg.norm(np.diff(prefixes[b], axis=0), axis=1).sum() for b in success]
         return done("success", prefixes[success[int(np.argmin(lengths))]], rate=rate, rounds=rounds)
+
+    def _cut(self, out, prefixes, active, q_goal):
+        """The round's candidate segments from the network's plans ``out`` (len(active), H, 8):
+        each from its candidate's last point through the plan, cut at the first point within
+        ``goal_tolerance`` of the goal, which is replaced by the goal. Returns (segments, reach),
+        ``reach[k]`` when segment ``k`` ends at the goal."""
+        out = out.double().numpy()
+        seqs = np.concatenate([np.array([prefixes[b][-1] for b in active])[:, None], out], axis=1)
+        near = np.linalg.norm(seqs - q_goal, axis=2) <= self.settings.goal_tolerance
+        reach = near.any(axis=1)
+        first = np.where(reach, near.argmax(axis=1), seqs.shape[1])
+        segments = []
+        for k in range(len(active)):
+            seq = seqs[k]
+            if reach[k]:
+                seq = np.vstack([seq[: max(first[k], 1)], q_goal[None]])
+            segments.append(_dedupe(seq))
+        return segments, reach
+
+    def _accept_student(self, out, prefixes, active, q_goal, rounds, candidates, times) -> int:
+        """``check_student``: the batch index of the shortest-first certified student plan that
+        reaches the goal (its prefix extended to the goal), or -1 to refine the round's plans."""
+        segments, reach = self._cut(out, prefixes, active, q_goal)
+        goal_k = np.flatnonzero(reach)
+        if not goal_k.size:
+            return -1
+        t = time.perf_counter()
+        length = [float(np.linalg.norm(np.diff(np.vstack([prefixes[active[k]], segments[k][1:]]), axis=0),
+                                       axis=1).sum()) for k in goal_k]
+        order = goal_k[np.argsort(length, kind="stable")][:STUDENT_CHECKS]
+        hit = self.checker.first_certified([segments[k] for k in order])
+        times["collision"] += time.perf_counter() - t
+        if hit < 0:
+            return -1
+        k = int(order[hit])
+        b = int(active[k])
+        candidates.append((segments[k], rounds, True))
+        prefixes[b] = np.vstack([prefixes[b], segments[k][1:]])
+        return b
+
+    def _certify_first(self, segments, prefixes, active, reached) -> np.ndarray:
+        """Per segment of a round (``selection="first"``): 1 certified, 0 not, -1 not checked.
+        The segments that reach the goal are tried shortest plan first; the first certified one
+        ends the round (what comes after it in that order, and the segments that do not reach
+        the goal, stay unchecked). When none is certified, the segments that do not reach the
+        goal are certified together, to continue from."""
+        ok = np.full(len(segments), -1)
+        goal_k = [k for k, b in enumerate(active) if reached[b]]
+        if goal_k:
+            length = [float(np.linalg.norm(np.diff(np.vstack([prefixes[active[k]], segments[k][1:]]), axis=0),
+                                           axis=1).sum()) for k in goal_k]
+            order = [goal_k[i] for i in np.argsort(length, kind="stable")]
+            hit = self.checker.first_certified([segments[k] for k in order])
+            if hit >= 0:
+                ok[order[:hit]] = 0
+                ok[order[hit]] = 1
+                return ok
+            ok[goal_k] = 0
+        rest = [k for k, b in enumerate(active) if not reached[b]]
+        if rest:
+            ok[rest] = self.checker.check_paths([segments[k] for k in rest])
+        return ok
 
     def _repair(self, failed, q_start, q_goal, times):
         """Repair the ``repair_candidates`` shortest uncertified plans (when repair is on); the

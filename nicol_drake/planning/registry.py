@@ -26,9 +26,9 @@ from .numeric import PLANNERS as NUMERIC_PLANNERS
 from .numeric import PlannerSettings
 
 #: The checkpoint a learned planner uses when its spec names none (shipped with the package).
-DEFAULT_CHECKPOINT = "keypoints"
+DEFAULT_CHECKPOINT = "keypoints_families"
 #: Shipped checkpoints and their shipped one-step students (``DiffusionSettings.student="auto"``).
-SHIPPED_STUDENTS = {"keypoints": "keypoints_1step"}
+SHIPPED_STUDENTS = {"keypoints": "keypoints_1step", "keypoints_families": "keypoints_families_1step"}
 
 
 @dataclass(frozen=True)

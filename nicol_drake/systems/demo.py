@@ -23,9 +23,9 @@ def pick_query(checker, rng, tries: int = 30):
     return first[0], first[1], False
 
 
-def run_demo(seed: int = 0, out_dir="demo", *, planner: str = "hybrid", checkpoint: str = "keypoints") -> dict:
+def run_demo(seed: int = 0, out_dir="demo", *, planner: str = "hybrid", checkpoint: str | None = None) -> dict:
     from ..collision import home_is_free
-    from ..planning.registry import PlannerSpec
+    from ..planning.registry import DEFAULT_CHECKPOINT, PlannerSpec
     from ..scene import sample_scene
     from .plots import plot_joint_trajectories
     from .runner import run_closed_loop
@@ -49,7 +49,8 @@ def run_demo(seed: int = 0, out_dir="demo", *, planner: str = "hybrid", checkpoi
                 q_goal=q_goal, title=f"nicol-drake demo, seed {seed}: plan {first.status if first else 'none'}")
     summary = {
         "seed": seed, "scene": scene.to_dict(), "q_start": q_start.tolist(), "q_goal": q_goal.tolist(),
-        "straight_line_blocked": blocked, "planner": planner, "checkpoint": checkpoint,
+        "straight_line_blocked": blocked, "planner": planner,
+        "checkpoint": (checkpoint or DEFAULT_CHECKPOINT) if spec.learned else None,
         "plan_status": first.status if first else "none",
         "certified": bool(first.certified) if first else False,
         "clearance_floor": float(checker.clearance_floor),

@@ -1,0 +1,96 @@
+"""The hybrid planner against RRTConnect + simplify, interleaved query by query; prints a table.
+
+Every planner plans each query in turn before the next query starts, in one process on one
+checker, so a noisy machine slows them alike (the shoot-out of ``nicol-drake evaluate`` runs one
+planner over all queries, then the next). Queries: the evaluation's own selection from a
+dataset's test split (``EvalConfig(seed=...)``), its first ``--queries`` whose straight line is
+blocked. Columns: success, median / mean / 90th-percentile time (s), median time and median
+per-query time as multiples of RRTConnect's, median length against RRTConnect's, which planner
+made the plans (direct / diffusion / backup), how many successes were certified.
+
+    python tools/bench_hybrid.py --data data/families_2400x3 --queries 76 \\
+        --spec 'default={"name": "hybrid"}' \\
+        --spec 'no-check-student={"name": "hybrid", "diffusion": {"check_student": false}}'
+
+Each ``--spec`` is ``label=JSON`` (a :class:`~nicol_drake.planning.PlannerSpec` mapping);
+``rrtconnect`` (the baseline, ``PlannerSpec("rrtconnect")``) always runs first on each query.
+``--threads`` sets torch's and the checker's threads (1 by default, as the planners' default).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import time
+
+import numpy as np
+
+
+def _spec(text: str):
+    from nicol_drake.planning.registry import PlannerSpec
+
+    label, sep, body = text.partition("=")
+    if not sep or not label:
+        raise SystemExit(f"--spec: expected label=JSON, got {text!r}")
+    try:
+        return label, PlannerSpec.from_dict(json.loads(body))
+    except json.JSONDecodeError as e:
+        raise SystemExit(f"--spec {label}: not JSON ({e})") from None
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data", required=True, help="a dataset directory (its test split)")
+    ap.add_argument("--queries", type=int, default=76, help="blocked queries to plan")
+    ap.add_argument("--seed", type=int, default=0, help="the evaluation's query seed")
+    ap.add_argument("--spec", action="append", default=[], help="label=JSON planner spec (repeatable)")
+    ap.add_argument("--json", help="write every query's rows here")
+    args = ap.parse_args(argv)
+    logging.getLogger("drake").setLevel(logging.WARNING)
+
+    from nicol_drake.collision import CollisionChecker
+    from nicol_drake.evaluation.config import EvalConfig
+    from nicol_drake.evaluation.queries import select_queries
+    from nicol_drake.planning.registry import PlannerSpec, make_planner
+
+    specs = [("rrtconnect", PlannerSpec("rrtconnect"))] + [_spec(s) for s in args.spec or ['hybrid={"name": "hybrid"}']]
+    q = select_queries(args.data, EvalConfig(seed=args.seed))
+    blocked = [i for i in range(int(q["random"].sum())) if q["blocked"][i]][: args.queries]
+    checker = CollisionChecker()
+    planners = [(label, make_planner(spec, checker)) for label, spec in specs]
+    rows = {label: [] for label, _ in planners}
+    t_all = time.perf_counter()
+    for i in blocked:
+        checker.set_scene(q["scenes"][int(q["scene_index"][i])])
+        for label, planner in planners:
+            t = time.perf_counter()
+            res = planner.plan(q["start"][i], q["goal"][i])
+            rows[label].append({"query": int(i), "family": str(q["family"][i]), "success": bool(res.success),
+                                "certified": bool(res.certified), "time": time.perf_counter() - t,
+                                "length": float(res.length) if res.success else None, "planner": res.planner})
+    base = rows["rrtconnect"]
+    t_base = np.array([r["time"] for r in base])
+    print(f"{len(blocked)} blocked test queries of {args.data}, planners interleaved per query "
+          f"({time.perf_counter() - t_all:.0f} s)\n")
+    print("| planner | success | certified | median time (s) | mean (s) | p90 (s) | median x RRTConnect "
+          "| median of per-query x | median length x RRTConnect | made by |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |")
+    for label, rs in rows.items():
+        t = np.array([r["time"] for r in rs])
+        ok = [r["success"] for r in rs]
+        both = [k for k, r in enumerate(rs) if r["success"] and base[k]["success"]]
+        lr = np.median([rs[k]["length"] / base[k]["length"] for k in both]) if both else float("nan")
+        made = {}
+        for r in rs:
+            made[r["planner"]] = made.get(r["planner"], 0) + 1
+        print(f"| {label} | {100 * np.mean(ok):.1f}% | {sum(r['certified'] for r in rs if r['success'])} "
+              f"| {np.median(t):.3f} | {t.mean():.3f} | {np.percentile(t, 90):.3f} | {np.median(t) / np.median(t_base):.2f} "
+              f"| {np.median(t / t_base):.2f} | {lr:.2f} | {', '.join(f'{k} {v}' for k, v in sorted(made.items()))} |")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"data": args.data, "specs": {label: spec.to_dict() for label, spec in specs}, "rows": rows}, f)
+
+
+if __name__ == "__main__":
+    main()
