@@ -7,9 +7,19 @@ import numpy as np
 from ..collision import interpolate_path
 
 
+def _first_certified(checker, segments) -> int:
+    """Index of the first certified segment (see ``CollisionChecker.first_certified``), or -1."""
+    first = getattr(checker, "first_certified", None)
+    if first is not None:
+        return first(segments)
+    ok = checker.check_paths(segments)
+    return int(np.flatnonzero(ok)[0]) if ok.any() else -1
+
+
 def shortcut(checker, keypoints) -> np.ndarray:
     """Greedy vertex reduction: from each kept vertex jump to the farthest later vertex whose
-    straight segment is certified (all candidate segments of a vertex in one batched call).
+    straight segment is certified (the candidates of a vertex screened in one batched call and
+    certified far to near, :meth:`~nicol_drake.collision.CollisionChecker.first_certified`).
     Returns (K', 8) with K' <= K, same ends; every new segment of it is certified (a vertex with
     none keeps its own next segment)."""
     kp = np.asarray(keypoints, float)
@@ -18,9 +28,8 @@ def shortcut(checker, keypoints) -> np.ndarray:
     out, i = [kp[0]], 0
     while i < len(kp) - 1:
         candidates = list(range(len(kp) - 1, i + 1, -1))  # far to near
-        segs = [np.vstack([kp[i], kp[j]]) for j in candidates]
-        ok = checker.check_paths(segs) if segs else np.zeros(0, bool)
-        j = next((c for c, good in zip(candidates, ok) if good), i + 1)
+        hit = _first_certified(checker, [np.vstack([kp[i], kp[j]]) for j in candidates]) if candidates else -1
+        j = candidates[hit] if hit >= 0 else i + 1
         out.append(kp[j])
         i = j
     return np.array(out)
@@ -29,8 +38,9 @@ def shortcut(checker, keypoints) -> np.ndarray:
 def partial_shortcuts(checker, keypoints, *, rounds: int = 4, candidates: int = 32, seed: int = 0) -> np.ndarray:
     """Shortcuts between points *inside* segments (not only vertices), batched: each round draws
     ``candidates`` pairs of points along the polyline (uniform in arc length, on different
-    segments), certifies all their straight segments in one call, and applies the certified one
-    that saves the most length. Every segment of the result is a certified shortcut or a piece
+    segments), screens all their straight segments in one call and certifies them in order of the
+    length they save, and applies the first certified one (the one that saves the most among
+    those certified cheaply, :meth:`~nicol_drake.collision.CollisionChecker.first_certified`). Every segment of the result is a certified shortcut or a piece
     of one of the input's (certified) segments, so a certified input stays certified; the ends
     stay exactly where they were."""
     kp = np.asarray(keypoints, float)
@@ -62,11 +72,10 @@ def partial_shortcuts(checker, keypoints, *, rounds: int = 4, candidates: int = 
         order = order[saved[order] > 1e-6]
         if not len(order):
             continue
-        ok = checker.check_paths([np.vstack([a[k], b[k]]) for k in order])
-        good = [k for k, fine in zip(order, ok) if fine]
-        if not good:
+        hit = _first_certified(checker, [np.vstack([a[k], b[k]]) for k in order])
+        if hit < 0:
             continue
-        k = good[0]
+        k = order[hit]
         kp = np.vstack([kp[: ia[k] + 1], a[k][None], b[k][None], kp[ib[k] + 1:]])
         kp = kp[np.concatenate([[True], np.linalg.norm(np.diff(kp, axis=0), axis=1) > 1e-9])]
     return kp
