@@ -1,7 +1,7 @@
 """The hybrid planner against RRTConnect + simplify, interleaved query by query; prints a table.
 
-Every planner plans each query in turn before the next query starts, in one process on one
-checker, so a noisy machine slows them alike (the shoot-out of ``nicol-drake evaluate`` runs one
+Every planner plans each query in turn before the next query starts (the order rotated from query
+to query), in one process on one checker, so a noisy machine slows them alike (the shoot-out of ``nicol-drake evaluate`` runs one
 planner over all queries, then the next). Queries: the evaluation's own selection from a
 dataset's test split (``EvalConfig(seed=...)``), its first ``--queries`` whose straight line is
 blocked. Columns: success, median / mean / 90th-percentile time (s), median time and median
@@ -61,9 +61,9 @@ def main(argv=None) -> None:
     planners = [(label, make_planner(spec, checker)) for label, spec in specs]
     rows = {label: [] for label, _ in planners}
     t_all = time.perf_counter()
-    for i in blocked:
+    for n, i in enumerate(blocked):
         checker.set_scene(q["scenes"][int(q["scene_index"][i])])
-        for label, planner in planners:
+        for label, planner in planners[n % len(planners):] + planners[: n % len(planners)]:  # rotated
             t = time.perf_counter()
             res = planner.plan(q["start"][i], q["goal"][i])
             rows[label].append({"query": int(i), "family": str(q["family"][i]), "success": bool(res.success),
