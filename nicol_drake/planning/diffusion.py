@@ -82,7 +82,7 @@ class DiffusionSettings:
     refine_steps: int = 1
     selection: str = "first"
     traced: bool = True
-    check_student: bool = True
+    check_student: bool = False
 
     def __post_init__(self):
         for name in ("traced", "check_student"):
