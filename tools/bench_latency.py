@@ -1,8 +1,9 @@
 """Planning latency quiet and under load: the diffusion planner alone (shipped ``keypoints``
 checkpoint, batch 32, DDIM-10) on blocked side-grasp queries, with torch's default intra-op
 threads, with ``DiffusionSettings(threads=1)``, with the shipped one-step student (2 network
-evaluations a round) and with it on a one-thread collision checker, first with nothing else
-running, then with ``--busy`` processes spinning on the CPU. Prints median times and the
+evaluations a round), with it on a one-thread collision checker, and the planners' default
+(``PlannerSpec("diffusion")``: ``keypoints_families`` with its student, traced, shortest candidate
+certified first) on a one-thread checker, first with nothing else running, then with ``--busy`` processes spinning on the CPU. Prints median times and the
 loaded / quiet ratio.
 Run: ``python tools/bench_latency.py [--queries 10] [--busy 2]``.
 """
@@ -55,6 +56,7 @@ def main() -> None:
     from nicol_drake.collision import CollisionChecker
     from nicol_drake.learning.checkpoint import load_checkpoint
     from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
+    from nicol_drake.planning.registry import PlannerSpec, make_planner
     from nicol_drake.scene import sample_scene
 
     checker = CollisionChecker(sample_scene(np.random.default_rng(3)))
@@ -65,7 +67,8 @@ def main() -> None:
                 "threads=1": DiffusionPlanner(model, checker, DiffusionSettings(threads=1)),
                 "threads=1, student": DiffusionPlanner(model, checker, DiffusionSettings(threads=1, student="keypoints_1step")),
                 "threads=1, student, checker 1 thread": DiffusionPlanner(
-                    model, checker1, DiffusionSettings(threads=1, student="keypoints_1step"))}
+                    model, checker1, DiffusionSettings(threads=1, student="keypoints_1step")),
+                "the default diffusion planner, checker 1 thread": make_planner(PlannerSpec("diffusion"), checker1)}
     for p in planners.values():
         p.plan(*qs[0])
     quiet = {name: run(p, qs) for name, p in planners.items()}

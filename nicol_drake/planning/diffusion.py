@@ -168,6 +168,34 @@ class DiffusionPlanner:
             if self.settings.refine_from >= t.num_train_timesteps:
                 raise ConfigError(f"refine_from: expected < {t.num_train_timesteps} (the model's schedule), "
                                   f"got {self.settings.refine_from}")
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """With ``traced`` (start/goal models): trace the networks and run each traced network
+        twice now (TorchScript optimises a graph on its first calls: about 0.6 s a network on
+        this CPU), so that the first query plans as fast as the rest."""
+        import torch
+
+        s = self.settings
+        if not s.traced or getattr(self.model.config, "use_point_cloud", False):
+            return
+        previous = torch.get_num_threads()
+        if s.threads is not None:
+            torch.set_num_threads(s.threads)
+        try:
+            start = torch.zeros(s.batch_size, self.model.config.action_dim)
+            goal = torch.full_like(start, 0.1)
+            g = torch.Generator().manual_seed(0)
+            with torch.no_grad():
+                for _ in range(2):
+                    if self.student is not None:
+                        out = self.student.sample(start, goal, generator=g, traced=True)
+                        if s.refine_steps:
+                            self.model.refine(out, start, goal, t_start=s.refine_from, steps=1, generator=g, traced=True)
+                    if self.student is None or s.repair_steps or s.refine_steps == 0:
+                        self.model.sample(start, goal, steps=1, generator=g, traced=True)
+        finally:
+            torch.set_num_threads(previous)
 
     def _scene_embedding(self):
         """(1, E) embedding of the checker's scene (cached per scene), or None for models
