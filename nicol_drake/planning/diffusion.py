@@ -134,6 +134,12 @@ def _dedupe(points: np.ndarray, tol: float = 1e-6) -> np.ndarray:
     return points[keep]
 
 
+def _plan_lengths(prefixes, active, segments, ks) -> list[float]:
+    """Joint-space length of each candidate ``k`` in ``ks``: its prefix, then its segment."""
+    return [float(np.linalg.norm(np.diff(np.vstack([prefixes[active[k]], segments[k][1:]]), axis=0), axis=1).sum())
+            for k in ks]
+
+
 class DiffusionPlanner:
     """Plans with a keypoint diffusion model in the scene of ``checker``.
 
@@ -349,9 +355,7 @@ class DiffusionPlanner:
         if not goal_k.size:
             return -1
         t = time.perf_counter()
-        length = [float(np.linalg.norm(np.diff(np.vstack([prefixes[active[k]], segments[k][1:]]), axis=0),
-                                       axis=1).sum()) for k in goal_k]
-        order = goal_k[np.argsort(length, kind="stable")][:STUDENT_CHECKS]
+        order = goal_k[np.argsort(_plan_lengths(prefixes, active, segments, goal_k), kind="stable")][:STUDENT_CHECKS]
         hit = self.checker.first_certified([segments[k] for k in order])
         times["collision"] += time.perf_counter() - t
         if hit < 0:
@@ -371,9 +375,7 @@ class DiffusionPlanner:
         ok = np.full(len(segments), -1)
         goal_k = [k for k, b in enumerate(active) if reached[b]]
         if goal_k:
-            length = [float(np.linalg.norm(np.diff(np.vstack([prefixes[active[k]], segments[k][1:]]), axis=0),
-                                           axis=1).sum()) for k in goal_k]
-            order = [goal_k[i] for i in np.argsort(length, kind="stable")]
+            order = [goal_k[i] for i in np.argsort(_plan_lengths(prefixes, active, segments, goal_k), kind="stable")]
             hit = self.checker.first_certified([segments[k] for k in order])
             if hit >= 0:
                 ok[order[:hit]] = 0
