@@ -40,7 +40,9 @@ class PlanResult:
             simplifier, inside ``numeric``), ``smoothing`` (shortcuts), ``total``.
         statistics: what the planner counted, by name: ``rounds`` and ``in_batch_success_rate``
             (diffusion: continuation rounds used; share of the batch that reached the goal
-            certified), ``num_collision_checks`` and ``straight_line`` (numeric planners).
+            certified, NaN on a success with ``selection="first"``, which certifies only until
+            the first certified candidate), ``num_collision_checks`` and ``straight_line``
+            (numeric planners).
         certified: True when ``keypoints`` is certified: clearance >= ``clearance_floor`` (m) at
             every point of every straight segment between them, for the project's collision model
             (:meth:`nicol_drake.collision.CollisionChecker.certify_paths`). Every success is.
