@@ -10,8 +10,8 @@
 #    (models/configs/cpu_small_voxel.json), from scratch;
 # 3. the evaluation on the test split, per family: the shipped checkpoints and the three new ones;
 # 4. the one-step student of the fine-tuned start/goal model (nicol-drake distill);
-# 5. the shoot-out on the test split: RRTConnect, AORRTC and the distilled hybrid and diffusion
-#    planners of the shipped and of the fine-tuned model (each with its student), in one process.
+# 5. the shoot-out on the test split (section 6c): RRTConnect, AORRTC, the default hybrid with and
+#    without its options, the hybrid of the tabletop model, the previous default, the network alone.
 set -euo pipefail
 SCENES=${SCENES:-2400}
 PLANS=${PLANS:-3}
@@ -34,9 +34,14 @@ wait
   finetuned_keypoints="$RUNS/keypoints_ft/final" scratch_keypoints="$RUNS/keypoints/final" \
   scratch_keypoints_voxel="$RUNS/keypoints_voxel/final"
 [ -f "$RUNS/keypoints_ft_1step/config.json" ] || OMP_NUM_THREADS=2 nicol-drake distill --teacher "$RUNS/keypoints_ft/final" \
-  --data "$DATA" --out "$RUNS/keypoints_ft_1step" --grasp-pairs 5000 --config '{"pool": 40000, "steps": 3000, "batch_size": 256}'
-nicol-drake evaluate --data "$DATA" --out "$REPORT/shootout" --variants --shootout rrtconnect,aorrtc \
-  --shootout-spec 'hybrid-shipped={"name": "hybrid", "checkpoint": "keypoints", "diffusion": {"student": "keypoints_1step"}}' \
-  "hybrid-finetuned={\"name\": \"hybrid\", \"checkpoint\": \"$RUNS/keypoints_ft/final\", \"diffusion\": {\"student\": \"$RUNS/keypoints_ft_1step\"}}" \
-  'diffusion-shipped={"name": "diffusion", "checkpoint": "keypoints", "diffusion": {"student": "keypoints_1step"}}' \
-  "diffusion-finetuned={\"name\": \"diffusion\", \"checkpoint\": \"$RUNS/keypoints_ft/final\", \"diffusion\": {\"student\": \"$RUNS/keypoints_ft_1step\"}}"
+  --data "$DATA" --out "$RUNS/keypoints_ft_1step" --grasp-pairs 10000 --config '{"pool": 40000, "steps": 3000, "batch_size": 256}'
+# the shoot-out of reports/learned_planner.md section 6c (OMPL seeded; "hybrid" is the default
+# planner, i.e. the shipped keypoints_families + keypoints_families_1step)
+SEED='"numeric": {"seed": 0}'
+nicol-drake evaluate --data "$DATA" --out "$REPORT/shootout_fast" --variants --shootout rrtconnect,aorrtc \
+  --config "{\"shootout_queries\": 100, $SEED}" \
+  --shootout-spec "hybrid={\"name\": \"hybrid\", $SEED}" "hybrid-smooth2={\"name\": \"hybrid\", \"smooth_rounds\": 2, $SEED}" \
+  "hybrid-check-student={\"name\": \"hybrid\", \"diffusion\": {\"check_student\": true}, $SEED}" \
+  "hybrid-keypoints={\"name\": \"hybrid\", \"checkpoint\": \"keypoints\", $SEED}" \
+  "hybrid-previous={\"name\": \"hybrid\", \"checkpoint\": \"keypoints\", \"diffusion\": {\"traced\": false, \"selection\": \"shortest\"}, $SEED}" \
+  'diffusion={"name": "diffusion"}'
