@@ -37,6 +37,9 @@ class EvalConfig:
         numeric: the numeric planners' settings (the shoot-out's; the ``planner`` field is set
             per row). The hybrid rows' backup takes ``PlannerSpec.backup_time_budget`` (5 s), the
             hybrid's default.
+            OMPL is seeded (``seed=0``), so the numeric rows repeat run to run (unseeded,
+            RRTConnect's median on the family split's blocked queries moved between 0.054 and
+            0.085 s); ``--shootout-spec`` rows take their own ``numeric`` settings.
         recheck_step: the step (rad) of Drake's independent re-check of every success.
         seed: the seed of the query sample.
     """
@@ -45,7 +48,7 @@ class EvalConfig:
     shootout_queries: int = 100
     # the variants are the checkpoints as they are: no student unless one is asked for
     diffusion: DiffusionSettings = field(default_factory=lambda: DiffusionSettings(student=None, selection="shortest"))
-    numeric: PlannerSettings = field(default_factory=PlannerSettings)
+    numeric: PlannerSettings = field(default_factory=lambda: PlannerSettings(seed=0))
     recheck_step: float = 0.0005
     seed: int = 0
 
