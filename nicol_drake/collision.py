@@ -476,23 +476,28 @@ class CollisionChecker:
         if not paths:
             return -1
         order = np.arange(len(paths))
-        if self.spheres is not None:
-            order = order[self._screen(paths) != 0]
-        first_budget = min(self.FIRST_PASS_DRAKE_STEPS, self.DRAKE_STEPS) if self.spheres is not None else None
+        if self.spheres is None:  # Drake alone: no screen, one pass with the full budget
+            return self._first_in_order(paths, order, None, chunk)[0]
+        order = order[self._screen(paths) != 0]
+        hit, deferred = self._first_in_order(paths, order, min(self.FIRST_PASS_DRAKE_STEPS, self.DRAKE_STEPS), chunk)
+        if hit < 0 and deferred:
+            hit = self._first_in_order(paths, np.array(deferred, int), None, chunk)[0]
+        return hit
+
+    def _first_in_order(self, paths, todo, budget, chunk: int) -> tuple[int, list[int]]:
+        """One pass of :meth:`first_certified` over ``todo`` (indices into ``paths``) with
+        ``budget`` Drake steps a segment (None: :attr:`DRAKE_STEPS`): the first certified index or
+        -1, and the indices that ran out of the budget."""
         deferred = []
-        for budget in (first_budget, None):
-            todo = order if budget is not None or first_budget is None else np.array(deferred, int)
-            for k in range(0, len(todo), chunk):
-                part = todo[k:k + chunk]
-                certs = self._certify([paths[i] for i in part], screen=False, stop_first=True, drake_budget=budget)
-                for i, c in zip(part, certs):
-                    if c.certified:
-                        return int(i)
-                    if budget is not None and c.status == "undecided" and c.drake_steps >= budget:
-                        deferred.append(int(i))
-            if first_budget is None or not deferred:
-                break
-        return -1
+        for k in range(0, len(todo), chunk):
+            part = todo[k:k + chunk]
+            for i, c in zip(part, self._certify([paths[i] for i in part], screen=False, stop_first=True,
+                                                drake_budget=budget)):
+                if c.certified:
+                    return int(i), deferred
+                if budget is not None and c.status == "undecided" and c.drake_steps >= budget:
+                    deferred.append(int(i))
+        return -1, deferred
 
     def certify_trajectory(self, trajectory) -> PathCertificate:
         """Certify a piecewise-cubic Drake trajectory ``q(s)`` (e.g. the spline that

@@ -275,7 +275,10 @@ def test_first_certified_returns_a_certified_path_cheap_first(rng, monkeypatch):
     assert any(truth) and not all(truth)
     for k in range(len(paths)):
         got = checker.first_certified(paths[k:], chunk=3)
-        assert got == -1 if not any(truth[k:]) else truth[k + got]
+        if any(truth[k:]):
+            assert got >= 0 and truth[k + got]
+        else:
+            assert got == -1
     monkeypatch.setattr(CollisionChecker, "FIRST_PASS_DRAKE_STEPS", CollisionChecker.DRAKE_STEPS)
     for k in range(len(paths)):
         first = next((i - k for i in range(k, len(paths)) if truth[i]), -1)

@@ -57,7 +57,7 @@ class DiffusionSettings:
     student's own plans first and refine the round only when none of those reaching the goal is
     certified: one network evaluation instead of ``1 + refine_steps`` where the student is right.
     traced: run the networks as TorchScript traces (``KeypointDiffusionModel.sample(traced=True)``:
-    the same outputs to float rounding, about 1.4x faster per network evaluation on a CPU, where
+    the same outputs to float rounding, 1.15-1.5x faster per network evaluation on a CPU, where
     Python's per-module overhead is a large share of a small U-Net's time); ``False``: eagerly.
     selection: ``first`` (default): each round, the candidates that reached the goal are
     certified shortest first (:meth:`~nicol_drake.collision.CollisionChecker.first_certified`)
@@ -134,12 +134,6 @@ def _dedupe(points: np.ndarray, tol: float = 1e-6) -> np.ndarray:
     return points[keep]
 
 
-def _plan_lengths(prefixes, active, segments, ks) -> list[float]:
-    """Joint-space length of each candidate ``k`` in ``ks``: its prefix, then its segment."""
-    return [float(np.linalg.norm(np.diff(np.vstack([prefixes[active[k]], segments[k][1:]]), axis=0), axis=1).sum())
-            for k in ks]
-
-
 class DiffusionPlanner:
     """Plans with a keypoint diffusion model in the scene of ``checker``.
 
@@ -193,13 +187,13 @@ class DiffusionPlanner:
             goal = torch.full_like(start, 0.1)
             g = torch.Generator().manual_seed(0)
             with torch.no_grad():
-                for _ in range(2):
-                    if self.student is not None:
-                        out = self.student.sample(start, goal, generator=g, traced=True)
-                        if s.refine_steps:
-                            self.model.refine(out, start, goal, t_start=s.refine_from, steps=1, generator=g, traced=True)
-                    if self.student is None or s.repair_steps or s.refine_steps == 0:
+                for _ in range(2):  # the networks _plan runs: the student (refined by the model), or the model
+                    if self.student is None:
                         self.model.sample(start, goal, steps=1, generator=g, traced=True)
+                        continue
+                    out = self.student.sample(start, goal, generator=g, traced=True)
+                    if s.refine_steps:
+                        self.model.refine(out, start, goal, t_start=s.refine_from, steps=1, generator=g, traced=True)
         finally:
             torch.set_num_threads(previous)
 
@@ -355,16 +349,23 @@ class DiffusionPlanner:
         if not goal_k.size:
             return -1
         t = time.perf_counter()
-        order = goal_k[np.argsort(_plan_lengths(prefixes, active, segments, goal_k), kind="stable")][:STUDENT_CHECKS]
-        hit = self.checker.first_certified([segments[k] for k in order])
+        order, hit = self._shortest_certified(segments, prefixes, active, goal_k, STUDENT_CHECKS)
         times["collision"] += time.perf_counter() - t
         if hit < 0:
             return -1
-        k = int(order[hit])
+        k = order[hit]
         b = int(active[k])
         candidates.append((segments[k], rounds, True))
         prefixes[b] = np.vstack([prefixes[b], segments[k][1:]])
         return b
+
+    def _shortest_certified(self, segments, prefixes, active, ks, limit=None) -> tuple[list[int], int]:
+        """Candidates ``ks`` in order of plan length (the ``limit`` shortest), and the position in
+        that order of the one :meth:`CollisionChecker.first_certified` returns (-1: none)."""
+        lengths = [float(np.linalg.norm(np.diff(np.vstack([prefixes[active[k]], segments[k][1:]]), axis=0),
+                                        axis=1).sum()) for k in ks]
+        order = [int(ks[i]) for i in np.argsort(lengths, kind="stable")][:limit]
+        return order, self.checker.first_certified([segments[k] for k in order])
 
     def _certify_first(self, segments, prefixes, active, reached) -> np.ndarray:
         """Per segment of a round (``selection="first"``): 1 certified, 0 not, -1 not checked.
@@ -375,8 +376,7 @@ class DiffusionPlanner:
         ok = np.full(len(segments), -1)
         goal_k = [k for k, b in enumerate(active) if reached[b]]
         if goal_k:
-            order = [goal_k[i] for i in np.argsort(_plan_lengths(prefixes, active, segments, goal_k), kind="stable")]
-            hit = self.checker.first_certified([segments[k] for k in order])
+            order, hit = self._shortest_certified(segments, prefixes, active, goal_k)
             if hit >= 0:
                 ok[order[:hit]] = 0
                 ok[order[hit]] = 1

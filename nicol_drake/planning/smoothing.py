@@ -7,15 +7,6 @@ import numpy as np
 from ..collision import interpolate_path
 
 
-def _first_certified(checker, segments) -> int:
-    """Index of the first certified segment (see ``CollisionChecker.first_certified``), or -1."""
-    first = getattr(checker, "first_certified", None)
-    if first is not None:
-        return first(segments)
-    ok = checker.check_paths(segments)
-    return int(np.flatnonzero(ok)[0]) if ok.any() else -1
-
-
 def shortcut(checker, keypoints) -> np.ndarray:
     """Greedy vertex reduction: from each kept vertex jump to the farthest later vertex whose
     straight segment is certified (the candidates of a vertex screened in one batched call and
@@ -28,7 +19,7 @@ def shortcut(checker, keypoints) -> np.ndarray:
     out, i = [kp[0]], 0
     while i < len(kp) - 1:
         candidates = list(range(len(kp) - 1, i + 1, -1))  # far to near
-        hit = _first_certified(checker, [np.vstack([kp[i], kp[j]]) for j in candidates]) if candidates else -1
+        hit = checker.first_certified([np.vstack([kp[i], kp[j]]) for j in candidates])
         j = candidates[hit] if hit >= 0 else i + 1
         out.append(kp[j])
         i = j
@@ -40,7 +31,8 @@ def partial_shortcuts(checker, keypoints, *, rounds: int = 4, candidates: int = 
     ``candidates`` pairs of points along the polyline (uniform in arc length, on different
     segments), screens all their straight segments in one call and certifies them in order of the
     length they save, and applies the first certified one (the one that saves the most among
-    those certified cheaply, :meth:`~nicol_drake.collision.CollisionChecker.first_certified`). Every segment of the result is a certified shortcut or a piece
+    those certified cheaply, :meth:`~nicol_drake.collision.CollisionChecker.first_certified`).
+    Every segment of the result is a certified shortcut or a piece
     of one of the input's (certified) segments, so a certified input stays certified; the ends
     stay exactly where they were."""
     kp = np.asarray(keypoints, float)
@@ -72,7 +64,7 @@ def partial_shortcuts(checker, keypoints, *, rounds: int = 4, candidates: int = 
         order = order[saved[order] > 1e-6]
         if not len(order):
             continue
-        hit = _first_certified(checker, [np.vstack([a[k], b[k]]) for k in order])
+        hit = checker.first_certified([np.vstack([a[k], b[k]]) for k in order])
         if hit < 0:
             continue
         k = order[hit]
