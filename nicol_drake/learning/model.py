@@ -259,8 +259,8 @@ class KeypointDiffusionModel(nn.Module):
         result is clipped to the normalised range [-1, 1] before un-normalising, i.e. inside the
         normaliser's bounds. ``noise`` (B, horizon, D), when given, is the starting noise.
         ``traced``: run the U-Net as a TorchScript trace (the same arithmetic without Python's
-        per-module overhead: about 1.4x faster per evaluation on a CPU at batch 8-32,
-        ``tools/bench_sampling.py``); outputs equal the eager ones to float rounding.
+        per-module overhead: 1.15x (batch 32) to 1.5x (batch 8-16) faster per evaluation on a CPU,
+        ``tools/bench_model.py``); outputs equal the eager ones to float rounding.
         """
         if sampler not in SAMPLERS:
             raise InputError(f"sampler: expected one of {SAMPLERS}, got {sampler!r}")
