@@ -1,8 +1,10 @@
 """Latency of the keypoint diffusion model on CPU: forward, DDIM/DDPM sampling, training throughput.
 
 Prints Markdown tables. "forward" is one denoising evaluation (condition incl. the PointNet
-embedding, plus one U-Net call), "traced forward" the same with the U-Net's TorchScript trace
-(``DiffusionSettings.traced``; traced before timing); the sampling columns time a whole ``model.sample`` call.
+embedding, plus one U-Net call), "U-Net traced as it is" the same through a TorchScript trace of
+the U-Net module, "traced forward" through the planners' path (``DiffusionSettings.traced``: the
+trace of the U-Net's CPU re-layout, :mod:`nicol_drake.learning.fast_unet`; traced before timing);
+the sampling columns time a whole (eager) ``model.sample`` call.
 Weights are random: latency does not depend on them. As in planning, a batch shares one scene:
 its cloud (4,096 points) is encoded once per call and the embedding broadcast.
 
@@ -15,6 +17,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+import warnings
 
 import torch
 
@@ -62,7 +65,17 @@ def bench_inference(config: ModelConfig, batch: int, samplers: list[str], repeat
         cond = model.global_condition(start, goal, cloud)
         model._denoiser(True, x, cond)(x, t, cond)
 
-    row = {"forward": _median_seconds(forward, repeats), "traced": _median_seconds(forward_traced, repeats)}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        plain = torch.jit.trace(model.unet, (x, t, model.global_condition(start, goal, cloud)), check_trace=False)
+
+    @torch.no_grad()
+    def forward_plain():
+        cond = model.global_condition(start, goal, cloud)
+        plain(x, t, cond)
+
+    row = {"forward": _median_seconds(forward, repeats), "plain": _median_seconds(forward_plain, repeats),
+           "traced": _median_seconds(forward_traced, repeats)}
     for name in samplers:
         sampler, steps = SAMPLERS[name]
         row[name] = _median_seconds(
@@ -112,7 +125,8 @@ def main(argv=None) -> None:
     clouds = {"both": [False, True], "off": [False], "on": [True]}[args.point_cloud]
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, CPU, {args.num_points} points, "
           f"median of {args.repeats}\n")
-    header = ["down_dims", "point cloud", "batch", "forward (ms)", "traced forward (ms)"] + \
+    header = ["down_dims", "point cloud", "batch", "forward (ms)", "U-Net traced as it is (ms)",
+              "traced forward (ms)", "eager / traced"] + \
         [f"{s} (ms)" for s in args.samplers]
     print("| " + " | ".join(header) + " |")
     print("|" + "---|" * len(header))
@@ -122,7 +136,8 @@ def main(argv=None) -> None:
             for batch in args.batches:
                 row = bench_inference(config, batch, args.samplers, args.repeats)
                 cells = [str(dims), "yes" if use_cloud else "no", str(batch)]
-                cells += [f"{1000 * row[k]:.1f}" for k in ["forward", "traced", *args.samplers]]
+                cells += [f"{1000 * row[k]:.1f}" for k in ["forward", "plain", "traced"]]
+                cells += [f"{row['forward'] / row['traced']:.2f}"] + [f"{1000 * row[k]:.1f}" for k in args.samplers]
                 print("| " + " | ".join(cells) + " |", flush=True)
     if args.train_steps > 0:
         print(f"\n| down_dims | point cloud | training samples/s (batch {args.train_batch}) |\n|---|---|---|")

@@ -30,7 +30,10 @@ DEFAULT_DDIM_STEPS = 10
 
 class _TraceCache(dict):
     """The model's TorchScript traces of its U-Net, by input signature (see ``traced`` in
-    :meth:`KeypointDiffusionModel.sample`). Never copied or pickled: a copy traces afresh."""
+    :meth:`KeypointDiffusionModel.sample`), and the U-Net's parameter versions they were made
+    from (``weights``). Never copied or pickled: a copy traces afresh."""
+
+    weights: tuple | None = None
 
     def __deepcopy__(self, memo):
         return _TraceCache()
@@ -107,21 +110,29 @@ class KeypointDiffusionModel(nn.Module):
         return self
 
     def _denoiser(self, traced: bool, x: torch.Tensor, cond: torch.Tensor):
-        """The U-Net, or with ``traced`` (in eval mode, without gradients) its TorchScript trace for
-        inputs like ``x`` and ``cond``: traced once per signature and kept, sharing the U-Net's
-        parameters; any batch size. Where tracing fails, the U-Net itself."""
+        """The U-Net, or with ``traced`` (in eval mode, without gradients) the TorchScript trace of
+        its CPU re-layout (:class:`~nicol_drake.learning.fast_unet.FastUnet1D`) for inputs like
+        ``x`` and ``cond``: traced once per signature and kept until the U-Net's weights change
+        (the re-layout holds copies of them); any batch size. Where tracing fails, the U-Net itself."""
         if not traced or self.training or torch.is_grad_enabled():
             return self.unet
+        version = tuple(p._version for p in self.unet.parameters())
+        if self._traces.weights != version:  # new weights (load_state_dict, an update): rebuild
+            self._traces.clear()
+            self._traces.weights = version
         key = (x.device, x.dtype, tuple(x.shape[1:]), cond.shape[-1])
         net = self._traces.get(key)
         if net is None:
+            from .fast_unet import FastUnet1D
+
             t = torch.zeros(x.shape[0], dtype=torch.long, device=x.device)
             try:
                 with warnings.catch_warnings():
                     # torch.jit.trace's deprecation notice, and GroupNorm's batch-size check
                     # traced as a constant (it only raises for a batch of one group)
                     warnings.simplefilter("ignore")
-                    net = torch.jit.trace(self.unet, (x, t, cond), check_trace=False)
+                    net = torch.jit.trace(FastUnet1D(self.unet, self.config.horizon).eval(), (x, t, cond),
+                                          check_trace=False)
             except Exception:  # noqa: BLE001 -- an untraceable build plans eagerly, as before
                 net = self.unet
             self._traces[key] = net
@@ -258,9 +269,10 @@ class KeypointDiffusionModel(nn.Module):
         ``"ddpm"`` (ancestral, default all ``num_train_timesteps`` steps as in the paper). The
         result is clipped to the normalised range [-1, 1] before un-normalising, i.e. inside the
         normaliser's bounds. ``noise`` (B, horizon, D), when given, is the starting noise.
-        ``traced``: run the U-Net as a TorchScript trace (the same arithmetic without Python's
-        per-module overhead: 1.15x (batch 32) to 1.5x (batch 8-16) faster per evaluation on a CPU,
-        ``tools/bench_model.py``); outputs equal the eager ones to float rounding.
+        ``traced``: run the U-Net re-laid for CPUs (channels-last, every convolution one matrix
+        product, :mod:`~nicol_drake.learning.fast_unet`) as a TorchScript trace, without Python's
+        per-module overhead (``tools/bench_model.py`` times it beside the eager U-Net); outputs
+        equal the eager ones to float rounding.
         """
         if sampler not in SAMPLERS:
             raise InputError(f"sampler: expected one of {SAMPLERS}, got {sampler!r}")
