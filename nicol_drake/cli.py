@@ -109,7 +109,8 @@ def cmd_train(args) -> int:
     result = run_training(args.data, args.out, representation=args.representation, refined=args.refined,
                           point_cloud=args.point_cloud, config_file=args.config, encoder_dir=args.encoder,
                           command="nicol-drake " + " ".join(args.argv), overrides=overrides,
-                          refined_min_keypoints=args.refined_min_keypoints, init_from=args.init)
+                          refined_min_keypoints=args.refined_min_keypoints, init_from=args.init,
+                          partial=args.partial)
     print(f"trained steps {result.start_step}..{result.end_step}; final checkpoint: {result.final_dir}")
     return 0
 
@@ -129,7 +130,8 @@ def cmd_distill(args) -> int:
 
     summary = run_distill(args.teacher, args.data, args.out,
                           parse_json_option(args.config, "--config") if args.config else {},
-                          grasp_pairs=args.grasp_pairs, command="nicol-drake " + " ".join(args.argv))
+                          grasp_pairs=args.grasp_pairs, command="nicol-drake " + " ".join(args.argv),
+                          partial=args.partial)
     print(json.dumps(summary, indent=1))
     return 0
 
@@ -315,7 +317,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = add("distill", help="distil a checkpoint into a one-step student (few-step sampling)")
     p.add_argument("--teacher", default="keypoints", help="checkpoint to distil (a start/goal model)")
-    p.add_argument("--data", required=True, help="dataset whose training samples give the conditions")
+    p.add_argument("--data", required=True, nargs="+", help="dataset(s) whose training samples give the conditions")
+    p.add_argument("--partial", action="store_true", help="read the shards written so far of an incomplete dataset")
     p.add_argument("--out", required=True, help="checkpoint directory to write")
     p.add_argument("--grasp-pairs", type=int, default=5000, help="fresh side-grasp start/goal pairs added to the "
                                                                  "dataset's conditions")
@@ -324,7 +327,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_distill)
 
     p = add("train", help="train the keypoint diffusion model (resumes in --out)")
-    p.add_argument("--data", required=True, help="dataset directory (generate-data --out)")
+    p.add_argument("--data", required=True, nargs="+", help="dataset directory (generate-data --out), or several "
+                                                            "(their training samples together)")
+    p.add_argument("--partial", action="store_true", help="read the shards written so far of a dataset that "
+                                                           "is still being generated (the checkpoint records which)")
     p.add_argument("--out", required=True, help="run directory (resumes from its latest checkpoint)")
     p.add_argument("--representation", choices=["keypoints", "fixed-step"], default="keypoints", help="plan representation")
     p.add_argument("--refined", action="store_true", help="train on hard plans only (see --refined-min-keypoints)")

@@ -43,9 +43,20 @@ def read_config_file(path) -> dict:
     return data
 
 
+def _dataset_names(ds):
+    """The dataset directory, or the list of them."""
+    return ds.data_dirs[0] if len(ds.data_dirs) == 1 else list(ds.data_dirs)
+
+
+def _shards_read(ds) -> dict:
+    """Per dataset directory: the shards read, and how many the complete dataset has."""
+    return {d: {"shards": shards, "of": m.get("num_shards"), "complete": bool(m.get("complete"))}
+            for d, shards, m in zip(ds.data_dirs, ds.shards, ds.manifests)}
+
+
 def run_training(data_dir, out_dir, *, representation: str, refined: bool, point_cloud: bool,
                  config_file=None, encoder_dir=None, command: str = "", overrides: dict | None = None,
-                 refined_min_keypoints: int = 5, init_from=None):
+                 refined_min_keypoints: int = 5, init_from=None, partial: bool = False):
     import torch
 
     from .data.dataset import PlanDataset
@@ -74,8 +85,7 @@ def run_training(data_dir, out_dir, *, representation: str, refined: bool, point
 
     embed = embed_frozen if point_cloud and model_cfg.freeze_encoder else None
     kw = dict(representation=representation, refined=refined, refined_min_keypoints=refined_min_keypoints,
-              point_cloud=point_cloud,
-              num_points=model_cfg.num_points, embed=embed)
+              point_cloud=point_cloud, num_points=model_cfg.num_points, embed=embed, partial=partial)
     from .errors import InputError
 
     train_ds = PlanDataset(data_dir, "train", **kw)
@@ -83,10 +93,12 @@ def run_training(data_dir, out_dir, *, representation: str, refined: bool, point
         val_ds = PlanDataset(data_dir, "val", **kw)
     except InputError:  # no validation plans (tiny datasets): train without a validation loss
         val_ds = None
-    extra = {"dataset_manifest_hash": train_ds.manifest_hash, "dataset": str(data_dir),
+    extra = {"dataset_manifest_hash": train_ds.manifest_hash, "dataset": _dataset_names(train_ds),
              "representation": representation, "refined": refined,
              "refined_min_keypoints": refined_min_keypoints if refined else None, "train_samples": len(train_ds),
-             "train_plans": train_ds.num_plans, "dataset_config": train_ds.manifest["config"]}
+             "train_plans": train_ds.num_plans, "dataset_config": train_ds.dataset_configs}
+    if partial:
+        extra["dataset_shards"] = _shards_read(train_ds)
     return train(model_cfg, train_cfg, train_ds, val_ds, out_dir, command, extra_config=extra, encoder=encoder,
                  init_from=init_from)
 
@@ -118,7 +130,8 @@ def run_pretrain_encoder(data_dir, out_dir, *, scenes: int, steps: int, batch_si
                             seed=seed, val_clouds=clouds("val", 64), command=command)
 
 
-def run_distill(teacher: str, data_dir, out_dir, overrides: dict, *, grasp_pairs: int = 0, command: str = "") -> dict:
+def run_distill(teacher: str, data_dir, out_dir, overrides: dict, *, grasp_pairs: int = 0, command: str = "",
+                partial: bool = False) -> dict:
     """Distil ``teacher`` on the (start, goal) conditions of ``data_dir``'s training samples, plus
     ``grasp_pairs`` fresh side-grasp start/goal pairs (the first round's conditions, beyond the
     dataset's)."""
@@ -130,7 +143,7 @@ def run_distill(teacher: str, data_dir, out_dir, overrides: dict, *, grasp_pairs
 
     config = DistillConfig.from_dict(overrides)
     model = load_checkpoint(teacher)
-    train = PlanDataset(data_dir, "train", representation="keypoints")
+    train = PlanDataset(data_dir, "train", representation="keypoints", partial=partial)
     starts, goals = train.start, train.goal
     if grasp_pairs:
         from .collision import CollisionChecker
@@ -142,6 +155,7 @@ def run_distill(teacher: str, data_dir, out_dir, overrides: dict, *, grasp_pairs
         goals = np.concatenate([goals, q[1::2]]).astype(np.float32)
     torch.manual_seed(config.seed)
     return distill(model, starts, goals, out_dir, config,
-                   extra={"teacher": str(resolve_checkpoint(teacher)), "dataset": str(data_dir),
+                   extra={"teacher": str(resolve_checkpoint(teacher)), "dataset": _dataset_names(train),
                           "dataset_manifest_hash": train.manifest_hash, "grasp_pairs": grasp_pairs,
-                          "conditions": int(len(starts)), "command": command})
+                          "conditions": int(len(starts)), "command": command,
+                          **({"dataset_shards": _shards_read(train)} if partial else {})})

@@ -155,3 +155,34 @@ def test_flat_manifest_configs_of_older_datasets_still_read():
     assert DatasetConfig.from_dict(config.to_dict()) == config
     with pytest.raises(ConfigError, match=r"dataset config.numeric.time_budget"):
         DatasetConfig.from_dict({"numeric": {"time_budget": "soon"}})
+
+
+def test_several_datasets_and_one_still_being_generated(tiny_dataset, tmp_path):
+    from nicol_drake.data.dataset import _hash
+
+    part = tmp_path / "partial"
+    shutil.copytree(tiny_dataset, part)
+    manifest = json.loads((part / "manifest.json").read_text())
+    manifest["shards"], manifest["complete"] = manifest["shards"][:2], False  # as while generating
+    (part / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(FormatError, match=r"incomplete \(2 of 3 shards\)"):
+        PlanDataset(part, "train")
+    kw = dict(point_cloud=True, num_points=64)
+    one = PlanDataset(tiny_dataset, "train", **kw)
+    partial = PlanDataset(part, "train", partial=True, **kw)
+    assert 0 < partial.num_plans < one.num_plans and partial.shards == [[0, 1]]
+    both = PlanDataset([tiny_dataset, part], "train", partial=True, **kw)
+    assert len(both) == len(one) + len(partial) and both.num_plans == one.num_plans + partial.num_plans
+    np.testing.assert_array_equal(both.target, np.concatenate([one.target, partial.target]))
+    first, second = set(both.scene_index[:len(one)]), set(both.scene_index[len(one):])
+    assert first == set(one.scene_index) and not first & second  # the second's scenes renumbered after
+    # each scene keeps the cloud its own dataset draws for it
+    np.testing.assert_array_equal(both[len(one)]["point_cloud"], partial[0]["point_cloud"])
+    assert both.scenes[int(both.scene_index[len(one)])] == partial.scenes[int(partial.scene_index[0])]
+    assert one.manifest_hash == _hash(load_manifest(tiny_dataset))  # one dataset: as before
+    assert both.manifest_hash not in (one.manifest_hash, partial.manifest_hash)
+    assert both.dataset_configs == [one.dataset_configs, partial.dataset_configs]
+    with pytest.raises(InputError, match="same dataset"):
+        PlanDataset([tiny_dataset, tiny_dataset], "train")
+    with pytest.raises(InputError, match="data_dir"):
+        PlanDataset([], "train")

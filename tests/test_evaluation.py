@@ -125,6 +125,22 @@ def test_training_cli_and_pretrain(tiny, tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"modle": {}}))
     assert main(["train", "--data", str(data), "--out", str(tmp_path / "r2"), "--config", str(bad)]) == 2
+    # two datasets, one of them still being generated (its manifest names some of its shards)
+    import shutil
+
+    part = tmp_path / "partial"
+    shutil.copytree(data, part)
+    manifest = json.loads((part / "manifest.json").read_text())
+    manifest["shards"], manifest["complete"] = manifest["shards"][:-1], False
+    (part / "manifest.json").write_text(json.dumps(manifest))
+    args = ["train", "--data", str(data), str(part), "--out", str(tmp_path / "r3"), "--config", str(cfg), "--steps", "2"]
+    assert main(args) == 2  # incomplete, and --partial not given
+    assert main(args + ["--partial"]) == 0
+    extra = json.loads((tmp_path / "r3" / "final" / "config.json").read_text())["extra"]
+    assert extra["dataset"] == [str(data), str(part)]
+    assert extra["dataset_shards"][str(part)] == {"shards": [r["shard"] for r in manifest["shards"]],
+                                                  "of": manifest["num_shards"], "complete": False}
+    assert len(extra["dataset_config"]) == 2
 
 
 def test_shootout_metrics_by_hand():

@@ -8,6 +8,8 @@ per scene from a seed derived from the dataset seed and the scene index.
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from ..errors import InputError
@@ -26,9 +28,11 @@ def scene_from_arrays(arrays: dict, i: int) -> Scene:
                               tuple(arrays["scenes/rpy"][i, k])) for k in range(n)))
 
 
-def load_plans(data_dir, split: str | None = None, *, verify: bool = True) -> dict:
+def load_plans(data_dir, split: str | None = None, *, verify: bool = True, partial: bool = False,
+               manifest: dict | None = None) -> dict:
     """All plans of a split (or all splits) as numpy arrays and lists, scenes as :class:`Scene`
-    (``family``: each plan's scene family, see :mod:`nicol_drake.families`)."""
+    (``family``: each plan's scene family, see :mod:`nicol_drake.families`). ``partial`` and
+    ``manifest``: as in :func:`~nicol_drake.data.reader.iter_shards`."""
     if split is not None and split not in SPLITS:
         raise InputError(f"split: expected one of {list(SPLITS)}, got {split!r}")
     from ..families import shard_families
@@ -36,7 +40,7 @@ def load_plans(data_dir, split: str | None = None, *, verify: bool = True) -> di
     out = {"scene_index": [], "split": [], "family": [], "start": [], "goal": [], "blocked": [], "num_keypoints": [],
            "length": [], "path": [], "keypoints": [], "fixed_step": [], "dense": []}
     scenes: dict[int, Scene] = {}
-    for arrays, _ in iter_shards(data_dir, verify=verify):
+    for arrays, _ in iter_shards(data_dir, verify=verify, partial=partial, manifest=manifest):
         families = shard_families(arrays)
         scene_split = arrays["scenes/split"]
         plan_scene = arrays["plans/scene"]
@@ -65,7 +69,8 @@ class PlanDataset:
     """Training samples of one split and representation (a ``torch.utils.data.Dataset``).
 
     Args:
-        data_dir: a dataset made by ``nicol-drake generate-data``.
+        data_dir: a dataset made by ``nicol-drake generate-data``, or a sequence of them (their
+            samples together; scene indices are renumbered, the first dataset's first).
         split: ``train``, ``val`` or ``test``.
         representation: ``keypoints`` or ``fixed-step``.
         refined: keep only hard plans (at least ``refined_min_keypoints`` keypoints; the paper's
@@ -74,33 +79,55 @@ class PlanDataset:
         embed: with ``point_cloud``, a function mapping a cloud (N, 3) to its embedding (E,) (a
             frozen encoder): items then carry ``scene_embedding`` (computed once per scene)
             instead of the cloud.
+        partial: read the shards written so far of a dataset that is not complete (its manifest
+            as read then is what :attr:`manifest_hash` covers).
     """
 
     def __init__(self, data_dir, split: str = "train", *, representation: str = "keypoints",
                  refined: bool = False, refined_min_keypoints: int = rep.HARD_MIN_KEYPOINTS,
                  point_cloud: bool = False, num_points: int = 4096, horizon: int = rep.HORIZON,
-                 embed=None):
+                 embed=None, partial: bool = False):
         if representation not in REPRESENTATIONS:
             raise InputError(f"representation: expected one of {list(REPRESENTATIONS)}, got {representation!r}")
-        self.manifest = load_manifest(data_dir)
-        self.seed = int(self.manifest["seed"])
+        dirs = [data_dir] if isinstance(data_dir, (str, os.PathLike)) else list(data_dir)
+        if not dirs:
+            raise InputError("data_dir: expected a dataset directory or a non-empty sequence of them, got none")
+        self.data_dirs = [str(d) for d in dirs]
+        self.manifests = [load_manifest(d) for d in dirs]
+        hashes = [_hash(m) for m in self.manifests]
+        for k, h in enumerate(hashes):
+            if h in hashes[:k]:
+                raise InputError(f"data_dir: {self.data_dirs[k]} is the same dataset as "
+                                 f"{self.data_dirs[hashes.index(h)]} (the same manifest)")
+        self.seeds = [int(m["seed"]) for m in self.manifests]
         self.representation, self.refined = representation, refined
         self.point_cloud, self.num_points, self.horizon = point_cloud, num_points, horizon
-        plans = load_plans(data_dir, split)
-        self.scenes = plans["scenes"]
-        keep = np.ones(len(plans["start"]), bool)
-        if refined:
-            keep = plans["num_keypoints"] >= refined_min_keypoints
-        self.num_plans = int(keep.sum())
+        self.scenes: dict[int, Scene] = {}
+        self._scene_origin: dict[int, tuple[int, int]] = {}  # global index -> (dataset, its own index)
+        self.num_plans = 0
+        self.shards = []  # per dataset: the shard indices read
         starts, goals, targets, scene_ids = [], [], [], []
-        for p in np.flatnonzero(keep):
-            s, g, t = rep.training_samples(plans[REPRESENTATIONS[representation]][p], horizon)
-            starts.append(s)
-            goals.append(g)
-            targets.append(t)
-            scene_ids.append(np.full(len(s), plans["scene_index"][p]))
+        offset = 0
+        for k, d in enumerate(dirs):
+            plans = load_plans(d, split, partial=partial, manifest=self.manifests[k])
+            self.shards.append([int(r["shard"]) for r in self.manifests[k]["shards"]])
+            for local, scene in plans["scenes"].items():
+                self.scenes[offset + local] = scene
+                self._scene_origin[offset + local] = (k, local)
+            keep = np.ones(len(plans["start"]), bool)
+            if refined:
+                keep = plans["num_keypoints"] >= refined_min_keypoints
+            self.num_plans += int(keep.sum())
+            for p in np.flatnonzero(keep):
+                s, g, t = rep.training_samples(plans[REPRESENTATIONS[representation]][p], horizon)
+                starts.append(s)
+                goals.append(g)
+                targets.append(t)
+                scene_ids.append(np.full(len(s), offset + plans["scene_index"][p]))
+            offset += 1 + max(plans["scenes"], default=-1)
         if not starts:
-            raise InputError(f"{data_dir}: split {split!r} has no plans"
+            where = ", ".join(self.data_dirs)
+            raise InputError(f"{where}: split {split!r} has no plans"
                              + (f" with >= {refined_min_keypoints} keypoints (refined)" if refined else ""))
         self.start = np.concatenate(starts).astype(np.float32)
         self.goal = np.concatenate(goals).astype(np.float32)
@@ -114,12 +141,29 @@ class PlanDataset:
                 self._embeddings[int(k)] = np.asarray(embed(self.cloud(int(k))), np.float32)
             self._clouds.clear()
 
+    @property
+    def manifest(self) -> dict:
+        """The dataset's manifest (several datasets: ``{"datasets": [their manifests]}``)."""
+        return self.manifests[0] if len(self.manifests) == 1 else {"datasets": self.manifests}
+
+    @property
+    def seed(self) -> int:
+        """The (first) dataset's seed."""
+        return self.seeds[0]
+
+    @property
+    def dataset_configs(self):
+        """The dataset's generation config (several datasets: a list of them)."""
+        configs = [m["config"] for m in self.manifests]
+        return configs[0] if len(configs) == 1 else configs
+
     def __len__(self) -> int:
         return len(self.start)
 
     def cloud(self, scene_index: int) -> np.ndarray:
         if scene_index not in self._clouds:
-            rng = np.random.default_rng(np.random.SeedSequence([self.seed, int(scene_index), 11]))
+            k, local = self._scene_origin[int(scene_index)]
+            rng = np.random.default_rng(np.random.SeedSequence([self.seeds[k], local, 11]))
             self._clouds[scene_index] = self.scenes[scene_index].point_cloud(self.num_points, rng)
         return self._clouds[scene_index]
 
@@ -137,13 +181,18 @@ class PlanDataset:
 
     @property
     def manifest_hash(self) -> str:
-        import hashlib
-        import json
-
-        return hashlib.sha256(json.dumps(self.manifest, sort_keys=True).encode()).hexdigest()
+        """SHA-256 of the manifest (several datasets: of ``{"datasets": [...]}``, in order)."""
+        return _hash(self.manifest)
 
     def statistics(self) -> dict:
         """Per-joint min and max over starts, goals and targets (for a dataset normaliser)."""
         allq = np.concatenate([self.start, self.goal, self.target.reshape(-1, 8)])
         return {"min": allq.min(0).tolist(), "max": allq.max(0).tolist(), "samples": len(self),
                 "plans": self.num_plans}
+
+
+def _hash(manifest: dict) -> str:
+    import hashlib
+    import json
+
+    return hashlib.sha256(json.dumps(manifest, sort_keys=True).encode()).hexdigest()

@@ -22,12 +22,18 @@ def load_manifest(data_dir) -> dict:
     return manifest
 
 
-def iter_shards(data_dir, *, verify: bool = True):
-    """Yield (arrays, record) for each shard of a complete dataset, checksums verified."""
+def iter_shards(data_dir, *, verify: bool = True, partial: bool = False, manifest: dict | None = None):
+    """Yield (arrays, record) for each shard of a complete dataset, checksums verified.
+
+    ``partial``: a dataset still being generated (or stopped) yields the shards its manifest
+    lists so far (each shard is written whole before the manifest names it). ``manifest``: the
+    manifest already read (the shards it lists are the ones read)."""
     data_dir = Path(data_dir)
-    manifest = load_manifest(data_dir)
-    if not manifest.get("complete"):
-        raise FormatError(f"{data_dir}: the dataset is incomplete; run the same generate-data command again")
+    manifest = load_manifest(data_dir) if manifest is None else manifest
+    if not manifest.get("complete") and not partial:
+        raise FormatError(f"{data_dir}: the dataset is incomplete ({len(manifest.get('shards', []))} of "
+                          f"{manifest.get('num_shards')} shards); run the same generate-data command again "
+                          "(or read the shards written so far: partial=True, --partial)")
     for record in manifest["shards"]:
         path = data_dir / record["file"]
         if verify and sha256_file(path) != record["file_sha256"]:
