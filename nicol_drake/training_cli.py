@@ -99,8 +99,13 @@ def run_training(data_dir, out_dir, *, representation: str, refined: bool, point
              "train_plans": train_ds.num_plans, "dataset_config": train_ds.dataset_configs}
     if partial:
         extra["dataset_shards"] = _shards_read(train_ds)
+    collision = None
+    if train_cfg.collision_weight > 0:
+        from .learning.collision_loss import SceneCollisionLoss
+
+        collision = SceneCollisionLoss(train_ds.scenes, margin=train_cfg.collision_margin)
     return train(model_cfg, train_cfg, train_ds, val_ds, out_dir, command, extra_config=extra, encoder=encoder,
-                 init_from=init_from)
+                 init_from=init_from, collision=collision)
 
 
 def run_pretrain_encoder(data_dir, out_dir, *, scenes: int, steps: int, batch_size: int, num_points: int,

@@ -141,6 +141,15 @@ def test_training_cli_and_pretrain(tiny, tmp_path):
     assert extra["dataset_shards"][str(part)] == {"shards": [r["shard"] for r in manifest["shards"]],
                                                   "of": manifest["num_shards"], "complete": False}
     assert len(extra["dataset_config"]) == 2
+    # the collision term (the training scenes' cuboids) through the recipe's train section
+    with_term = json.loads(cfg.read_text())
+    with_term["train"].update(collision_weight=10.0, collision_samples=4)
+    cfg_term = tmp_path / "term.json"
+    cfg_term.write_text(json.dumps(with_term))
+    assert main(["train", "--data", str(data), "--out", str(tmp_path / "r4"), "--config", str(cfg_term),
+                 "--steps", "2"]) == 0
+    saved = json.loads((tmp_path / "r4" / "final" / "config.json").read_text())["extra"]["train_config"]
+    assert saved["collision_weight"] == 10.0 and saved["collision_samples"] == 4
 
 
 def test_shootout_metrics_by_hand():

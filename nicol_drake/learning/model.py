@@ -201,12 +201,18 @@ class KeypointDiffusionModel(nn.Module):
 
     # -- training -------------------------------------------------------------------------------------
     def compute_loss(self, start, goal, target, point_cloud=None, *, scene_embedding=None,
-                     generator: torch.Generator | None = None) -> torch.Tensor:
+                     generator: torch.Generator | None = None, collision=None, scene_index=None,
+                     collision_weight: float = 0.0, collision_samples: int = 32) -> torch.Tensor:
         """Denoising loss (scalar): MSE between the network output and the noise (or the plan).
 
         ``start``, ``goal`` (B, D), ``target`` (B, horizon, D) in radians, ``point_cloud``
         (B, num_points, 3) or None. Timesteps are uniform in [0, T); timesteps and noise come from
         ``generator`` (on its device) when given.
+
+        With ``collision`` (a :class:`~nicol_drake.learning.collision_loss.SceneCollisionLoss`) and
+        ``collision_weight`` > 0, the first ``collision_samples`` samples add ``collision_weight``
+        times the mean of ``abar_t`` x the penetration of their clean-plan estimate into their
+        scene (``scene_index`` (B,)).
         """
         cfg = self.config
         start = self._as_tensor(start, "start", (cfg.action_dim,), None)
@@ -221,12 +227,22 @@ class KeypointDiffusionModel(nn.Module):
         noise = randn_like(x0, generator)
         noisy = self.scheduler.add_noise(x0, noise, timesteps)
         prediction = self.unet(noisy, timesteps, cond)
-        return F.mse_loss(prediction, self.scheduler.training_target(x0, noise))
+        loss = F.mse_loss(prediction, self.scheduler.training_target(x0, noise))
+        if collision is not None and collision_weight > 0:
+            if scene_index is None:
+                raise InputError("scene_index: the collision term needs each sample's scene")
+            n = min(batch, int(collision_samples))
+            t = timesteps[:n]
+            plans = self.normalizer.unnormalize(self.scheduler.predict_x0(prediction[:n], t, noisy[:n]))
+            abar = self.scheduler.alphas_cumprod.to(x0.device)[t]
+            loss = loss + collision_weight * (abar * collision(plans, start[:n], scene_index[:n])).mean()
+        return loss
 
-    def forward(self, start, goal, target, point_cloud=None, *, scene_embedding=None, generator=None) -> torch.Tensor:
-        """Same as :meth:`compute_loss`."""
+    def forward(self, start, goal, target, point_cloud=None, *, scene_embedding=None, generator=None,
+                **collision) -> torch.Tensor:
+        """Same as :meth:`compute_loss` (``collision``: its collision-term arguments)."""
         return self.compute_loss(start, goal, target, point_cloud, scene_embedding=scene_embedding,
-                                 generator=generator)
+                                 generator=generator, **collision)
 
     # -- inference ------------------------------------------------------------------------------------
     @torch.no_grad()

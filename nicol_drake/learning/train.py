@@ -117,7 +117,7 @@ def _init_weights(model: KeypointDiffusionModel, model_config: ModelConfig, init
 # -- the loop -----------------------------------------------------------------------------------------
 def train(model_config: ModelConfig, train_config: TrainConfig, train_dataset, val_dataset, out_dir,
           command: str, *, extra_config: dict | None = None, normalizer: JointNormalizer | None = None,
-          encoder: PointNetEncoder | None = None, init_from=None) -> TrainResult:
+          encoder: PointNetEncoder | None = None, init_from=None, collision=None) -> TrainResult:
     """Train (or resume training) a :class:`KeypointDiffusionModel`; return a :class:`TrainResult`.
 
     ``train_dataset``/``val_dataset`` (``val_dataset`` may be None) are map-style torch datasets
@@ -131,11 +131,17 @@ def train(model_config: ModelConfig, train_config: TrainConfig, train_dataset, v
     that checkpoint's weights (its EMA weights, normaliser and encoder included) instead of a
     random initialisation; its model config must equal ``model_config`` (a clear error
     otherwise). A resumed run ignores it (the training checkpoint holds the weights).
+
+    ``collision`` (a :class:`~nicol_drake.learning.collision_loss.SceneCollisionLoss` over the
+    training scenes) adds the collision term when ``train_config.collision_weight`` > 0; batches
+    then need ``scene_index``. The validation loss stays the denoising loss alone.
     """
     if not isinstance(model_config, ModelConfig):
         raise ConfigError(f"model_config: expected a ModelConfig, got {type(model_config).__name__}")
     if not isinstance(train_config, TrainConfig):
         raise ConfigError(f"train_config: expected a TrainConfig, got {type(train_config).__name__}")
+    if train_config.collision_weight > 0 and collision is None:
+        raise ConfigError("collision_weight: > 0, but no collision loss was given (the training scenes)")
     if len(train_dataset) == 0:
         raise ConfigError("train_dataset: is empty")
     cfg = train_config
@@ -143,13 +149,13 @@ def train(model_config: ModelConfig, train_config: TrainConfig, train_dataset, v
     dist_info = init_distributed(requested)
     try:
         return _train(model_config, cfg, train_dataset, val_dataset, Path(out_dir), command, extra_config,
-                      normalizer, encoder, dist_info, init_from)
+                      normalizer, encoder, dist_info, init_from, collision)
     finally:
         finish_distributed(dist_info)
 
 
 def _train(model_config, cfg, train_dataset, val_dataset, out_dir, command, extra_config, normalizer,
-           encoder, dist_info: DistInfo, init_from=None) -> TrainResult:
+           encoder, dist_info: DistInfo, init_from=None, collision=None) -> TrainResult:
     from torch.utils.data import DataLoader, DistributedSampler
     from tqdm import tqdm
 
@@ -222,8 +228,12 @@ def _train(model_config, cfg, train_dataset, val_dataset, out_dir, command, extr
             lr = set_lr(optimizer, cfg, step)
             batch = to_device(batch, device)
             generator.manual_seed(step_seed(cfg.seed, step, dist_info.rank))
+            term = {}
+            if collision is not None and cfg.collision_weight > 0:
+                term = dict(collision=collision, scene_index=batch["scene_index"],
+                            collision_weight=cfg.collision_weight, collision_samples=cfg.collision_samples)
             loss = network(batch["start"], batch["goal"], batch["target"], batch.get("point_cloud"),
-                           scene_embedding=batch.get("scene_embedding"), generator=generator)
+                           scene_embedding=batch.get("scene_embedding"), generator=generator, **term)
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             optimizer.step()

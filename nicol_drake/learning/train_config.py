@@ -53,6 +53,15 @@ class TrainConfig:
     #: side by side on a 2-core CPU with the default trained ~8x slower than with 1 each.
     threads: int | None = None
 
+    # -- the collision term (nicol_drake.learning.collision_loss) -----------------------------------
+    #: Weight of the predicted clean plan's penetration into its scene (m^2, weighted by
+    #: ``abar_t``) added to the denoising loss; 0 (default): the denoising loss alone.
+    collision_weight: float = 0.0
+    #: Clearance (m) the term asks for beyond contact.
+    collision_margin: float = 0.02
+    #: Samples of each batch the term is computed on (the first ones of the shuffled batch).
+    collision_samples: int = 32
+
     def __post_init__(self):
         for name in ("lr", "ema_max_decay", "ema_power"):
             value = getattr(self, name)
@@ -69,7 +78,12 @@ class TrainConfig:
         if (not isinstance(self.betas, tuple) or len(self.betas) != 2
                 or not all(isinstance(b, (int, float)) and 0 <= b < 1 for b in self.betas)):
             raise ConfigError(f"betas: expected two numbers in [0, 1), got {self.betas!r}")
-        for name in ("batch_size", "steps", "checkpoint_every", "keep_checkpoints", "log_every"):
+        for name in ("collision_weight", "collision_margin"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+                    or value < 0:
+                raise ConfigError(f"{name}: expected a number >= 0, got {value!r}")
+        for name in ("batch_size", "steps", "checkpoint_every", "keep_checkpoints", "log_every", "collision_samples"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
                 raise ConfigError(f"{name}: expected a positive integer, got {value!r}")

@@ -13,9 +13,13 @@ BATCH_KEYS = ("start", "goal", "target", "point_cloud", "scene_embedding")
 
 
 def to_device(batch: dict, device: torch.device) -> dict:
-    """The model's inputs of a collated batch as float32 on ``device``; other keys are dropped."""
-    return {k: batch[k].to(device=device, dtype=torch.float32, non_blocking=True)
-            for k in BATCH_KEYS if k in batch}
+    """The model's inputs of a collated batch as float32 on ``device`` (``scene_index``, for the
+    collision term, as int64); other keys are dropped."""
+    out = {k: batch[k].to(device=device, dtype=torch.float32, non_blocking=True)
+           for k in BATCH_KEYS if k in batch}
+    if "scene_index" in batch:
+        out["scene_index"] = batch["scene_index"].to(device=device, dtype=torch.long, non_blocking=True)
+    return out
 
 
 def epoch_batches(sampler, epoch: int, per_rank_batch: int) -> list[list[int]]:

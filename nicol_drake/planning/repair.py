@@ -80,7 +80,7 @@ class SphereCost:
             rot = torch.stack([torch.stack([c + x * x * C, x * y * C - z * s, x * z * C + y * s], -1),
                                torch.stack([y * x * C + z * s, c + y * y * C, y * z * C - x * s], -1),
                                torch.stack([z * x * C - y * s, z * y * C + x * s, c + z * z * C], -1)], -2)
-            Rk = torch.zeros(n, 4, 4, dtype=Q.dtype)  # noqa: N806
+            Rk = torch.zeros(n, 4, 4, dtype=Q.dtype, device=Q.device)  # noqa: N806
             Rk[:, :3, :3] = rot
             Rk[:, 3, 3] = 1
             T = T @ self.X_PF[k] @ Rk
