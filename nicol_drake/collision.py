@@ -239,9 +239,11 @@ class CollisionChecker:
         return "", float(np.min((dk[moving] - self.clearance_floor) / bound[moving]))
 
     #: Scenes with more cuboids than this are built into a new Drake model rather than added to
-    #: the checker one shape at a time (Drake's checker updates every context on each added
-    #: shape: 200 cuboids take 1.6 s that way, 1,000 take minutes; a rebuild takes ~2 s).
+    #: the checker (Drake's checker updates every context on each added shape: 200 cuboids take
+    #: 1.6 s that way, 1,000 take minutes; a rebuild takes ~2 s).
     REBUILD_ABOVE = 64
+    #: Where a slot the scene does not use waits (m, world z; a 1 mm box far below everything).
+    PARKED_Z = -50.0
 
     def _build_drake(self, scene) -> None:
         """A new diagram (with ``scene``'s cuboids in its plant, or none) and Drake checker."""
@@ -254,6 +256,9 @@ class CollisionChecker:
             self_collision_padding=0.0, implicit_context_parallelism=self._parallel)
         self._plant_scene = scene
         self._drake_scene = scene
+        self._slots: list = []  # GeometryIds of the scene's box slots (see _sync_drake_scene)
+        self._slot_shapes: list = []  # what each slot holds now: (size, pose matrix), None when parked
+        self._env_geometries = None
 
     @property
     def _checker(self):
@@ -264,20 +269,99 @@ class CollisionChecker:
         return self._drake
 
     def _sync_drake_scene(self) -> None:
+        """Bring Drake's checker to :attr:`scene`.
+
+        Adding a shape to Drake's checker costs ~7 ms per shape and context here (it updates
+        every context), which a new scene of a few cuboids paid whenever Drake was asked at all.
+        Instead the checker keeps a pool of box *slots* added once (grown when a scene has more
+        cuboids than slots), and a new scene changes the slots' shapes and poses in every context
+        (``SceneGraph.ChangeShape``, ~0.2-1 ms a slot), parking the slots it does not use (a 1 mm
+        box at :data:`PARKED_Z`); the collision filters Drake declared for world geometry (none
+        against the bodies welded to the world, none between slots) are declared again for the
+        changed slots. Drake's answers equal those of a checker with the cuboids added afresh
+        (tested). Scenes of more than :data:`REBUILD_ABOVE` cuboids rebuild the model instead."""
         from pydrake.geometry import Box
 
         scene = self.scene
-        n = len(scene.cuboids) if scene is not None else 0
-        if n > self.REBUILD_ABOVE:
+        cuboids = list(scene.cuboids) if scene is not None else []
+        if len(cuboids) > self.REBUILD_ABOVE:
             self._build_drake(scene)
             return
         if self._plant_scene is not None:
             self._build_drake(None)
-        self._drake.RemoveAllAddedCollisionShapes(SCENE_GROUP)
-        world = self.model.plant.world_body()
-        for cuboid in scene.cuboids if scene is not None else ():
-            self._drake.AddCollisionShapeToBody(SCENE_GROUP, world, Box(*cuboid.size), cuboid.pose())
+        if len(cuboids) > len(self._slots):
+            self._add_slots(max(len(cuboids), 2 * len(self._slots), 8))
+        wanted = [(tuple(float(v) for v in c.size), c.pose().GetAsMatrix4()) for c in cuboids]
+        wanted += [None] * (len(self._slots) - len(wanted))
+        changes = []
+        for k, (want, have) in enumerate(zip(wanted, self._slot_shapes)):
+            same = (want is None and have is None) or (want is not None and have is not None and want[0] == have[0]
+                                                        and np.array_equal(want[1], have[1]))
+            if not same:
+                changes.append(k)
+        if changes:
+            from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
+            from pydrake.math import RigidTransform
+
+            sg, source = self.model.scene_graph, self.model.plant.get_source_id()
+            parked = (Box(0.001, 0.001, 0.001), RigidTransform([0.0, 0.0, self.PARKED_Z]))
+            shapes = {k: parked if wanted[k] is None else (Box(*wanted[k][0]), RigidTransform(wanted[k][1]))
+                      for k in changes}
+            declaration = CollisionFilterDeclaration().ExcludeBetween(
+                GeometrySet([self._slots[k] for k in changes]), GeometrySet(self._environment_geometries()))
+            declaration.ExcludeWithin(GeometrySet(list(self._slots)))
+
+            def change(_, checker_context):
+                context = checker_context.scene_graph_context()
+                for k, (box, pose) in shapes.items():
+                    sg.ChangeShape(context, source, self._slots[k], box, pose)
+                sg.collision_filter_manager(context).Apply(declaration)
+
+            self._drake.PerformOperationAgainstAllModelContexts(change)
+            for k in changes:
+                self._slot_shapes[k] = wanted[k]
         self._drake_scene = scene
+
+    def _world_proximity_geometries(self) -> set:
+        from pydrake.geometry import Role
+
+        context = self._drake.model_context().scene_graph_context()
+        inspector = self.model.scene_graph.get_query_output_port().Eval(context).inspector()
+        return set(inspector.GetGeometries(inspector.world_frame_id(), Role.kProximity))
+
+    def _add_slots(self, total: int) -> None:
+        """Grow the pool of parked box slots to ``total`` (Drake's own AddCollisionShapeToBody)."""
+        from pydrake.geometry import Box
+        from pydrake.math import RigidTransform
+
+        world = self.model.plant.world_body()
+        before = self._world_proximity_geometries()
+        for _ in range(total - len(self._slots)):
+            self._drake.AddCollisionShapeToBody(SCENE_GROUP, world, Box(0.001, 0.001, 0.001),
+                                                RigidTransform([0.0, 0.0, self.PARKED_Z]))
+        new = sorted(self._world_proximity_geometries() - before, key=lambda g: g.get_value())
+        if len(new) != total - len(self._slots):
+            raise RuntimeError(f"Drake's checker: expected {total - len(self._slots)} new scene geometries, "
+                               f"found {len(new)}")  # pragma: no cover
+        self._slots += new
+        self._slot_shapes += [None] * len(new)
+
+    def _environment_geometries(self) -> list:
+        """The model's collision geometries on bodies whose collisions with the world Drake
+        filters (the bodies welded to it): a scene cuboid is never checked against them."""
+        if self._env_geometries is None:
+            from pydrake.multibody.tree import BodyIndex
+
+            plant = self.model.plant
+            world = plant.world_body()
+            slots = set(self._slots)
+            out = []
+            for i in range(plant.num_bodies()):
+                body = plant.get_body(BodyIndex(i))
+                if self._drake.IsCollisionFilteredBetween(world, body):
+                    out += [g for g in plant.GetCollisionGeometriesForBody(body) if g not in slots]
+            self._env_geometries = out
+        return self._env_geometries
 
     def set_scene(self, scene) -> None:
         """Replace the obstacles with the cuboids of ``scene`` (or none). The sphere tier takes

@@ -63,6 +63,31 @@ def test_scene_built_into_diagram_agrees_with_added_shapes(rng):
                                   np.array([bool(reference.CheckConfigCollisionFree(q)) for q in Q]))
 
 
+def test_scene_slots_answer_as_cuboids_built_into_the_diagram(rng):
+    """A checker moves its pool of box slots from scene to scene; Drake then answers, in every
+    context, as a model with the cuboids built in (collision-free verdicts and clearances)."""
+    from nicol_drake.scene import sample_scene
+
+    checker = CollisionChecker(threads=2, tier="drake")  # Drake answers every query
+    many = Scene(tuple(Cuboid(f"c{k}", (0.06, 0.06, 0.06), (0.35 + 0.06 * (k % 5), -0.5 + 0.12 * (k // 5), 1.0),
+                              (0, 0, 0.1 * k)) for k in range(11)))
+    scenes = [sample_scene(rng), Scene((Cuboid("a", (0.3, 0.3, 0.3), (0.5, -0.4, 0.95), (0, 0, 0.4)),)), None,
+              many, sample_scene(rng)]
+    Q = rng.uniform(ARM_LOWER, ARM_UPPER, size=(120, 8))
+    for scene in scenes + scenes[:2]:
+        checker.set_scene(scene)
+        want = CollisionChecker(scene, threads=1, tier="drake")
+        want.REBUILD_ABOVE = -1  # the cuboids in the plant itself
+        want.set_scene(None), want.set_scene(scene)
+        assert want._plant_scene is scene or scene is None
+        np.testing.assert_array_equal(checker.check_configs(Q), want.check_configs(Q))
+        for q in Q[:12]:
+            assert checker.clearance(q) == pytest.approx(want.clearance(q), abs=1e-9)
+        used = len(scene.cuboids) if scene is not None else 0
+        assert len(checker._slots) >= max(used, 8) and sum(s is not None for s in checker._slot_shapes) == used
+    assert len(checker._slots) == 16  # grown once, for the scene of 11
+
+
 def test_out_of_limits_is_invalid(checker):
     q = HOME.copy()
     q[0] = ARM_UPPER[0] + 0.1
