@@ -4,6 +4,8 @@ that moves a plan out of it."""
 import numpy as np
 import pytest
 import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from nicol_drake.collision import CollisionChecker
 from nicol_drake.errors import ConfigError, InputError
@@ -37,6 +39,8 @@ def test_penetration_is_positive_through_a_cuboid_and_zero_elsewhere():
         loss(plan, start, torch.tensor([1]))  # no scene 1
     with pytest.raises(InputError, match="scene_index"):
         loss(plan, start, torch.tensor([0, 0]))
+    with pytest.raises(InputError, match="plans, start"):
+        loss(plan[0], start, torch.tensor([0]))
     with pytest.raises(InputError, match="spheres"):
         SceneCollisionLoss({0: WALL}, spheres="middle")
 
@@ -111,3 +115,18 @@ def test_the_training_loss_takes_the_term():
             TrainConfig(**bad)
     with pytest.raises(ConfigError, match="collision_weight"):
         train(model.config, TrainConfig(collision_weight=1.0, steps=1), [{}], None, "/nonexistent", "")
+
+
+_LOSS = None
+
+
+@settings(max_examples=25, deadline=None)
+@given(q=st.lists(st.floats(-6.0, 6.0, allow_nan=False, width=32), min_size=8 * 17, max_size=8 * 17),
+       scene=st.sampled_from([0, 3]))
+def test_any_plan_gets_a_finite_non_negative_cost(q, scene):
+    global _LOSS
+    if _LOSS is None:
+        _LOSS = SceneCollisionLoss({0: WALL, 3: FAR}, samples_per_segment=2)
+    x = torch.tensor(q, dtype=torch.float32).reshape(1, 17, 8)
+    value = _LOSS(x[:, 1:], x[:, 0], torch.tensor([scene]))
+    assert value.shape == (1,) and bool(torch.isfinite(value).all()) and float(value) >= 0.0

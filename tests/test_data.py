@@ -184,5 +184,6 @@ def test_several_datasets_and_one_still_being_generated(tiny_dataset, tmp_path):
     assert both.dataset_configs == [one.dataset_configs, partial.dataset_configs]
     with pytest.raises(InputError, match="same dataset"):
         PlanDataset([tiny_dataset, tiny_dataset], "train")
-    with pytest.raises(InputError, match="data_dir"):
-        PlanDataset([], "train")
+    for bad in ([], 123, [tiny_dataset, 4], None):
+        with pytest.raises(InputError, match="data_dir"):
+            PlanDataset(bad, "train")

@@ -89,7 +89,12 @@ class PlanDataset:
                  embed=None, partial: bool = False):
         if representation not in REPRESENTATIONS:
             raise InputError(f"representation: expected one of {list(REPRESENTATIONS)}, got {representation!r}")
-        dirs = [data_dir] if isinstance(data_dir, (str, os.PathLike)) else list(data_dir)
+        try:
+            dirs = [data_dir] if isinstance(data_dir, (str, os.PathLike)) else list(data_dir)
+        except TypeError:
+            dirs = None
+        if dirs is None or not all(isinstance(d, (str, os.PathLike)) for d in dirs):
+            raise InputError(f"data_dir: expected a dataset directory or a sequence of them, got {data_dir!r}")
         if not dirs:
             raise InputError("data_dir: expected a dataset directory or a non-empty sequence of them, got none")
         self.data_dirs = [str(d) for d in dirs]

@@ -95,6 +95,9 @@ class SceneCollisionLoss:
         return torch.cat([inner.reshape(pts.shape[0], -1, 8), pts[:, -1:]], dim=1)
 
     def __call__(self, plans: torch.Tensor, start: torch.Tensor, scene_index: torch.Tensor) -> torch.Tensor:
+        if plans.ndim != 3 or plans.shape[2] != 8 or start.shape != (plans.shape[0], 8):
+            raise InputError(f"plans, start: expected (B, H, 8) and (B, 8), got {tuple(plans.shape)} and "
+                             f"{tuple(start.shape)}")
         if plans.device != self.device:
             self.to(plans.device)
         scene_index = scene_index.long().reshape(-1).to(self.device)
