@@ -40,6 +40,8 @@ def test_evaluation_produces_every_table_and_plot(tiny):
         v = report["variants"][name]
         for key in ("success_all", "success_hard", "success_blocked", "in_batch_histogram", "length_difference", "times"):
             assert key in v
+        ib = v["in_batch_blocked"]  # the paper's loop measures a rate on every query
+        assert ib["n"] == v["success_blocked"]["n"] and (ib["n"] == 0 or 0.0 <= ib["mean"] <= 1.0)
     assert set(report["shootout"]) == {"diffusion-ddim", "diffusion-ddpm", "hybrid", "hybrid-no-direct", "rrtconnect",
                                        "aorrtc"}
     for name in ("hybrid", "hybrid-no-direct"):  # the numeric backup solves what diffusion cannot

@@ -89,6 +89,16 @@ def _in_batch_histogram(r: Rows):
     return {"edges": edges.tolist(), "counts": hist.tolist()}
 
 
+@variant_metric("in_batch_blocked")
+def _in_batch_blocked(r: Rows):
+    """The in-batch success rate (the paper's Fig. 7) on the random queries whose straight line is
+    blocked: mean, and how many queries had a rate (``selection="shortest"`` measures it)."""
+    m = r.mask("blocked") & r.mask("random")
+    rates = np.array([row["rate"] for row, k in zip(r.rows, m) if k], float)
+    rates = rates[~np.isnan(rates)]
+    return {"mean": float(rates.mean()) if rates.size else float("nan"), "n": int(rates.size)}
+
+
 @variant_metric("length_difference")
 def _length_difference(r: Rows):
     ref = r.queries["length"][: r.n]

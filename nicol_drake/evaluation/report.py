@@ -8,7 +8,7 @@ import numpy as np
 
 
 def _fmt(v, pct=False):
-    if v is None:
+    if v is None or v != v:  # None or NaN: not measured
         return "-"
     return f"{100 * v:.2f}%" if pct else f"{v:.3f}"
 
@@ -19,16 +19,18 @@ def format_markdown(report: dict) -> str:
              f"more than four keypoints) for the hard column. Successes not certified: "
              f"{report.get('uncertified_successes', 0)}; failing Drake's re-check at "
              f"{report['config']['recheck_step']:g} rad: {report['dense_recheck_failures']}.", "",
-             "| variant (paper's name) | success all | success hard | success blocked | length diff mean | var | max | "
-             "min | inference mean (s) | collision mean (s) | full mean (s) |",
-             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+             "| variant (paper's name) | success all | success hard | success blocked | in-batch success, blocked "
+             "| length diff mean | var | max | min | inference mean (s) | collision mean (s) | full mean (s) |",
+             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     from .config import PAPER_NAMES
 
     for name, v in report["variants"].items():
         d, t = v["length_difference"], v["times"]
         label = f"{name} ({PAPER_NAMES[name]})" if name in PAPER_NAMES else name
+        in_batch = v.get("in_batch_blocked", {}).get("mean")
         lines.append(f"| {label} | {_fmt(v['success_all']['rate'], True)} | {_fmt(v['success_hard']['rate'], True)} "
-                     f"(n={v['success_hard']['n']}) | {_fmt(v['success_blocked']['rate'], True)} | {_fmt(d['mean'])} | "
+                     f"(n={v['success_hard']['n']}) | {_fmt(v['success_blocked']['rate'], True)} | "
+                     f"{_fmt(in_batch, True)} | {_fmt(d['mean'])} | "
                      f"{_fmt(d['variance'])} | {_fmt(d['max'])} | {_fmt(d['min'])} | {_fmt(t['inference']['mean'])} | "
                      f"{_fmt(t['collision']['mean'])} | {_fmt(t['total']['mean'])} |")
     families = {f for v in report["variants"].values() for f in v.get("by_family", {})}
