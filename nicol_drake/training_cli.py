@@ -3,6 +3,8 @@ prints; these functions do the work)."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from .errors import ConfigError
@@ -54,6 +56,15 @@ def _shards_read(ds) -> dict:
             for d, shards, m in zip(ds.data_dirs, ds.shards, ds.manifests)}
 
 
+def _write_manifest(directory: Path, ds) -> None:
+    """The manifest(s) as read (for a partial dataset: the shards read) beside the run, so that a
+    checkpoint of it ships with ``dataset_manifest.json`` whose hash its ``config.json`` records."""
+    from .io import atomic_write_json
+
+    directory.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(directory / "dataset_manifest.json", ds.manifest)
+
+
 def run_training(data_dir, out_dir, *, representation: str, refined: bool, point_cloud: bool,
                  config_file=None, encoder_dir=None, command: str = "", overrides: dict | None = None,
                  refined_min_keypoints: int = 5, init_from=None, partial: bool = False):
@@ -99,6 +110,7 @@ def run_training(data_dir, out_dir, *, representation: str, refined: bool, point
              "train_plans": train_ds.num_plans, "dataset_config": train_ds.dataset_configs}
     if partial:
         extra["dataset_shards"] = _shards_read(train_ds)
+    _write_manifest(Path(out_dir), train_ds)
     collision = None
     if train_cfg.collision_weight > 0:
         from .learning.collision_loss import SceneCollisionLoss
@@ -159,8 +171,10 @@ def run_distill(teacher: str, data_dir, out_dir, overrides: dict, *, grasp_pairs
         starts = np.concatenate([starts, q[0::2]]).astype(np.float32)
         goals = np.concatenate([goals, q[1::2]]).astype(np.float32)
     torch.manual_seed(config.seed)
-    return distill(model, starts, goals, out_dir, config,
-                   extra={"teacher": str(resolve_checkpoint(teacher)), "dataset": _dataset_names(train),
-                          "dataset_manifest_hash": train.manifest_hash, "grasp_pairs": grasp_pairs,
-                          "conditions": int(len(starts)), "command": command,
-                          **({"dataset_shards": _shards_read(train)} if partial else {})})
+    summary = distill(model, starts, goals, out_dir, config,
+                      extra={"teacher": str(resolve_checkpoint(teacher)), "dataset": _dataset_names(train),
+                             "dataset_manifest_hash": train.manifest_hash, "grasp_pairs": grasp_pairs,
+                             "conditions": int(len(starts)), "command": command,
+                             **({"dataset_shards": _shards_read(train)} if partial else {})})
+    _write_manifest(Path(out_dir), train)  # beside the checkpoint (after it is written: not in its seal)
+    return summary

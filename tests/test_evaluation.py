@@ -143,6 +143,18 @@ def test_training_cli_and_pretrain(tiny, tmp_path):
     assert extra["dataset_shards"][str(part)] == {"shards": [r["shard"] for r in manifest["shards"]],
                                                   "of": manifest["num_shards"], "complete": False}
     assert len(extra["dataset_config"]) == 2
+    from nicol_drake.data.dataset import _hash
+
+    written = json.loads((tmp_path / "r3" / "dataset_manifest.json").read_text())  # what was read, for shipping
+    assert _hash(written) == extra["dataset_manifest_hash"] and len(written["datasets"][1]["shards"]) == 1
+    # the student of a start/goal model on the same two datasets
+    student = tmp_path / "student"
+    assert main(["distill", "--teacher", str(tmp_path / "r3" / "final"), "--data", str(data), str(part), "--partial",
+                 "--out", str(student), "--grasp-pairs", "0", "--config",
+                 '{"pool": 16, "steps": 2, "batch_size": 8, "teacher_steps": 2}']) == 0
+    assert load_checkpoint(student).config.sampling_steps == 1
+    written = json.loads((student / "dataset_manifest.json").read_text())
+    assert _hash(written) == json.loads((student / "config.json").read_text())["extra"]["dataset_manifest_hash"]
     # the collision term (the training scenes' cuboids) through the recipe's train section
     with_term = json.loads(cfg.read_text())
     with_term["train"].update(collision_weight=10.0, collision_samples=4)
