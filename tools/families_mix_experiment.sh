@@ -47,10 +47,14 @@ done | tee "$REPORT/scene_sensitivity.md"
 [ -f "$RUNS/keypoints_ft2_1step/config.json" ] || OMP_NUM_THREADS=1 nicol-drake distill \
   --teacher "$RUNS/keypoints_ft2/final" --data "${DATA[@]}" --partial --out "$RUNS/keypoints_ft2_1step" \
   --grasp-pairs 10000 --config '{"pool": 40000, "steps": 3000, "batch_size": 256}'
+# 5. ship the new start/goal model and its student as the default pair, then the shoot-out
+#    (OMPL seeded): the new default against the previous one (its run directories) and RRTConnect
+python tools/ship_checkpoint.py "$RUNS/keypoints_ft2/final" keypoints_families
+python tools/ship_checkpoint.py "$RUNS/keypoints_ft2_1step" keypoints_families_1step
 SEED='"numeric": {"seed": 0}'
+PREV="\"checkpoint\": \"runs/families_2400x3/keypoints_ft/final\", \"diffusion\": {\"student\": \"runs/families_2400x3/keypoints_ft_1step\"}"
 nicol-drake evaluate --data data/families_2400x3 --out "$REPORT/shootout" --variants --shootout rrtconnect,aorrtc \
   --config "{\"shootout_queries\": 100, $SEED}" \
-  --shootout-spec "hybrid={\"name\": \"hybrid\", $SEED}" \
-  "hybrid-ft2={\"name\": \"hybrid\", \"checkpoint\": \"$RUNS/keypoints_ft2/final\", \"diffusion\": {\"student\": \"$RUNS/keypoints_ft2_1step\"}, $SEED}" \
-  "diffusion-ft2={\"name\": \"diffusion\", \"checkpoint\": \"$RUNS/keypoints_ft2/final\", \"diffusion\": {\"student\": \"$RUNS/keypoints_ft2_1step\"}}" \
-  'diffusion={"name": "diffusion"}'
+  --shootout-spec "hybrid={\"name\": \"hybrid\", $SEED}" "hybrid-smooth2={\"name\": \"hybrid\", \"smooth_rounds\": 2, $SEED}" \
+  "hybrid-previous={\"name\": \"hybrid\", $PREV, $SEED}" 'diffusion={"name": "diffusion"}' \
+  "diffusion-previous={\"name\": \"diffusion\", $PREV}"
