@@ -12,14 +12,11 @@ its SHA-256 must equal the recorded ``extra.dataset_manifest_hash``.
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import shutil
 from pathlib import Path
 
-
-def _hash(manifest: dict) -> str:
-    return hashlib.sha256(json.dumps(manifest, sort_keys=True).encode()).hexdigest()
+from nicol_drake.data.dataset import _hash  # the hash PlanDataset.manifest_hash records
 
 
 def rebuilt_manifest(extra: dict) -> dict:
