@@ -64,6 +64,26 @@ def interpolate_path(path, step: float = DEFAULT_STEP) -> np.ndarray:
     return np.vstack(pieces)
 
 
+def _interpolate_stacked(paths, step: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`interpolate_path` of each of ``paths`` (validated (K, 8) arrays, K >= 1), stacked
+    in one array in the same order, and the offsets of each path's samples ((P + 1,)): the same
+    samples as one :func:`interpolate_path` call a path, without a Python loop over segments."""
+    starts, deltas, counts = [], [], []
+    for p in paths:
+        seg = np.diff(p, axis=0)
+        n = np.maximum(1, np.ceil(np.linalg.norm(seg, axis=1) / step - 1e-12).astype(int))
+        starts += [p[:-1], p[-1:]]  # each segment's samples, then the path's last vertex
+        deltas += [seg, np.zeros((1, p.shape[1]))]
+        counts += [n, np.ones(1, int)]
+    a, d, n = np.concatenate(starts), np.concatenate(deltas), np.concatenate(counts)
+    owner = np.repeat(np.arange(len(n)), n)
+    first = np.concatenate([[0], np.cumsum(n)[:-1]])
+    frac = (np.arange(owner.size) - first[owner]) / n[owner]
+    samples = a[owner] + frac[:, None] * d[owner]
+    sizes = [int(c.sum()) + 1 for c in counts[::2]]
+    return samples, np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+
+
 def path_length(path) -> float:
     """Sum of the Euclidean joint-space lengths of the segments (rad)."""
     path = np.asarray(path, float)
@@ -414,9 +434,8 @@ class CollisionChecker:
     def _screen(self, paths) -> np.ndarray:
         """Per path (K, 8), sampled every :data:`SCREEN_STEP`: 0 where the sphere tier proves a
         sample colliding, 1 all proven free, -1 else (one batched call)."""
-        dense = [interpolate_path(p, SCREEN_STEP) for p in paths]
-        offsets = np.concatenate([[0], np.cumsum([len(d) for d in dense])])
-        return self.spheres.classify_paths(np.vstack(dense), offsets)
+        samples, offsets = _interpolate_stacked(paths, SCREEN_STEP)
+        return self.spheres.classify_paths(samples, offsets)
 
     def certify_paths(self, paths, *, screen: bool = True) -> list[PathCertificate]:
         """Certify each path (K, 8) of ``paths``: see the module docstring.
@@ -547,9 +566,9 @@ class CollisionChecker:
         order that is certified cheaply, or -1 when none is certified. Callers order the paths by
         preference (shortest first, farthest shortcut first).
 
-        All paths are screened in one batched call (the sphere tier's proven collisions every
-        :data:`SCREEN_STEP` rad); the rest are certified ``chunk`` at a time in order, each chunk
-        stopping as soon as its first certified path is known. In this first pass a segment gets
+        The paths are taken ``chunk`` at a time in order: a chunk is screened in one batched call
+        (the sphere tier's proven collisions every :data:`SCREEN_STEP` rad) and the rest of it
+        certified together, stopping as soon as its first certified path is known. In this first pass a segment gets
         :attr:`FIRST_PASS_DRAKE_STEPS` of Drake's exact steps (where the sphere tier's bound is
         too loose, i.e. the path grazes an obstacle); paths that ran out of them are certified
         again, in order, with the full :attr:`DRAKE_STEPS`, when no path passed the first pass.
@@ -562,19 +581,25 @@ class CollisionChecker:
         order = np.arange(len(paths))
         if self.spheres is None:  # Drake alone: no screen, one pass with the full budget
             return self._first_in_order(paths, order, None, chunk)[0]
-        order = order[self._screen(paths) != 0]
-        hit, deferred = self._first_in_order(paths, order, min(self.FIRST_PASS_DRAKE_STEPS, self.DRAKE_STEPS), chunk)
+        hit, deferred = self._first_in_order(paths, order, min(self.FIRST_PASS_DRAKE_STEPS, self.DRAKE_STEPS), chunk,
+                                             screen=True)
         if hit < 0 and deferred:
             hit = self._first_in_order(paths, np.array(deferred, int), None, chunk)[0]
         return hit
 
-    def _first_in_order(self, paths, todo, budget, chunk: int) -> tuple[int, list[int]]:
+    def _first_in_order(self, paths, todo, budget, chunk: int, screen: bool = False) -> tuple[int, list[int]]:
         """One pass of :meth:`first_certified` over ``todo`` (indices into ``paths``) with
         ``budget`` Drake steps a segment (None: :attr:`DRAKE_STEPS`): the first certified index or
-        -1, and the indices that ran out of the budget."""
+        -1, and the indices that ran out of the budget.
+        With ``screen``, each chunk is screened (:meth:`_screen`) just before it is certified, so
+        that the paths after the first certified one cost nothing."""
         deferred = []
         for k in range(0, len(todo), chunk):
             part = todo[k:k + chunk]
+            if screen:
+                part = part[self._screen([paths[i] for i in part]) != 0]
+                if not part.size:
+                    continue
             for i, c in zip(part, self._certify([paths[i] for i in part], screen=False, stop_first=True,
                                                 drake_budget=budget)):
                 if c.certified:

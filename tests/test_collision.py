@@ -1,5 +1,7 @@
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from nicol_drake.collision import CollisionChecker, interpolate_path, path_length
 from nicol_drake.errors import InputError
@@ -138,3 +140,24 @@ def test_interpolation_spacing():
         interpolate_path(path, 0.0)
     with pytest.raises(InputError, match="path"):
         interpolate_path(np.zeros((3, 7)))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.integers(1, 6), min_size=1, max_size=5), st.integers(0, 2 ** 31 - 1),
+       st.floats(0.01, 0.5))
+def test_stacked_interpolation_equals_one_path_at_a_time(lengths, seed, step):
+    """The screen's stacked interpolation gives the samples interpolate_path gives each path, in
+    order, with repeated vertices and one-vertex paths among them."""
+    from nicol_drake.collision import _interpolate_stacked, interpolate_path
+
+    rng = np.random.default_rng(seed)
+    paths = []
+    for k in lengths:
+        p = rng.uniform(-1, 1, (k, 8))
+        if k > 2:
+            p[1] = p[0]  # a repeated vertex
+        paths.append(p)
+    samples, offsets = _interpolate_stacked(paths, step)
+    expected = [interpolate_path(p, step) for p in paths]
+    assert offsets.tolist() == np.concatenate([[0], np.cumsum([len(e) for e in expected])]).tolist()
+    np.testing.assert_allclose(samples, np.vstack(expected), atol=1e-12, rtol=0)

@@ -68,3 +68,34 @@ def test_traces_follow_new_weights():
     after = model.sample(start, goal, steps=2, generator=g(), traced=True)
     torch.testing.assert_close(after, other.sample(start, goal, steps=2, generator=g()), atol=1e-5, rtol=0)
     assert (after - before).abs().max() > 1e-3
+
+
+def test_traces_follow_a_new_unet_and_replaced_parameters():
+    """A U-Net swapped for another, or a parameter replaced by a new tensor (seen after eval()),
+    is traced afresh; eval() alone keeps the traces."""
+    from nicol_drake.learning.config import ModelConfig
+    from nicol_drake.learning.model import KeypointDiffusionModel
+
+    torch.manual_seed(0)
+    config = ModelConfig(down_dims=(16, 32), step_embed_dim=16)
+    model = KeypointDiffusionModel(config).eval()
+    other = KeypointDiffusionModel(config).eval()
+    _perturbed(other.unet, 3)
+    start, goal = torch.zeros(4, 8), torch.full((4, 8), 0.3)
+    g = lambda: torch.Generator().manual_seed(5)  # noqa: E731
+    before = model.sample(start, goal, steps=2, generator=g(), traced=True)
+    traces = dict(model._traces)
+    model.eval()
+    model.sample(start, goal, steps=2, generator=g(), traced=True)
+    assert dict(model._traces) == traces  # the same trace objects: nothing rebuilt
+    model.unet = other.unet
+    swapped = model.sample(start, goal, steps=2, generator=g(), traced=True)
+    torch.testing.assert_close(swapped, other.sample(start, goal, steps=2, generator=g()), atol=1e-5, rtol=0)
+    assert (swapped - before).abs().max() > 1e-3
+    name, p = next(iter(model.unet.named_parameters()))
+    module = model.unet.get_submodule(name.rpartition(".")[0])
+    setattr(module, name.rpartition(".")[2], torch.nn.Parameter(p.detach() + 0.5))
+    model.eval()
+    replaced = model.sample(start, goal, steps=2, generator=g(), traced=True)
+    torch.testing.assert_close(replaced, model.sample(start, goal, steps=2, generator=g()), atol=1e-5, rtol=0)
+    assert (replaced - swapped).abs().max() > 1e-4

@@ -147,6 +147,43 @@ def test_selection_returns_the_shortest_certified_candidate(tiny_model, selectio
         assert np.isnan(rate) and 0 < sum(certified) <= 4  # one chunk: the straight line is in it
 
 
+def test_student_checks_is_how_many_student_plans_are_certified_before_refining(tiny_model):
+    """The student's shortest plan leaves the joint limits, its second shortest is free: one
+    student check refines the round, two accept the second plan without refining."""
+    import copy
+
+    from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
+    from nicol_drake.robot import ARM_UPPER
+
+    checker = CollisionChecker()
+    a, b = HOME.copy(), HOME.copy()
+    a[6] = b[6] = ARM_UPPER[6] - 0.01  # wrist joint near its upper limit
+    b[3] += 0.4
+
+    def detours(starts, goals):
+        plans = _straight_plans(starts, goals)
+        bump = torch.sin(torch.linspace(0, torch.pi, plans.shape[1]))
+        for k, height in enumerate((0.02, -0.03, -0.2, -0.3)[: len(plans)]):  # +0.02 leaves the limit
+            plans[k, :, 6] += height * bump
+        return plans
+
+    planner = DiffusionPlanner(tiny_model, checker, DiffusionSettings(batch_size=4, max_rounds=1, student=None))
+    planner.student = copy.copy(tiny_model)
+    _fake_network(planner.student, detours)
+    refined = []
+    planner.model = copy.copy(tiny_model)
+    planner.model.refine = lambda plans, *a, **k: refined.append(1) or plans
+    for checks, refines in ((1, 1), (2, 0)):
+        planner.settings = DiffusionSettings(batch_size=4, max_rounds=1, student=None, check_student=True,
+                                             student_checks=checks)
+        refined.clear()
+        res = planner.plan(a, b)
+        assert res.success and res.certified and len(refined) == refines
+        assert res.keypoints[:, 6].max() <= ARM_UPPER[6]
+    with pytest.raises(ConfigError, match="student_checks"):
+        DiffusionSettings(student_checks=0)
+
+
 def test_check_student_skips_refinement_when_the_students_plan_is_certified(tiny_model):
     import copy
 

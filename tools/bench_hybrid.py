@@ -68,7 +68,8 @@ def main(argv=None) -> None:
             res = planner.plan(q["start"][i], q["goal"][i])
             rows[label].append({"query": int(i), "family": str(q["family"][i]), "success": bool(res.success),
                                 "certified": bool(res.certified), "time": time.perf_counter() - t,
-                                "length": float(res.length) if res.success else None, "planner": res.planner})
+                                "length": float(res.length) if res.success else None, "planner": res.planner,
+                                "times": {k: float(v) for k, v in res.times.items()}})
     base = rows["rrtconnect"]
     t_base = np.array([r["time"] for r in base])
     print(f"{len(blocked)} blocked test queries of {args.data}, planners interleaved per query "

@@ -34,6 +34,10 @@ class _TraceCache(dict):
     from (``weights``). Never copied or pickled: a copy traces afresh."""
 
     weights: tuple | None = None
+    #: The U-Net's parameters the versions are read from, collected once per U-Net (walking
+    #: the module tree for them costs ~1.5 ms, a seventh of an evaluation at batch 32).
+    params: tuple = ()
+    unet_id: int | None = None
 
     def __deepcopy__(self, memo):
         return _TraceCache()
@@ -103,6 +107,7 @@ class KeypointDiffusionModel(nn.Module):
     def train(self, mode: bool = True):
         """Like ``nn.Module.train``, but a frozen encoder stays in eval mode."""
         super().train(mode)
+        self._traces.unet_id = None  # parameters collected again on the next traced call (they may be new)
         if mode:
             self._traces.clear()
         if self.encoder is not None and self.config.freeze_encoder:
@@ -113,10 +118,19 @@ class KeypointDiffusionModel(nn.Module):
         """The U-Net, or with ``traced`` (in eval mode, without gradients) the TorchScript trace of
         its CPU re-layout (:class:`~nicol_drake.learning.fast_unet.FastUnet1D`) for inputs like
         ``x`` and ``cond``: traced once per signature and kept until the U-Net's weights change
-        (the re-layout holds copies of them); any batch size. Where tracing fails, the U-Net itself."""
+        (the re-layout holds copies of them: in-place changes bump a parameter's version; a
+        parameter replaced by a new tensor needs ``model.train()`` or ``model.eval()`` to be seen);
+        any batch size. Where tracing fails, the U-Net itself."""
         if not traced or self.training or torch.is_grad_enabled():
             return self.unet
-        version = tuple(p._version for p in self.unet.parameters())
+        cache = self._traces
+        if cache.unet_id != id(self.unet):  # first call, new U-Net, or after train()/eval()
+            params = tuple(self.unet.parameters())
+            if len(params) != len(cache.params) or any(a is not b for a, b in zip(params, cache.params)):
+                cache.clear()
+                cache.weights = None
+            cache.params, cache.unet_id = params, id(self.unet)
+        version = tuple(p._version for p in cache.params)
         if self._traces.weights != version:  # new weights (load_state_dict, an update): rebuild
             self._traces.clear()
             self._traces.weights = version

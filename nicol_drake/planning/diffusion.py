@@ -25,8 +25,6 @@ from .result import PlanResult
 
 #: How a round's certified candidate is chosen (``DiffusionSettings.selection``).
 SELECTIONS = ("first", "shortest")
-#: ``check_student``: the student's shortest plans (to the goal) certified before refining.
-STUDENT_CHECKS = 4
 
 
 @dataclass(frozen=True)
@@ -56,6 +54,8 @@ class DiffusionSettings:
     check_student: with a student, ``refine_steps`` > 0 and ``selection="first"``, certify the
     student's own plans first and refine the round only when none of those reaching the goal is
     certified: one network evaluation instead of ``1 + refine_steps`` where the student is right.
+    student_checks: with ``check_student``, how many of the student's plans that reach the goal
+    are certified (shortest first) before the round is refined.
     traced: run the networks as TorchScript traces (``KeypointDiffusionModel.sample(traced=True)``:
     the same outputs to float rounding, 1.15-1.5x faster per network evaluation on a CPU, where
     Python's per-module overhead is a large share of a small U-Net's time); ``False``: eagerly.
@@ -83,6 +83,7 @@ class DiffusionSettings:
     selection: str = "first"
     traced: bool = True
     check_student: bool = False
+    student_checks: int = 4
 
     def __post_init__(self):
         for name in ("traced", "check_student"):
@@ -96,7 +97,7 @@ class DiffusionSettings:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise ConfigError(f"{name}: expected an integer >= 0, got {v!r}")
-        for name in ("batch_size", "steps", "max_rounds"):
+        for name in ("batch_size", "steps", "max_rounds", "student_checks"):
             v = getattr(self, name)
             if name == "steps" and v is None:
                 continue
@@ -349,7 +350,7 @@ class DiffusionPlanner:
         if not goal_k.size:
             return -1
         t = time.perf_counter()
-        order, hit = self._shortest_certified(segments, prefixes, active, goal_k, STUDENT_CHECKS)
+        order, hit = self._shortest_certified(segments, prefixes, active, goal_k, self.settings.student_checks)
         times["collision"] += time.perf_counter() - t
         if hit < 0:
             return -1
