@@ -566,9 +566,10 @@ class CollisionChecker:
         order that is certified cheaply, or -1 when none is certified. Callers order the paths by
         preference (shortest first, farthest shortcut first).
 
-        The paths are taken ``chunk`` at a time in order: a chunk is screened in one batched call
-        (the sphere tier's proven collisions every :data:`SCREEN_STEP` rad) and the rest of it
-        certified together, stopping as soon as its first certified path is known. In this first pass a segment gets
+        The paths are screened (the sphere tier's proven collisions every :data:`SCREEN_STEP` rad,
+        in batched calls: the first ``chunk`` paths, then the rest) and the rest certified
+        ``chunk`` at a time in order, each chunk stopping as soon as its first certified path is
+        known. In this first pass a segment gets
         :attr:`FIRST_PASS_DRAKE_STEPS` of Drake's exact steps (where the sphere tier's bound is
         too loose, i.e. the path grazes an obstacle); paths that ran out of them are certified
         again, in order, with the full :attr:`DRAKE_STEPS`, when no path passed the first pass.
@@ -591,21 +592,22 @@ class CollisionChecker:
         """One pass of :meth:`first_certified` over ``todo`` (indices into ``paths``) with
         ``budget`` Drake steps a segment (None: :attr:`DRAKE_STEPS`): the first certified index or
         -1, and the indices that ran out of the budget.
-        With ``screen``, each chunk is screened (:meth:`_screen`) just before it is certified, so
-        that the paths after the first certified one cost nothing."""
+        With ``screen``, the first chunk is screened (:meth:`_screen`) alone before it is
+        certified, and the rest in one call only when the first chunk has no certified path: where
+        an early path wins, the paths after it cost nothing, and where most paths collide (vertex
+        reduction, far to near), two screening calls serve them all."""
         deferred = []
-        for k in range(0, len(todo), chunk):
-            part = todo[k:k + chunk]
-            if screen:
-                part = part[self._screen([paths[i] for i in part]) != 0]
-                if not part.size:
-                    continue
-            for i, c in zip(part, self._certify([paths[i] for i in part], screen=False, stop_first=True,
-                                                drake_budget=budget)):
-                if c.certified:
-                    return int(i), deferred
-                if budget is not None and c.status == "undecided" and c.drake_steps >= budget:
-                    deferred.append(int(i))
+        for block in ([todo[:chunk], todo[chunk:]] if screen else [todo]):
+            if screen and len(block):
+                block = block[self._screen([paths[i] for i in block]) != 0]
+            for k in range(0, len(block), chunk):
+                part = block[k:k + chunk]
+                for i, c in zip(part, self._certify([paths[i] for i in part], screen=False, stop_first=True,
+                                                    drake_budget=budget)):
+                    if c.certified:
+                        return int(i), deferred
+                    if budget is not None and c.status == "undecided" and c.drake_steps >= budget:
+                        deferred.append(int(i))
         return -1, deferred
 
     def certify_trajectory(self, trajectory) -> PathCertificate:

@@ -10,6 +10,12 @@ time to sample a scene (home check included) and a query (start, goal, the certi
 test and the goal redraws for the family's blocked share), the share of blocked queries, and the
 share a query draw has blocked without redraws. Run:
 ``python tools/bench_scenes.py --families [--scenes 20 --queries 10]``.
+
+``--sync`` times bringing Drake's checker to each new scene of the families (what the first Drake
+query after ``set_scene`` pays), side by side on the same scenes: the checker's pool of box slots
+(``SceneGraph.ChangeShape``, the default), and the shapes added afresh to Drake's checker
+(``RemoveAllAddedCollisionShapes`` then ``AddCollisionShapeToBody`` per cuboid, what the checker
+did before the slots). Run: ``python tools/bench_scenes.py --sync [--scenes 20]``.
 """
 
 from __future__ import annotations
@@ -29,11 +35,15 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="+", default=[50, 200, 1000])
     ap.add_argument("--incremental-up-to", type=int, default=200)
     ap.add_argument("--families", action="store_true", help="time the scene families instead")
+    ap.add_argument("--sync", action="store_true", help="time Drake's scene sync: slots against added shapes")
     ap.add_argument("--scenes", type=int, default=20, help="with --families: scenes per family")
     ap.add_argument("--queries", type=int, default=10, help="with --families: queries per scene")
     args = ap.parse_args()
     if args.families:
         bench_families(args.scenes, args.queries)
+        return
+    if args.sync:
+        bench_sync(args.scenes)
         return
     from pydrake.geometry import Box
 
@@ -59,6 +69,40 @@ def main() -> None:
         t = time.perf_counter()
         checker.check_configs(Q)
         print(f"| {n} | {incremental} | {t_set:.3f} | {time.perf_counter() - t:.3f} |")
+
+
+def bench_sync(num_scenes: int) -> None:
+    from pydrake.geometry import Box
+
+    from nicol_drake.collision import home_is_free
+    from nicol_drake.families import sample_family_scene
+    from nicol_drake.scene import SCENE_FAMILIES, SceneSamplingConfig
+
+    slots = CollisionChecker()
+    added = CollisionChecker(tier="drake")
+    drake, world = added.drake_checker, added.model.plant.world_body()
+    slots.drake_checker  # build both Drake models before timing
+    print(f"{num_scenes} scenes per family, scenes in turn (each family after the previous one's)")
+    print("| family | cuboids | slots: median ms | added shapes: median ms | added / slots |")
+    print("| --- | ---: | ---: | ---: | ---: |")
+    for family in SCENE_FAMILIES:
+        config = SceneSamplingConfig(family=family)
+        scenes = [sample_family_scene(np.random.default_rng([3, k]), config, is_valid=home_is_free).scene
+                  for k in range(num_scenes)]
+        t_slots, t_added = [], []
+        for scene in scenes:
+            slots.set_scene(scene)
+            t = time.perf_counter()
+            slots.drake_checker  # the sync the first Drake query after set_scene runs
+            t_slots.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            drake.RemoveAllAddedCollisionShapes()
+            for cuboid in scene.cuboids:
+                drake.AddCollisionShapeToBody("scene", world, Box(*cuboid.size), cuboid.pose())
+            t_added.append(time.perf_counter() - t)
+        n = [len(s.cuboids) for s in scenes]
+        a, b = 1e3 * np.median(t_slots), 1e3 * np.median(t_added)
+        print(f"| {family} | {min(n)}-{max(n)} | {a:.1f} | {b:.1f} | {b / a:.1f} |")
 
 
 def bench_families(num_scenes: int, num_queries: int) -> None:

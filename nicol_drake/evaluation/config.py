@@ -33,7 +33,8 @@ class EvalConfig:
         diffusion: the diffusion settings of every variant and learned shoot-out row (the DDPM
             row takes the schedule's steps, the repair row adds ``REPAIR_STEPS``); by default
             without a student (``student=None``), so a variant is its checkpoint alone, and with
-            ``selection="shortest"``: every candidate certified, for the in-batch success rate.
+            ``selection="shortest"``: every candidate certified, for the in-batch success rate; at
+            the paper's batch of 32 (the planners' default is 16).
         numeric: the numeric planners' settings (the shoot-out's; the ``planner`` field is set
             per row). The hybrid rows' backup takes ``PlannerSpec.backup_time_budget`` (5 s), the
             hybrid's default.
@@ -47,7 +48,8 @@ class EvalConfig:
     max_queries: int = 300
     shootout_queries: int = 100
     # the variants are the checkpoints as they are: no student unless one is asked for
-    diffusion: DiffusionSettings = field(default_factory=lambda: DiffusionSettings(student=None, selection="shortest"))
+    diffusion: DiffusionSettings = field(default_factory=lambda: DiffusionSettings(
+        batch_size=32, student=None, selection="shortest"))
     numeric: PlannerSettings = field(default_factory=lambda: PlannerSettings(seed=0))
     recheck_step: float = 0.0005
     seed: int = 0

@@ -38,19 +38,8 @@ class SceneCollisionLoss:
             raise InputError(f"spheres: expected 'inner' or 'outer', got {spheres!r}")
         model = SphereModel.load()
 
-        class _Tier:  # SphereCost's forward kinematics, without obstacles of its own
-            pass
-
-        tier = _Tier()
-        tier.model, tier.scene = model, None
-        self.fk = SphereCost(tier)
-        if spheres == "inner":  # the same forward kinematics, carrying the inner spheres
-            self.fk.body = torch.tensor(model.inner_body, dtype=torch.long)
-            self.fk.centre = torch.tensor(model.inner_center, dtype=torch.float32)
-            self.fk.radius = torch.tensor(model.inner_radius, dtype=torch.float32)
-            body = model.inner_body
-        else:
-            body = model.outer_body
+        self.fk = SphereCost(model=model, spheres=spheres)  # forward kinematics of those spheres
+        body = getattr(model, f"{spheres}_body")
         self.margin = float(margin)
         self.samples_per_segment = samples_per_segment
         n = max(int(k) for k in scenes) + 1

@@ -31,7 +31,9 @@ SELECTIONS = ("first", "shortest")
 class DiffusionSettings:
     """Settings of :class:`DiffusionPlanner`.
 
-    batch_size: plans sampled per round. sampler: ``ddim`` (``steps`` denoising steps; ``None``:
+    batch_size: plans sampled per round (16 by default: with the student checked first, the
+    hybrid's fastest setting in ``tools/bench_hybrid.py``; 32, the paper's batch, solves a few
+    more queries with the network alone, ``reports/learned_planner.md`` section 8). sampler: ``ddim`` (``steps`` denoising steps; ``None``:
     the checkpoint's own ``sampling_steps``, 10 unless it is a distilled one-step student) or
     ``ddpm`` (the training schedule's 100 steps, the paper). max_rounds: continuation rounds.
     goal_tolerance: joint-space distance (rad) at which a plan has reached the goal.
@@ -68,7 +70,7 @@ class DiffusionSettings:
     certified; ``first`` returns the shortest certified candidate of the first round that has one.
     """
 
-    batch_size: int = 32
+    batch_size: int = 16
     sampler: str = "ddim"
     steps: int | None = None
     max_rounds: int = 3
@@ -82,8 +84,8 @@ class DiffusionSettings:
     refine_steps: int = 1
     selection: str = "first"
     traced: bool = True
-    check_student: bool = False
-    student_checks: int = 4
+    check_student: bool = True
+    student_checks: int = 16
 
     def __post_init__(self):
         for name in ("traced", "check_student"):

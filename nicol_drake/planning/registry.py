@@ -47,7 +47,8 @@ class PlannerSpec:
         diffusion: the diffusion planner's settings (``diffusion`` and ``hybrid``).
         smooth: ``hybrid``: shortcut the returned plan (every shortcut certified).
         smooth_rounds: ``hybrid``: rounds of batched shortcuts between points inside segments
-            after the vertex reduction (0: vertices only).
+            after the vertex reduction (0: vertices only; 1 by default, which brings the plans
+            the student makes alone back to the length of refined ones for ~5 ms).
         direct_first: ``hybrid``: return the straight line at once when it is certified free.
         backup_time_budget: ``hybrid``: the numeric backup's time budget (s), for the queries the
             network did not solve (``None``: ``numeric.time_budget``). RRTConnect stops at its
@@ -60,7 +61,7 @@ class PlannerSpec:
     numeric: PlannerSettings = field(default_factory=PlannerSettings)
     diffusion: DiffusionSettings = field(default_factory=DiffusionSettings)
     smooth: bool = True
-    smooth_rounds: int = 0
+    smooth_rounds: int = 1
     direct_first: bool = True
     backup_time_budget: float | None = 5.0
 

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
 from ..robot import ARM_LOWER, ARM_UPPER
 
 
@@ -31,22 +32,32 @@ class RepairSettings:
 
 
 class SphereCost:
-    """Penetration of the outer spheres into the sphere tier's box obstacles, in torch."""
+    """Penetration of the outer spheres into the sphere tier's box obstacles, in torch.
 
-    def __init__(self, tier):
+    ``SphereCost(tier)``: the outer spheres of ``tier.model`` against ``tier``'s boxes.
+    ``SphereCost(model=sphere_model, spheres="inner")``: the forward kinematics of a
+    :class:`~nicol_drake.spheres.SphereModel`'s outer or inner spheres alone
+    (:meth:`sphere_centres`), without obstacles (the training loss brings its own)."""
+
+    def __init__(self, tier=None, *, model=None, spheres: str = "outer"):
         import torch
 
-        m = tier.model
+        if (tier is None) == (model is None):
+            raise InputError("SphereCost: expected a sphere tier or a sphere model (model=), not both or neither")
+        if spheres not in ("inner", "outer"):
+            raise InputError(f"spheres: expected 'inner' or 'outer', got {spheres!r}")
+        m = tier.model if tier is not None else model
         self.torch = torch
         self.X_WBase = torch.tensor(m.X_WBase, dtype=torch.float32)
         self.X_PF = torch.tensor(m.X_PF, dtype=torch.float32)
         self.axes = torch.tensor(m.axes, dtype=torch.float32)
-        self.body = torch.tensor(m.outer_body, dtype=torch.long)
-        self.centre = torch.tensor(m.outer_center, dtype=torch.float32)
-        self.radius = torch.tensor(m.outer_radius, dtype=torch.float32)
+        self.body = torch.tensor(getattr(m, f"{spheres}_body"), dtype=torch.long)
+        self.centre = torch.tensor(getattr(m, f"{spheres}_center"), dtype=torch.float32)
+        self.radius = torch.tensor(getattr(m, f"{spheres}_radius"), dtype=torch.float32)
         self.lower = torch.tensor(ARM_LOWER, dtype=torch.float32)
         self.upper = torch.tensor(ARM_UPPER, dtype=torch.float32)
-        self.set_obstacles(tier)
+        if tier is not None:
+            self.set_obstacles(tier)
 
     def set_obstacles(self, tier) -> None:
         """The current boxes of ``tier`` (its fixed boxes and scene cuboids; cylinders boxed)."""
