@@ -107,3 +107,24 @@ def test_the_hybrids_backup_gets_its_own_budget(checker):
     assert make_planner(spec, checker).numeric.settings.time_budget == 0.5
     with pytest.raises(ConfigError, match="backup_time_budget"):
         PlannerSpec(backup_time_budget=0)
+
+
+def test_the_hybrid_and_the_diffusion_planner_choose_their_own_batch_and_student_check(checker):
+    """Left None, batch_size and check_student are the hybrid's (16, the student checked first)
+    inside the hybrid and the paper's (32, every round refined) for the diffusion planner alone;
+    given, they are kept."""
+    from nicol_drake.planning.diffusion import ALONE_DEFAULTS, HYBRID_DEFAULTS, DiffusionPlanner, DiffusionSettings
+
+    hybrid = make_planner(PlannerSpec("hybrid"), checker)
+    alone = make_planner(PlannerSpec("diffusion"), checker)
+    for planner, chosen in ((hybrid.diffusion, HYBRID_DEFAULTS), (alone, ALONE_DEFAULTS)):
+        assert {k: getattr(planner.settings, k) for k in chosen} == chosen
+    assert HYBRID_DEFAULTS != ALONE_DEFAULTS
+    given = PlannerSpec.from_dict({"name": "hybrid", "diffusion": {"batch_size": 8, "check_student": False}})
+    s = make_planner(given, checker).diffusion.settings
+    assert (s.batch_size, s.check_student) == (8, False)
+    direct = DiffusionPlanner(alone.model, checker, DiffusionSettings(student=None))
+    assert direct.settings.batch_size == ALONE_DEFAULTS["batch_size"]
+    assert PlannerSpec("hybrid").to_dict()["diffusion"]["batch_size"] is None  # the spec keeps "the planner's choice"
+    with pytest.raises(ConfigError, match="check_student"):
+        DiffusionSettings(check_student="yes")

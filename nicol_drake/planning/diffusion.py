@@ -14,7 +14,7 @@ reaches the goal is returned.
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -25,15 +25,23 @@ from .result import PlanResult
 
 #: How a round's certified candidate is chosen (``DiffusionSettings.selection``).
 SELECTIONS = ("first", "shortest")
+#: ``DiffusionSettings`` fields left ``None`` inside the hybrid planner: the student's plans
+#: certified first and half the paper's batch, the fastest of the settings compared query by
+#: query in ``tools/bench_hybrid.py`` (``reports/learned_planner.md`` section 8); the hybrid's
+#: smoothing round brings the student's plans back to the refined plans' length.
+HYBRID_DEFAULTS = {"batch_size": 16, "check_student": True}
+#: ... and for the diffusion planner alone (no backup, no smoothing): the paper's batch, every
+#: round refined by the model (shorter plans, and a few more queries solved).
+ALONE_DEFAULTS = {"batch_size": 32, "check_student": False}
 
 
 @dataclass(frozen=True)
 class DiffusionSettings:
     """Settings of :class:`DiffusionPlanner`.
 
-    batch_size: plans sampled per round (16 by default: with the student checked first, the
-    hybrid's fastest setting in ``tools/bench_hybrid.py``; 32, the paper's batch, solves a few
-    more queries with the network alone, ``reports/learned_planner.md`` section 8). sampler: ``ddim`` (``steps`` denoising steps; ``None``:
+    batch_size: plans sampled per round; ``None`` (default): the planner's own choice,
+    :data:`HYBRID_DEFAULTS` inside the hybrid planner, :data:`ALONE_DEFAULTS` for the
+    diffusion planner alone (:meth:`for_planner`). sampler: ``ddim`` (``steps`` denoising steps; ``None``:
     the checkpoint's own ``sampling_steps``, 10 unless it is a distilled one-step student) or
     ``ddpm`` (the training schedule's 100 steps, the paper). max_rounds: continuation rounds.
     goal_tolerance: joint-space distance (rad) at which a plan has reached the goal.
@@ -56,6 +64,7 @@ class DiffusionSettings:
     check_student: with a student, ``refine_steps`` > 0 and ``selection="first"``, certify the
     student's own plans first and refine the round only when none of those reaching the goal is
     certified: one network evaluation instead of ``1 + refine_steps`` where the student is right.
+    ``None`` (default): the planner's own choice, as for ``batch_size``.
     student_checks: with ``check_student``, how many of the student's plans that reach the goal
     are certified (shortest first) before the round is refined.
     traced: run the networks as TorchScript traces (``KeypointDiffusionModel.sample(traced=True)``:
@@ -70,7 +79,7 @@ class DiffusionSettings:
     certified; ``first`` returns the shortest certified candidate of the first round that has one.
     """
 
-    batch_size: int = 16
+    batch_size: int | None = None
     sampler: str = "ddim"
     steps: int | None = None
     max_rounds: int = 3
@@ -84,11 +93,13 @@ class DiffusionSettings:
     refine_steps: int = 1
     selection: str = "first"
     traced: bool = True
-    check_student: bool = True
+    check_student: bool | None = None
     student_checks: int = 16
 
     def __post_init__(self):
         for name in ("traced", "check_student"):
+            if name == "check_student" and self.check_student is None:
+                continue
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name}: expected true or false, got {getattr(self, name)!r}")
         if self.selection not in SELECTIONS:
@@ -101,7 +112,7 @@ class DiffusionSettings:
                 raise ConfigError(f"{name}: expected an integer >= 0, got {v!r}")
         for name in ("batch_size", "steps", "max_rounds", "student_checks"):
             v = getattr(self, name)
-            if name == "steps" and v is None:
+            if name in ("steps", "batch_size") and v is None:
                 continue
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ConfigError(f"{name}: expected an integer >= 1, got {v!r}")
@@ -121,6 +132,12 @@ class DiffusionSettings:
         if self.threads is not None and (isinstance(self.threads, bool) or not isinstance(self.threads, int)
                                          or self.threads < 1):
             raise ConfigError(f"threads: expected an integer >= 1 or None, got {self.threads!r}")
+
+    def for_planner(self, hybrid: bool) -> "DiffusionSettings":
+        """These settings with every ``None`` of :data:`HYBRID_DEFAULTS` replaced by the hybrid
+        planner's choice (``hybrid``) or the diffusion planner's alone."""
+        chosen = HYBRID_DEFAULTS if hybrid else ALONE_DEFAULTS
+        return replace(self, **{k: v for k, v in chosen.items() if getattr(self, k) is None})
 
     @classmethod
     def from_dict(cls, d: dict) -> "DiffusionSettings":
@@ -151,7 +168,7 @@ class DiffusionPlanner:
     def __init__(self, model, checker, settings: DiffusionSettings | None = None):
         self.model = model
         self.checker = checker
-        self.settings = settings or DiffusionSettings()
+        self.settings = (settings or DiffusionSettings()).for_planner(hybrid=False)  # a hybrid's come resolved
         self._cloud_scene = None
         self._cloud = None
         self._calls = 0

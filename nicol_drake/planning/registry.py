@@ -158,12 +158,13 @@ def resolve_student(checkpoint: str, settings):
     return replace(settings, student=student)
 
 
-def _diffusion(spec: PlannerSpec, checker):
+def _diffusion(spec: PlannerSpec, checker, *, hybrid: bool = False):
     from ..learning.checkpoint import load_checkpoint
     from .diffusion import DiffusionPlanner
 
     checkpoint = spec.checkpoint or DEFAULT_CHECKPOINT
-    return DiffusionPlanner(load_checkpoint(checkpoint), checker, resolve_student(checkpoint, spec.diffusion))
+    settings = resolve_student(checkpoint, spec.diffusion).for_planner(hybrid=hybrid)
+    return DiffusionPlanner(load_checkpoint(checkpoint), checker, settings)
 
 
 def _hybrid(spec: PlannerSpec, checker):
@@ -172,7 +173,7 @@ def _hybrid(spec: PlannerSpec, checker):
 
     backup = spec.numeric if spec.backup_time_budget is None else replace(spec.numeric,
                                                                          time_budget=spec.backup_time_budget)
-    return HybridPlanner(_diffusion(spec, checker), NumericPlanner(checker, backup),
+    return HybridPlanner(_diffusion(spec, checker, hybrid=True), NumericPlanner(checker, backup),
                          smooth=spec.smooth, direct_first=spec.direct_first, smooth_rounds=spec.smooth_rounds)
 
 
