@@ -1,11 +1,13 @@
-"""Planning latency quiet and under load: the diffusion planner alone (shipped ``keypoints``
-checkpoint, batch 32, DDIM-10) on blocked side-grasp queries, with torch's default intra-op
-threads, with ``DiffusionSettings(threads=1)``, with the shipped one-step student (2 network
-evaluations a round), with it on a one-thread collision checker, and the planners' default
-(``PlannerSpec("diffusion")``: ``keypoints_families`` with its student, traced, shortest candidate
-certified first) on a one-thread checker, first with nothing else running, then with ``--busy`` processes spinning on the CPU. Prints median times and the
-loaded / quiet ratio.
-Run: ``python tools/bench_latency.py [--queries 10] [--busy 2]``.
+"""Planning latency quiet and under load, on blocked side-grasp queries: the diffusion planner
+alone (shipped ``keypoints`` checkpoint, batch 32, DDIM-10) with torch's default intra-op threads
+and with ``DiffusionSettings(threads=1)``, with the shipped one-step student (2 network
+evaluations a round) on a one-thread collision checker, the planners' defaults
+(``PlannerSpec("diffusion")`` and ``PlannerSpec("hybrid")``: ``keypoints_families`` with its
+student) on a one-thread checker. Each of ``--rounds`` rounds plans every query with every planner
+with nothing else running, then again with ``--busy`` processes spinning on the CPU; prints the
+median times over all rounds, the loaded / quiet ratio of those medians, and the range of the
+per-round ratios.
+Run: ``python tools/bench_latency.py [--queries 20] [--busy 2] [--rounds 3]``.
 """
 
 from __future__ import annotations
@@ -37,19 +39,20 @@ def queries(checker, n, seed=0):
     return out
 
 
-def run(planner, qs) -> float:
+def run(planner, qs) -> list[float]:
     times = []
     for a, b in qs:
         t = time.perf_counter()
         planner.plan(a, b)
         times.append(time.perf_counter() - t)
-    return float(np.median(times))
+    return times
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--queries", type=int, default=10)
+    ap.add_argument("--queries", type=int, default=20)
     ap.add_argument("--busy", type=int, default=2)
+    ap.add_argument("--rounds", type=int, default=3)
     args = ap.parse_args()
     import torch
 
@@ -63,31 +66,41 @@ def main() -> None:
     qs = queries(checker, args.queries)
     model = load_checkpoint("keypoints")
     checker1 = CollisionChecker(checker.scene, threads=1)
-    planners = {f"torch default ({torch.get_num_threads()} threads)": DiffusionPlanner(model, checker, DiffusionSettings(threads=None)),
-                "threads=1": DiffusionPlanner(model, checker, DiffusionSettings(threads=1)),
-                "threads=1, student": DiffusionPlanner(model, checker, DiffusionSettings(threads=1, student="keypoints_1step")),
+    planners = {f"DDIM-10, torch default ({torch.get_num_threads()} threads)": DiffusionPlanner(
+                    model, checker, DiffusionSettings(threads=None, student=None)),
+                "DDIM-10, threads=1": DiffusionPlanner(model, checker, DiffusionSettings(threads=1, student=None)),
                 "threads=1, student, checker 1 thread": DiffusionPlanner(
                     model, checker1, DiffusionSettings(threads=1, student="keypoints_1step")),
-                "the default diffusion planner, checker 1 thread": make_planner(PlannerSpec("diffusion"), checker1)}
+                "the default diffusion planner, checker 1 thread": make_planner(PlannerSpec("diffusion"), checker1),
+                "the default hybrid, checker 1 thread": make_planner(PlannerSpec("hybrid"), checker1)}
     for p in planners.values():
         p.plan(*qs[0])
-    quiet = {name: run(p, qs) for name, p in planners.items()}
-    stop = mp.Event()
-    procs = [mp.Process(target=_spin, args=(stop,), daemon=True) for _ in range(args.busy)]
-    for p in procs:
-        p.start()
-    try:
-        time.sleep(0.5)
-        loaded = {name: run(p, qs) for name, p in planners.items()}
-    finally:
-        stop.set()
+    quiet = {name: [] for name in planners}
+    loaded = {name: [] for name in planners}
+    ratios = {name: [] for name in planners}
+    for _ in range(args.rounds):
+        q_round = {name: run(p, qs) for name, p in planners.items()}
+        stop = mp.Event()
+        procs = [mp.Process(target=_spin, args=(stop,), daemon=True) for _ in range(args.busy)]
         for p in procs:
-            p.join()
-    print(f"{args.queries} blocked queries, diffusion planner alone; {args.busy} busy processes for 'loaded'")
-    print("| inference threads | median quiet (s) | median loaded (s) | loaded / quiet |")
-    print("| --- | ---: | ---: | ---: |")
+            p.start()
+        try:
+            time.sleep(0.5)
+            l_round = {name: run(p, qs) for name, p in planners.items()}
+        finally:
+            stop.set()
+            for p in procs:
+                p.join()
+        for name in planners:
+            quiet[name] += q_round[name]
+            loaded[name] += l_round[name]
+            ratios[name].append(np.median(l_round[name]) / np.median(q_round[name]))
+    print(f"{args.queries} blocked queries x {args.rounds} rounds; {args.busy} busy processes for 'loaded'")
+    print("| planner | median quiet (s) | median loaded (s) | loaded / quiet | per-round ratios |")
+    print("| --- | ---: | ---: | ---: | --- |")
     for name in planners:
-        print(f"| {name} | {quiet[name]:.3f} | {loaded[name]:.3f} | {loaded[name] / quiet[name]:.2f} |")
+        mq, ml = np.median(quiet[name]), np.median(loaded[name])
+        print(f"| {name} | {mq:.3f} | {ml:.3f} | {ml / mq:.2f} | {min(ratios[name]):.2f}-{max(ratios[name]):.2f} |")
 
 
 if __name__ == "__main__":

@@ -46,6 +46,14 @@ def _matmul(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor, shape: tu
     return torch.addmm(bias, x.reshape(-1, k), weight).reshape(-1, t, n)
 
 
+def _register_window_weights(module: nn.Module, conv: nn.Conv1d) -> None:
+    """``module.weight``: ``conv``'s kernel as one ``(k C_in, C_out)`` matrix for the product with
+    its windows (tap-major, as :func:`_windows` lays them out); ``module.bias``: its bias (copies)."""
+    w = conv.weight.detach()  # (C_out, C_in, k)
+    module.register_buffer("weight", w.permute(2, 1, 0).reshape(-1, w.shape[0]).contiguous().clone())
+    module.register_buffer("bias", conv.bias.detach().clone())
+
+
 class _Conv(nn.Module):
     """A length-preserving Conv1d (odd kernel, padding k // 2) on inputs of ``length``, channels-last."""
 
@@ -54,8 +62,7 @@ class _Conv(nn.Module):
         w = conv.weight.detach()  # (C_out, C_in, k)
         self.k, self.length = int(w.shape[2]), int(length)
         self.shape = (self.length, int(w.shape[1]) * self.k, int(w.shape[0]))
-        self.register_buffer("weight", w.permute(2, 1, 0).reshape(-1, w.shape[0]).contiguous().clone())
-        self.register_buffer("bias", conv.bias.detach().clone())
+        _register_window_weights(self, conv)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         if self.k == 1:
@@ -73,8 +80,7 @@ class _Down(nn.Module):
         w = conv.weight.detach()
         self.out_length = int(length) // 2
         self.shape = (self.out_length, 3 * int(w.shape[1]), int(w.shape[0]))
-        self.register_buffer("weight", w.permute(2, 1, 0).reshape(-1, w.shape[0]).contiguous().clone())
-        self.register_buffer("bias", conv.bias.detach().clone())
+        _register_window_weights(self, conv)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         xp = F.pad(x, (0, 0, 1, 1))
