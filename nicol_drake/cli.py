@@ -131,7 +131,7 @@ def cmd_distill(args) -> int:
     summary = run_distill(args.teacher, args.data, args.out,
                           parse_json_option(args.config, "--config") if args.config else {},
                           grasp_pairs=args.grasp_pairs, command="nicol-drake " + " ".join(args.argv),
-                          partial=args.partial)
+                          partial=args.partial, init=args.init)
     print(json.dumps(summary, indent=1))
     return 0
 
@@ -322,6 +322,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="checkpoint directory to write")
     p.add_argument("--grasp-pairs", type=int, default=5000, help="fresh side-grasp start/goal pairs added to the "
                                                                  "dataset's conditions")
+    p.add_argument("--init", help="a student checkpoint of the teacher to go on training (with a new --config seed)")
     p.add_argument("--config", help="JSON object of DistillConfig fields (pool, teacher_steps, steps, batch_size, "
                                     "lr, warmup_steps, seed)")
     p.set_defaults(func=cmd_distill)

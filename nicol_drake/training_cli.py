@@ -148,10 +148,10 @@ def run_pretrain_encoder(data_dir, out_dir, *, scenes: int, steps: int, batch_si
 
 
 def run_distill(teacher: str, data_dir, out_dir, overrides: dict, *, grasp_pairs: int = 0, command: str = "",
-                partial: bool = False) -> dict:
+                partial: bool = False, init: str | None = None) -> dict:
     """Distil ``teacher`` on the (start, goal) conditions of ``data_dir``'s training samples, plus
     ``grasp_pairs`` fresh side-grasp start/goal pairs (the first round's conditions, beyond the
-    dataset's)."""
+    dataset's); ``init``: a student checkpoint of ``teacher`` to go on training."""
     import torch
 
     from .data.dataset import PlanDataset
@@ -171,8 +171,8 @@ def run_distill(teacher: str, data_dir, out_dir, overrides: dict, *, grasp_pairs
         starts = np.concatenate([starts, q[0::2]]).astype(np.float32)
         goals = np.concatenate([goals, q[1::2]]).astype(np.float32)
     torch.manual_seed(config.seed)
-    summary = distill(model, starts, goals, out_dir, config,
-                      extra={"teacher": str(resolve_checkpoint(teacher)), "dataset": _dataset_names(train),
+    summary = distill(model, starts, goals, out_dir, config, init=load_checkpoint(init) if init else None,
+                      extra={"teacher": str(resolve_checkpoint(teacher)), "init": str(resolve_checkpoint(init)) if init else None, "dataset": _dataset_names(train),
                              "dataset_manifest_hash": train.manifest_hash, "grasp_pairs": grasp_pairs,
                              "conditions": int(len(starts)), "command": command,
                              **({"dataset_shards": _shards_read(train)} if partial else {})})

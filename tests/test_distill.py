@@ -88,3 +88,23 @@ def test_the_planner_samples_the_student_and_refines_with_the_teacher(teacher, t
     assert plans.shape == (2, 16, 8)
     with pytest.raises(Exception, match="t_start"):
         teacher.refine(torch.zeros(2, 16, 8), torch.zeros(2, 8), torch.zeros(2, 8), t_start=100)
+
+
+def test_distillation_goes_on_from_a_student(teacher, tmp_path):
+    """init= starts from a student's weights (its loss lower than a fresh start's on a new pool),
+    and refuses a checkpoint that is not a one-step student of the same network."""
+    from nicol_drake.learning.checkpoint import load_checkpoint
+
+    starts, goals = _conditions()
+    first = DistillConfig(pool=512, steps=300, batch_size=64, lr=2e-3, warmup_steps=10)
+    distill(teacher, starts, goals, tmp_path / "a", first, log=lambda *_: None)
+    student = load_checkpoint(tmp_path / "a")
+    again = DistillConfig(pool=512, steps=1, batch_size=64, lr=1e-9, warmup_steps=0, seed=5)
+    went_on = distill(teacher, starts, goals, tmp_path / "b", again, init=student, log=lambda *_: None)
+    fresh = distill(teacher, starts, goals, tmp_path / "c", again, log=lambda *_: None)
+    assert went_on["final_loss"] < 0.7 * fresh["final_loss"]
+    with pytest.raises(ConfigError, match="one-step student"):
+        distill(teacher, starts, goals, tmp_path / "d", again, init=teacher, log=lambda *_: None)
+    other = make_student(KeypointDiffusionModel(ModelConfig(down_dims=(8, 16), step_embed_dim=16)))
+    with pytest.raises(ConfigError, match="another architecture"):
+        distill(teacher, starts, goals, tmp_path / "e", again, init=other, log=lambda *_: None)

@@ -97,10 +97,27 @@ def make_student(teacher):
     return student
 
 
+def _check_init(student, teacher):
+    """``student`` (the ``init`` of :func:`distill`) as a student of ``teacher``: a one-step,
+    clean-plan checkpoint of the same network and normaliser."""
+    c, t = student.config, teacher.config
+    if c.sampling_steps != 1 or c.prediction_type != "sample":
+        raise ConfigError(f"init: expected a one-step student (sampling_steps 1, prediction_type 'sample'), got "
+                          f"sampling_steps {c.sampling_steps}, prediction_type {c.prediction_type!r}")
+    if replace(c, prediction_type=t.prediction_type, sampling_steps=t.sampling_steps) != t:
+        raise ConfigError("init: its network differs from the teacher's (a student of another architecture)")
+    if not torch.equal(student.normalizer.lower, teacher.normalizer.lower) or not torch.equal(
+            student.normalizer.upper, teacher.normalizer.upper):
+        raise ConfigError("init: its normaliser differs from the teacher's")
+    return student
+
+
 def distill(teacher, starts, goals, out_dir, config: DistillConfig | None = None, *, extra: dict | None = None,
-            log=print) -> dict:
+            log=print, init=None) -> dict:
     """Train a one-step student of ``teacher`` on (start, goal) conditions; save it to
-    ``out_dir`` (a checkpoint) and return a summary (pool time, losses, final loss)."""
+    ``out_dir`` (a checkpoint) and return a summary (pool time, losses, final loss). ``init``: a
+    student of ``teacher`` (a loaded checkpoint) to go on training from, instead of the teacher's
+    weights (a new pool: give it another ``seed``)."""
     from .checkpoint import save_checkpoint
 
     config = config or DistillConfig()
@@ -108,7 +125,7 @@ def distill(teacher, starts, goals, out_dir, config: DistillConfig | None = None
     if starts.ndim != 2 or starts.shape != goals.shape or starts.shape[1] != teacher.config.action_dim or not len(starts):
         raise ConfigError(f"starts/goals: expected two (N, {teacher.config.action_dim}) arrays of the same shape, "
                           f"got {starts.shape} and {goals.shape}")
-    student = make_student(teacher)
+    student = make_student(teacher) if init is None else _check_init(init, teacher)
     t0 = time.perf_counter()
     pool = teacher_pool(teacher, starts, goals, config)
     pool_seconds = time.perf_counter() - t0
