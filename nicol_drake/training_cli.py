@@ -160,6 +160,7 @@ def run_distill(teacher: str, data_dir, out_dir, overrides: dict, *, grasp_pairs
 
     config = DistillConfig.from_dict(overrides)
     model = load_checkpoint(teacher)
+    start_from = load_checkpoint(init) if init else None  # a bad --init fails before the data is read
     train = PlanDataset(data_dir, "train", representation="keypoints", partial=partial)
     starts, goals = train.start, train.goal
     if grasp_pairs:
@@ -171,7 +172,7 @@ def run_distill(teacher: str, data_dir, out_dir, overrides: dict, *, grasp_pairs
         starts = np.concatenate([starts, q[0::2]]).astype(np.float32)
         goals = np.concatenate([goals, q[1::2]]).astype(np.float32)
     torch.manual_seed(config.seed)
-    summary = distill(model, starts, goals, out_dir, config, init=load_checkpoint(init) if init else None,
+    summary = distill(model, starts, goals, out_dir, config, init=start_from,
                       extra={"teacher": str(resolve_checkpoint(teacher)), "init": str(resolve_checkpoint(init)) if init else None, "dataset": _dataset_names(train),
                              "dataset_manifest_hash": train.manifest_hash, "grasp_pairs": grasp_pairs,
                              "conditions": int(len(starts)), "command": command,

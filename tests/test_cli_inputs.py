@@ -133,9 +133,10 @@ def test_garbage_scenarios(capsys, tmp_path, text):
     assert code in (0, 1, 2)
 
 
-spec_dicts = st.dictionaries(st.sampled_from(["numeric", "diffusion", "smooth", "direct_first", "speed"]), st.one_of(
-    json_values, st.dictionaries(st.sampled_from(["time_budget", "seed", "steps", "batch_size", "sampler", "tme"]),
-                                 json_values, max_size=2)), max_size=3)
+spec_dicts = st.dictionaries(st.sampled_from(["numeric", "diffusion", "smooth", "direct_first", "speed", "smooth_rounds"]),
+                             st.one_of(json_values, st.dictionaries(st.sampled_from(
+                                 ["time_budget", "seed", "steps", "batch_size", "sampler", "tme", "check_student",
+                                  "student_checks"]), json_values, max_size=2)), max_size=3)
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -186,3 +187,9 @@ def test_a_bad_shootout_spec_names_its_label(capsys, tmp_path):
     code, err = run(capsys, ["evaluate", "--data", str(tmp_path), "--out", str(tmp_path / "r"),
                              "--shootout-spec", 'fast={"name": "rrtconnect", "numeric": {"tme": 1}}'])
     assert code == 2 and "--shootout-spec fast.numeric: unknown key(s) ['tme']" in err
+
+
+def test_distill_names_a_bad_init(capsys, tmp_path):
+    code, err = run(capsys, ["distill", "--teacher", "keypoints", "--init", str(tmp_path / "no_student"),
+                             "--data", str(tmp_path), "--out", str(tmp_path / "out")])
+    assert code == 2 and "no_student" in err
