@@ -41,11 +41,16 @@ class HybridPlanner:
         direct_first: check the straight segment start -> goal at the final check step first and
             return it (``planner == "direct"``) when it is free: no plan is shorter, and about half
             of the tabletop queries are direct. ``False`` gives the paper's loop.
+
+    ``make_planner("hybrid", checker)`` builds its diffusion planner with the hybrid's settings
+    (:data:`~nicol_drake.planning.diffusion.HYBRID_DEFAULTS` for what its spec leaves ``None``); a
+    :class:`~nicol_drake.planning.diffusion.DiffusionPlanner` built directly and passed here keeps
+    its own (``DiffusionSettings(...).for_planner(hybrid=True)`` gives it the hybrid's).
     """
 
     name = "hybrid"
 
-    def __init__(self, diffusion, numeric, *, smooth: bool = True, direct_first: bool = True, smooth_rounds: int = 0):
+    def __init__(self, diffusion, numeric, *, smooth: bool = True, direct_first: bool = True, smooth_rounds: int = 1):
         if diffusion.checker is not numeric.checker:
             from ..errors import ConfigError
 
