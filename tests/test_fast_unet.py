@@ -51,8 +51,8 @@ def test_mish_matches_torch():
     torch.testing.assert_close(mish(x), F.mish(x), atol=1e-6, rtol=1e-6)
 
 
-def test_traces_follow_new_weights():
-    """The re-layout copies the weights: loading others (or any in-place update) rebuilds it."""
+def _two_models():
+    """Two tiny models with different weights, a batch of conditions, a seeded generator maker."""
     from nicol_drake.learning.config import ModelConfig
     from nicol_drake.learning.model import KeypointDiffusionModel
 
@@ -62,7 +62,12 @@ def test_traces_follow_new_weights():
     other = KeypointDiffusionModel(config).eval()
     _perturbed(other.unet, 3)
     start, goal = torch.zeros(4, 8), torch.full((4, 8), 0.3)
-    g = lambda: torch.Generator().manual_seed(5)  # noqa: E731
+    return model, other, start, goal, lambda: torch.Generator().manual_seed(5)
+
+
+def test_traces_follow_new_weights():
+    """The re-layout copies the weights: loading others (or any in-place update) rebuilds it."""
+    model, other, start, goal, g = _two_models()
     before = model.sample(start, goal, steps=2, generator=g(), traced=True)
     model.load_state_dict(other.state_dict())
     after = model.sample(start, goal, steps=2, generator=g(), traced=True)
@@ -73,16 +78,7 @@ def test_traces_follow_new_weights():
 def test_traces_follow_a_new_unet_and_replaced_parameters():
     """A U-Net swapped for another, or a parameter replaced by a new tensor (seen after eval()),
     is traced afresh; eval() alone keeps the traces."""
-    from nicol_drake.learning.config import ModelConfig
-    from nicol_drake.learning.model import KeypointDiffusionModel
-
-    torch.manual_seed(0)
-    config = ModelConfig(down_dims=(16, 32), step_embed_dim=16)
-    model = KeypointDiffusionModel(config).eval()
-    other = KeypointDiffusionModel(config).eval()
-    _perturbed(other.unet, 3)
-    start, goal = torch.zeros(4, 8), torch.full((4, 8), 0.3)
-    g = lambda: torch.Generator().manual_seed(5)  # noqa: E731
+    model, other, start, goal, g = _two_models()
     before = model.sample(start, goal, steps=2, generator=g(), traced=True)
     traces = dict(model._traces)
     model.eval()
