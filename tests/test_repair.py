@@ -33,3 +33,22 @@ def test_repair_moves_a_colliding_candidate_to_a_certified_one():
     np.testing.assert_array_equal(repaired[-1], WALL_GOAL)
     assert checker.certify_path(repaired).certified
     assert repair(checker.spheres, [candidate], RepairSettings(steps=0))[0].tolist() == candidate.tolist()
+
+
+def test_candidates_repaired_together_move_as_they_would_alone():
+    """One batched repair of several candidates equals repairing each alone (to float rounding):
+    keypoint counts differ, a two-point candidate gets its midpoint, the ends stay."""
+    checker = CollisionChecker(WALL)
+    rng = np.random.default_rng(4)
+    a = np.array([HOME, (HOME + WALL_GOAL) / 2, WALL_GOAL])
+    b = np.vstack([HOME, HOME + (WALL_GOAL - HOME) * np.array([[0.3], [0.6]]) + rng.normal(0, 0.05, (2, 8)), WALL_GOAL])
+    c = np.array([HOME, WALL_GOAL])
+    settings = RepairSettings(steps=20)
+    together = repair(checker.spheres, [a, b, c], settings)
+    for cand, got in zip((a, b, c), together):
+        (alone,) = repair(checker.spheres, [cand], settings)
+        assert got.shape == alone.shape
+        np.testing.assert_allclose(got, alone, atol=1e-4, rtol=0)
+        np.testing.assert_array_equal(got[0], cand[0])
+        np.testing.assert_array_equal(got[-1], cand[-1])
+    assert len(together[2]) == 3 and not np.allclose(together[0], a)

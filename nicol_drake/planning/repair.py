@@ -116,36 +116,59 @@ class SphereCost:
 
 
 def repair(tier, candidates: list[np.ndarray], settings: RepairSettings, cost: SphereCost | None = None) -> list[np.ndarray]:
-    """Move the inner keypoints of each candidate (K_i, 8) out of collision; start and goal stay."""
+    """Move the inner keypoints of each candidate (K_i, 8) out of collision; start and goal stay.
+
+    All candidates move together: one cost over the samples of every candidate's segments (each
+    sample a fixed linear mix of two keypoints: one matrix product from the keypoints), one Adam
+    over every inner keypoint. The candidates' terms share no keypoint and Adam works element by
+    element, so each candidate moves as it would alone (tested)."""
     import torch
 
     if settings.steps <= 0 or not candidates:
         return [np.asarray(c, float).copy() for c in candidates]
     cost = cost or SphereCost(tier)
-    out = []
+    cands = []
     for cand in candidates:
         cand = np.asarray(cand, float)
         if len(cand) <= 2:  # a straight line has nothing to move: add a midpoint to bend it
             cand = np.vstack([cand[0], (cand[0] + cand[-1]) / 2, cand[-1]])
-        fixed_a = torch.tensor(cand[:1], dtype=torch.float32)
-        fixed_b = torch.tensor(cand[-1:], dtype=torch.float32)
-        inner = torch.tensor(cand[1:-1], dtype=torch.float32, requires_grad=True)
+        cands.append(cand)
+    sizes = [len(c) for c in cands]
+    offsets = np.concatenate([[0], np.cumsum(sizes)])
+    points0 = np.vstack(cands)
+    inner_rows = np.concatenate([np.arange(a + 1, b - 1) for a, b in zip(offsets[:-1], offsets[1:])])
+    fixed_rows = np.setdiff1d(np.arange(len(points0)), inner_rows)
+    # samples = mix @ points: each segment's samples (linspace 0..1, at least 2), candidate by candidate;
+    # pairs: the two ends of each segment, for the length term
+    mix_rows, seg_a = [], []
+    for a, cand in zip(offsets[:-1], cands):
         seg = np.linalg.norm(np.diff(cand, axis=0), axis=1)
-        counts = [max(2, int(np.ceil(L * settings.samples_per_rad))) for L in seg]
-        opt = torch.optim.Adam([inner], lr=settings.lr)
-        for _ in range(settings.steps):
-            points = torch.cat([fixed_a, inner, fixed_b])
-            samples = torch.cat([points[i][None] + torch.linspace(0, 1, n, dtype=torch.float32)[:, None]
-                                 * (points[i + 1] - points[i])[None] for i, n in enumerate(counts)])
-            loss = (cost.penetration(samples, settings.margin).sum()
-                    + settings.length_weight * (points[1:] - points[:-1]).pow(2).sum()
-                    + 10.0 * cost.limits(inner).sum())
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-        repaired = np.vstack([cand[:1], inner.detach().numpy(), cand[-1:]])
-        out.append(np.clip(repaired, ARM_LOWER, ARM_UPPER))
-    return out
+        for i, length in enumerate(seg):
+            n = max(2, int(np.ceil(length * settings.samples_per_rad)))
+            f = np.linspace(0, 1, n)
+            m = np.zeros((n, len(points0)))
+            m[:, a + i], m[:, a + i + 1] = 1 - f, f
+            mix_rows.append(m)
+            seg_a.append(a + i)
+    mix = torch.tensor(np.vstack(mix_rows), dtype=torch.float32)
+    seg_a = torch.tensor(seg_a, dtype=torch.long)
+    fixed = torch.tensor(points0[fixed_rows], dtype=torch.float32)
+    inner = torch.tensor(points0[inner_rows], dtype=torch.float32, requires_grad=True)
+    where_fixed = torch.tensor(fixed_rows, dtype=torch.long)
+    where_inner = torch.tensor(inner_rows, dtype=torch.long)
+    opt = torch.optim.Adam([inner], lr=settings.lr)
+    for _ in range(settings.steps):
+        points = torch.zeros(len(points0), points0.shape[1]).index_copy(0, where_fixed, fixed).index_copy(
+            0, where_inner, inner)
+        loss = (cost.penetration(mix @ points, settings.margin).sum()
+                + settings.length_weight * (points[seg_a + 1] - points[seg_a]).pow(2).sum()
+                + 10.0 * cost.limits(inner).sum())
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    moved = points0.copy()
+    moved[inner_rows] = inner.detach().numpy()
+    return [np.clip(moved[a:b], ARM_LOWER, ARM_UPPER) for a, b in zip(offsets[:-1], offsets[1:])]
 
 
 __all__ = ["RepairSettings", "SphereCost", "repair"]
