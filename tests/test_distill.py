@@ -96,7 +96,7 @@ def test_distillation_goes_on_from_a_student(teacher, tmp_path):
     from nicol_drake.learning.checkpoint import load_checkpoint
 
     starts, goals = _conditions()
-    first = DistillConfig(pool=512, steps=300, batch_size=64, lr=2e-3, warmup_steps=10)
+    first = DistillConfig(pool=512, steps=120, batch_size=64, lr=2e-3, warmup_steps=10)
     distill(teacher, starts, goals, tmp_path / "a", first, log=lambda *_: None)
     student = load_checkpoint(tmp_path / "a")
     again = DistillConfig(pool=512, steps=1, batch_size=64, lr=1e-9, warmup_steps=0, seed=5)
