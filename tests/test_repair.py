@@ -52,3 +52,20 @@ def test_candidates_repaired_together_move_as_they_would_alone():
         np.testing.assert_array_equal(got[0], cand[0])
         np.testing.assert_array_equal(got[-1], cand[-1])
     assert len(together[2]) == 3 and not np.allclose(together[0], a)
+
+
+def test_the_cost_over_near_pairs_equals_the_cost_over_all_pairs():
+    """With a cutoff beyond every distance the near pairs are all the checked pairs and their cost
+    is the dense cost; with a tight one, the pairs left out are the ones too far to penetrate."""
+    checker = CollisionChecker(WALL)
+    cost = SphereCost(checker.spheres)
+    rng = np.random.default_rng(2)
+    Q = torch.tensor(np.vstack([WALL_GOAL, HOME, WALL_GOAL + rng.normal(0, 0.3, (6, 8))]), dtype=torch.float32)
+    dense = cost.penetration(Q, 0.02).sum()
+    assert dense > 0
+    everything = cost.near_pairs(Q, 100.0)
+    assert len(everything[0]) == int(cost.mask.sum()) * len(Q)
+    torch.testing.assert_close(cost.pair_penetration(Q, everything, 0.02), dense, rtol=1e-5, atol=1e-6)
+    near = cost.near_pairs(Q, 0.02)
+    assert 0 < len(near[0]) < len(everything[0])
+    torch.testing.assert_close(cost.pair_penetration(Q, near, 0.02), dense, rtol=1e-5, atol=1e-6)

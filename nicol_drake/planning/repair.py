@@ -29,6 +29,11 @@ class RepairSettings:
     margin: float = 0.02
     length_weight: float = 0.05
     samples_per_rad: float = 8.0
+    #: The cost's sphere-box pairs are the ones within ``margin + pair_slack`` (m) of contact,
+    #: chosen again every ``pair_refresh`` steps (the cost only proposes: the certified check
+    #: decides); ``pair_refresh`` 0: every pair at every step.
+    pair_slack: float = 0.1
+    pair_refresh: int = 5
 
 
 class SphereCost:
@@ -110,6 +115,30 @@ class SphereCost:
         d = outside + inside - self.radius[None, :, None]
         return (torch.relu(margin - d) ** 2 * self.mask[None]).sum((1, 2))
 
+    def near_pairs(self, Q, cutoff: float):
+        """(sample, sphere, box) index triples whose distance at ``Q`` (N, 8) is below ``cutoff``
+        (m), among the checked pairs; no gradient."""
+        torch = self.torch
+        with torch.no_grad():
+            W = self.sphere_centres(Q)
+            local = torch.einsum("eji,nsej->nsei", self.R, W[:, :, None, :] - self.p[None, None])
+            q = local.abs() - self.half[None, None]
+            d = torch.linalg.norm(torch.clamp(q, min=0), dim=-1) + torch.clamp(q.max(-1).values, max=0)
+            d = d - self.radius[None, :, None]
+            return torch.nonzero((d < cutoff) & (self.mask[None] > 0), as_tuple=True)
+
+    def pair_penetration(self, Q, pairs, margin: float):
+        """Sum of relu(margin - distance)^2 over the (sample, sphere, box) ``pairs`` at ``Q``."""
+        torch = self.torch
+        n, sph, e = pairs
+        if not n.numel():
+            return Q.sum() * 0.0
+        W = self.sphere_centres(Q)[n, sph]  # (P, 3)
+        local = torch.einsum("pji,pj->pi", self.R[e], W - self.p[e])
+        q = local.abs() - self.half[e]
+        d = torch.linalg.norm(torch.clamp(q, min=0), dim=-1) + torch.clamp(q.max(-1).values, max=0) - self.radius[sph]
+        return (torch.relu(margin - d) ** 2).sum()
+
     def limits(self, Q):
         torch = self.torch
         return (torch.relu(self.lower - Q) ** 2 + torch.relu(Q - self.upper) ** 2).sum(-1)
@@ -157,10 +186,18 @@ def repair(tier, candidates: list[np.ndarray], settings: RepairSettings, cost: S
     where_fixed = torch.tensor(fixed_rows, dtype=torch.long)
     where_inner = torch.tensor(inner_rows, dtype=torch.long)
     opt = torch.optim.Adam([inner], lr=settings.lr)
-    for _ in range(settings.steps):
+    pairs = None
+    for step in range(settings.steps):
         points = torch.zeros(len(points0), points0.shape[1]).index_copy(0, where_fixed, fixed).index_copy(
             0, where_inner, inner)
-        loss = (cost.penetration(mix @ points, settings.margin).sum()
+        samples = mix @ points
+        if settings.pair_refresh <= 0:
+            collide = cost.penetration(samples, settings.margin).sum()
+        else:
+            if step % settings.pair_refresh == 0:
+                pairs = cost.near_pairs(samples, settings.margin + settings.pair_slack)
+            collide = cost.pair_penetration(samples, pairs, settings.margin)
+        loss = (collide
                 + settings.length_weight * (points[seg_a + 1] - points[seg_a]).pow(2).sum()
                 + 10.0 * cost.limits(inner).sum())
         opt.zero_grad()
