@@ -69,3 +69,18 @@ def test_the_cost_over_near_pairs_equals_the_cost_over_all_pairs():
     near = cost.near_pairs(Q, 0.02)
     assert 0 < len(near[0]) < len(everything[0])
     torch.testing.assert_close(cost.pair_penetration(Q, near, 0.02), dense, rtol=1e-5, atol=1e-6)
+
+
+def test_sphere_cost_needs_a_tier_or_a_model():
+    from nicol_drake.errors import InputError
+    from nicol_drake.spheres import SphereModel
+
+    checker = CollisionChecker(WALL)
+    with pytest.raises(InputError, match="sphere tier or a sphere model"):
+        SphereCost()
+    with pytest.raises(InputError, match="sphere tier or a sphere model"):
+        SphereCost(checker.spheres, model=SphereModel.load())
+    with pytest.raises(InputError, match="spheres"):
+        SphereCost(model=SphereModel.load(), spheres="middle")
+    inner = SphereCost(model=SphereModel.load(), spheres="inner")
+    assert inner.radius.shape[0] == len(SphereModel.load().inner_radius) and not hasattr(inner, "R")
