@@ -67,21 +67,23 @@ def interpolate_path(path, step: float = DEFAULT_STEP) -> np.ndarray:
 def _interpolate_stacked(paths, step: float) -> tuple[np.ndarray, np.ndarray]:
     """:func:`interpolate_path` of each of ``paths`` (validated (K, 8) arrays, K >= 1), stacked
     in one array in the same order, and the offsets of each path's samples ((P + 1,)): the same
-    samples as one :func:`interpolate_path` call a path, without a Python loop over segments."""
-    starts, deltas, counts = [], [], []
-    for p in paths:
-        seg = np.diff(p, axis=0)
-        n = np.maximum(1, np.ceil(np.linalg.norm(seg, axis=1) / step - 1e-12).astype(int))
-        starts += [p[:-1], p[-1:]]  # each segment's samples, then the path's last vertex
-        deltas += [seg, np.zeros((1, p.shape[1]))]
-        counts += [n, np.ones(1, int)]
-    a, d, n = np.concatenate(starts), np.concatenate(deltas), np.concatenate(counts)
+    samples as one :func:`interpolate_path` call a path, without a Python loop. Row ``r`` of the
+    stacked vertices gives the samples of its segment to row ``r + 1`` (its vertex first), the
+    last vertex of a path gives itself."""
+    vertices = np.concatenate(paths)
+    sizes = np.array([len(p) for p in paths])
+    last = np.cumsum(sizes) - 1
+    delta = np.zeros_like(vertices)
+    delta[:-1] = vertices[1:] - vertices[:-1]
+    delta[last] = 0.0
+    n = np.maximum(1, np.ceil(np.linalg.norm(delta, axis=1) / step - 1e-12).astype(int))
+    n[last] = 1
     owner = np.repeat(np.arange(len(n)), n)
     first = np.concatenate([[0], np.cumsum(n)[:-1]])
     frac = (np.arange(owner.size) - first[owner]) / n[owner]
-    samples = a[owner] + frac[:, None] * d[owner]
-    sizes = [int(c.sum()) + 1 for c in counts[::2]]
-    return samples, np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+    samples = vertices[owner] + frac[:, None] * delta[owner]
+    per_path = np.add.reduceat(n, np.concatenate([[0], last[:-1] + 1]))
+    return samples, np.concatenate([[0], np.cumsum(per_path)]).astype(np.int64)
 
 
 def path_length(path) -> float:
