@@ -1,0 +1,57 @@
+"""Where the network's candidates fail on one scene family: the diffusion planner alone (the
+default, one round, every candidate certified) on the first ``--queries`` blocked test queries of
+a family; prints how many it solved, the share of candidates that reach the goal, where along a
+failed candidate (0 start, 1 goal) its first colliding sample lies (every 0.01 rad), and the
+colliding pairs there.
+Run: ``python tools/diagnose_failures.py [--data data/families_2400x3 --family shelf --queries 20]``.
+"""
+import argparse
+import collections
+import logging
+
+import numpy as np
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data", default="data/families_2400x3")
+    ap.add_argument("--family", default="shelf")
+    ap.add_argument("--queries", type=int, default=20)
+    args = ap.parse_args()
+    logging.getLogger("drake").setLevel(logging.WARNING)
+    from nicol_drake.collision import CollisionChecker, interpolate_path
+    from nicol_drake.evaluation.config import EvalConfig
+    from nicol_drake.evaluation.queries import select_queries
+    from nicol_drake.planning.registry import PlannerSpec, make_planner
+
+    q = select_queries(args.data, EvalConfig(seed=0))
+    idx = [i for i in range(int(q["random"].sum())) if q["blocked"][i] and str(q["family"][i]) == args.family]
+    idx = idx[: args.queries]
+    c = CollisionChecker()
+    pl = make_planner(PlannerSpec.from_dict({"name": "diffusion", "diffusion": {"selection": "shortest",
+                                                                                "max_rounds": 1}}), c)
+    solved, fracs, reach, pairs = 0, [], [], collections.Counter()
+    for i in idx:
+        c.set_scene(q["scenes"][int(q["scene_index"][i])])
+        r = pl.plan(q["start"][i], q["goal"][i])
+        solved += r.success
+        for seg, _, ok in r.candidates:
+            reach.append(np.linalg.norm(seg[-1] - q["goal"][i]) < 1e-9)
+            if ok:
+                continue
+            dense = interpolate_path(seg, 0.01)
+            bad = np.flatnonzero(~c.check_configs(dense))
+            if bad.size:
+                fracs.append(bad[0] / max(1, len(dense) - 1))
+                for p in c.colliding_pairs(dense[bad[0]])[:1]:
+                    pairs[tuple(sorted(p))] += 1
+    print(f"{len(idx)} blocked {args.family} queries: {solved} solved by the network alone; "
+          f"{np.mean(reach):.0%} of the candidates reach the goal")
+    if fracs:
+        print("first collision along a failed candidate (10/25/50/75/90th percentiles):",
+              np.percentile(fracs, [10, 25, 50, 75, 90]).round(2), f"({len(fracs)} candidates)")
+    print("colliding pairs there:", pairs.most_common(6))
+
+
+if __name__ == "__main__":
+    main()
