@@ -2,10 +2,11 @@
 
 On shelves the network's candidates fail leaving the start's compartment (``diagnose_failures.py``).
 Here each blocked test query of a family is planned twice by the diffusion planner alone (the
-default): as it is, and between two retreat configurations -- the hand moved ``--distance`` m
-towards the robot (-x, against the side grasp's fingers-forward approach; 1.5x that distance when
-the first has no solution), same orientation, by IK seeded at and pulled towards the grasp, each
-retreat segment certified -- with the straight line between the retreats tried first. Prints how
+default): as it is, and between two retreat configurations
+(:func:`nicol_drake.planning.retreat.retreat_configuration`: the hand moved ``--distance`` m
+towards the robot, -x, against the side grasp's fingers-forward approach, 1.5x that distance when
+the first has no solution; same orientation; each retreat segment certified) -- with the straight
+line between the retreats tried first. Prints how
 many each way solves. Not part of the planners yet (the retreat has no rule for bins, whose grasps
 leave upwards).
 Run: ``python tools/retreat_experiment.py [--family shelf --distance 0.15 --queries 20]``.
@@ -27,29 +28,16 @@ def main() -> None:
     from nicol_drake.collision import CollisionChecker
     from nicol_drake.evaluation.config import EvalConfig
     from nicol_drake.evaluation.queries import select_queries
-    from nicol_drake.ik import HAND_FRAME, SideGraspConfig, SideGraspSampler
     from nicol_drake.planning.registry import PlannerSpec, make_planner
+    from nicol_drake.planning.retreat import retreat_configuration
 
     q = select_queries(args.data, EvalConfig(seed=0))
     idx = [i for i in range(int(q["random"].sum())) if q["blocked"][i] and str(q["family"][i]) == args.family]
     idx = idx[: args.queries]
     checker = CollisionChecker()
     planner = make_planner(PlannerSpec("diffusion"), checker)
-    plant = checker.model.plant
-    context = plant.CreateDefaultContext()
-    frame = plant.GetFrameByName(HAND_FRAME)
-
-    def hand(qq):
-        plant.SetPositions(context, qq)
-        return frame.CalcPoseInWorld(context).translation()
-
     def retreat(qq):
-        solver = SideGraspSampler(checker, SideGraspConfig(nominal=tuple(float(v) for v in qq)))
-        for dist in (args.distance, 1.5 * args.distance):
-            sol = solver.solve(hand(qq) - np.array([dist, 0.0, 0.0]), q_guess=qq)
-            if sol is not None and checker.check_path(np.array([qq, sol.q])):
-                return sol.q
-        return None
+        return retreat_configuration(checker, qq, distances=(args.distance, 1.5 * args.distance))[0]
 
     plain = with_retreat = either = missing = 0
     for i in idx:

@@ -1,0 +1,50 @@
+"""Retreat configurations: the hand moved along a direction, orientation kept, segment certified."""
+
+import numpy as np
+import pytest
+
+from nicol_drake.collision import CollisionChecker
+from nicol_drake.errors import InputError
+from nicol_drake.ik import HAND_FRAME
+from nicol_drake.planning.retreat import retreat_configuration
+from nicol_drake.robot import HOME
+from nicol_drake.scene import Cuboid, Scene
+
+
+def _hand(checker, q):
+    plant = checker.model.plant
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, q)
+    return plant.GetFrameByName(HAND_FRAME).CalcPoseInWorld(context)
+
+
+def test_the_hand_moves_back_with_its_orientation_and_the_segment_is_certified():
+    checker = CollisionChecker()
+    q_r, d = retreat_configuration(checker, HOME, distances=(0.1,))
+    assert d == 0.1
+    X, X_r = _hand(checker, HOME), _hand(checker, q_r)
+    np.testing.assert_allclose(X_r.translation() - X.translation(), [-0.1, 0.0, 0.0], atol=1e-3)
+    assert X_r.rotation().multiply(X.rotation().inverse()).ToAngleAxis().angle() < 0.01
+    assert checker.certify_path(np.array([HOME, q_r])).certified
+
+
+def test_a_retreat_into_an_obstacle_is_refused():
+    """Down through a box under the hand there is no retreat (the IK solutions collide, or the
+    segment is not certified); up, away from it, there is."""
+    p = _hand(CollisionChecker(), HOME).translation()
+    box = Scene((Cuboid("box", (0.2, 0.2, 0.04), (p[0], p[1], p[2] - 0.12)),))
+    checker = CollisionChecker(box)
+    assert checker.check_config(HOME)
+    assert retreat_configuration(checker, HOME, direction=(0.0, 0.0, -1.0), distances=(0.12, 0.15)) == (None, None)
+    q_r, d = retreat_configuration(checker, HOME, direction=(0.0, 0.0, 1.0), distances=(0.05,))
+    assert d == 0.05 and q_r is not None
+
+
+def test_bad_retreat_inputs_name_the_field():
+    checker = CollisionChecker()
+    with pytest.raises(InputError, match="direction"):
+        retreat_configuration(checker, HOME, direction=(0, 0, 0))
+    with pytest.raises(InputError, match="distances"):
+        retreat_configuration(checker, HOME, distances=(-0.1,))
+    with pytest.raises(InputError, match="q"):
+        retreat_configuration(checker, np.full(8, np.nan))
