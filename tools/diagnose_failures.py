@@ -12,21 +12,33 @@ import logging
 import numpy as np
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def family_arguments(description: str) -> argparse.ArgumentParser:
+    """The options both family experiments take: ``--data``, ``--family``, ``--queries``."""
+    ap = argparse.ArgumentParser(description=description)
     ap.add_argument("--data", default="data/families_2400x3")
     ap.add_argument("--family", default="shelf")
     ap.add_argument("--queries", type=int, default=20)
-    args = ap.parse_args()
+    return ap
+
+
+def blocked_family_queries(data: str, family: str, n: int):
+    """The evaluation's test queries of ``data`` and the indices of the first ``n`` blocked ones of
+    ``family`` (drake's logging quietened)."""
     logging.getLogger("drake").setLevel(logging.WARNING)
-    from nicol_drake.collision import CollisionChecker, interpolate_path
     from nicol_drake.evaluation.config import EvalConfig
     from nicol_drake.evaluation.queries import select_queries
+
+    q = select_queries(data, EvalConfig(seed=0))
+    idx = [i for i in range(int(q["random"].sum())) if q["blocked"][i] and str(q["family"][i]) == family]
+    return q, idx[:n]
+
+
+def main() -> None:
+    args = family_arguments(__doc__.splitlines()[0]).parse_args()
+    from nicol_drake.collision import CollisionChecker, interpolate_path
     from nicol_drake.planning.registry import PlannerSpec, make_planner
 
-    q = select_queries(args.data, EvalConfig(seed=0))
-    idx = [i for i in range(int(q["random"].sum())) if q["blocked"][i] and str(q["family"][i]) == args.family]
-    idx = idx[: args.queries]
+    q, idx = blocked_family_queries(args.data, args.family, args.queries)
     c = CollisionChecker()
     pl = make_planner(PlannerSpec.from_dict({"name": "diffusion", "diffusion": {"selection": "shortest",
                                                                                 "max_rounds": 1}}), c)

@@ -11,31 +11,23 @@ many each way solves. Not part of the planners yet (the retreat has no rule for 
 leave upwards).
 Run: ``python tools/retreat_experiment.py [--family shelf --distance 0.15 --queries 20]``.
 """
-import argparse
-import logging
-
 import numpy as np
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", default="data/families_2400x3")
-    ap.add_argument("--family", default="shelf")
+    from diagnose_failures import blocked_family_queries, family_arguments
+
+    ap = family_arguments(__doc__.splitlines()[0])
     ap.add_argument("--distance", type=float, default=0.15)
-    ap.add_argument("--queries", type=int, default=20)
     args = ap.parse_args()
-    logging.getLogger("drake").setLevel(logging.WARNING)
     from nicol_drake.collision import CollisionChecker
-    from nicol_drake.evaluation.config import EvalConfig
-    from nicol_drake.evaluation.queries import select_queries
     from nicol_drake.planning.registry import PlannerSpec, make_planner
     from nicol_drake.planning.retreat import retreat_configuration
 
-    q = select_queries(args.data, EvalConfig(seed=0))
-    idx = [i for i in range(int(q["random"].sum())) if q["blocked"][i] and str(q["family"][i]) == args.family]
-    idx = idx[: args.queries]
+    q, idx = blocked_family_queries(args.data, args.family, args.queries)
     checker = CollisionChecker()
     planner = make_planner(PlannerSpec("diffusion"), checker)
+
     def retreat(qq):
         return retreat_configuration(checker, qq, distances=(args.distance, 1.5 * args.distance))[0]
 
