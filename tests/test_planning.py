@@ -261,3 +261,28 @@ def test_partial_shortcuts_shorten_a_certified_plan_and_keep_it_certified():
     assert length(out) < length(kp) and checker.check_path(out)
     assert np.array_equal(out[0], HOME) and np.array_equal(out[-1], goal)
     assert np.array_equal(partial_shortcuts(checker, np.array([HOME, goal]), rounds=3), np.array([HOME, goal]))
+
+
+def test_retreat_plans_between_the_retreat_configurations_when_the_query_fails(tiny_model):
+    """A board between two side grasps blocks every straight plan of the (fake) network; with
+    ``retreat`` the planner plans between the grasps' retreats (the board's back edge is ahead
+    of them) and returns start, retreat, plan, retreat, goal, certified."""
+    from nicol_drake.ik import SideGraspSampler
+    from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
+
+    ik = SideGraspSampler(CollisionChecker())
+    a, b = ik.solve(np.array([0.6, -0.45, 1.0])).q, ik.solve(np.array([0.6, -0.2, 1.0])).q
+    checker = CollisionChecker(Scene((Cuboid("board", (0.25, 0.02, 0.4), (0.66, -0.325, 1.0)),)))
+    assert checker.check_configs(np.array([a, b])).all() and not checker.check_path(np.array([a, b]))
+    planner = DiffusionPlanner(tiny_model, checker, DiffusionSettings(batch_size=4, max_rounds=1, student=None))
+    _fake_network(planner.model, _straight_plans)
+    assert planner.plan(a, b).status == "no_plan_found"
+    planner.settings = DiffusionSettings(batch_size=4, max_rounds=1, student=None, retreat=0.15)
+    res = planner.plan(a, b)
+    assert res.success and res.certified and res.statistics["retreat"] == 0.15 and res.times["retreat"] > 0
+    np.testing.assert_array_equal(res.keypoints[0], a)
+    np.testing.assert_array_equal(res.keypoints[-1], b)
+    assert checker.certify_path(res.keypoints).certified and len(res.keypoints) >= 4
+    for bad in (-0.1, float("nan"), "far", True):
+        with pytest.raises(ConfigError, match="retreat"):
+            DiffusionSettings(retreat=bad)

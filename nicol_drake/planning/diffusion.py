@@ -67,6 +67,10 @@ class DiffusionSettings:
     ``None`` (default): the planner's own choice, as for ``batch_size``.
     student_checks: with ``check_student``, how many of the student's plans that reach the goal
     are certified (shortest first) before the round is refined.
+    retreat: when a query finds no plan, plan again between retreat configurations of its start
+    and goal: the hand moved this far (m; 1.5x when that has no solution) towards the robot, its
+    orientation kept (:func:`~nicol_drake.planning.retreat.retreat_configuration`, each retreat
+    segment certified); the plan is start, retreat, the network's plan, retreat, goal. 0: off.
     traced: run the networks as TorchScript traces (``KeypointDiffusionModel.sample(traced=True)``:
     the same outputs to float rounding, 1.15-1.5x faster per network evaluation on a CPU, where
     Python's per-module overhead is a large share of a small U-Net's time); ``False``: eagerly.
@@ -95,6 +99,7 @@ class DiffusionSettings:
     traced: bool = True
     check_student: bool | None = None
     student_checks: int = 16
+    retreat: float = 0.0
 
     def __post_init__(self):
         for name in ("traced", "check_student"):
@@ -129,6 +134,9 @@ class DiffusionSettings:
                 raise ConfigError(f"{name}: expected an integer >= {low}, got {v!r}")
         if self.refine_steps > self.refine_from + 1:
             raise ConfigError(f"refine_steps: {self.refine_steps} exceeds refine_from + 1 ({self.refine_from + 1})")
+        if isinstance(self.retreat, bool) or not isinstance(self.retreat, (int, float)) or not (
+                np.isfinite(self.retreat) and self.retreat >= 0):
+            raise ConfigError(f"retreat: expected a distance >= 0 (m), got {self.retreat!r}")
         if self.threads is not None and (isinstance(self.threads, bool) or not isinstance(self.threads, int)
                                          or self.threads < 1):
             raise ConfigError(f"threads: expected an integer >= 1 or None, got {self.threads!r}")
@@ -238,13 +246,42 @@ class DiffusionPlanner:
         import torch
 
         if self.settings.threads is None:
-            return self._plan(q_start, q_goal)
+            return self._plan_or_retreat(q_start, q_goal)
         previous = torch.get_num_threads()
         torch.set_num_threads(self.settings.threads)
         try:
-            return self._plan(q_start, q_goal)
+            return self._plan_or_retreat(q_start, q_goal)
         finally:
             torch.set_num_threads(previous)
+
+    def _plan_or_retreat(self, q_start, q_goal) -> PlanResult:
+        """:meth:`_plan`, then (``retreat`` > 0, no plan found) the same between retreats."""
+        first = self._plan(q_start, q_goal)
+        d = self.settings.retreat
+        if first.status != "no_plan_found" or d <= 0:
+            return first
+        from .retreat import retreat_configuration
+
+        t = time.perf_counter()
+        q_start, q_goal = validate_q(q_start, "q_start"), validate_q(q_goal, "q_goal")
+        a = retreat_configuration(self.checker, q_start, distances=(d, 1.5 * d))[0]
+        b = None if a is None else retreat_configuration(self.checker, q_goal, distances=(d, 1.5 * d))[0]
+        first.times["retreat"] = time.perf_counter() - t
+        if a is None or b is None:
+            first.times["total"] += first.times["retreat"]
+            return first
+        inner = self._plan(a, b)
+        times = {k: first.times.get(k, 0.0) + inner.times.get(k, 0.0) for k in set(first.times) | set(inner.times)}
+        times["total"] += times["retreat"]
+        if not inner.success:
+            return PlanResult(status="no_plan_found", planner=self.name, times=times, statistics=dict(first.statistics),
+                              clearance_floor=self.checker.clearance_floor,
+                              candidates=first.candidates + inner.candidates)
+        # start -> a and b -> goal were certified by retreat_configuration, a -> b by _plan
+        keypoints = _dedupe(np.vstack([q_start[None], inner.keypoints, q_goal[None]]))
+        return PlanResult(status="success", keypoints=keypoints, planner=self.name, times=times,
+                          statistics={**inner.statistics, "retreat": d}, certified=True,
+                          clearance_floor=self.checker.clearance_floor, candidates=first.candidates + inner.candidates)
 
     def _plan(self, q_start, q_goal) -> PlanResult:
         import torch

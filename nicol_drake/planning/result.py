@@ -15,7 +15,8 @@ from ..errors import ConfigError, InputError
 #: not be read (``nicol-drake plan --queries``); a planner raises for such input instead.
 STATUSES = ("success", "start_invalid", "goal_invalid", "no_plan_found", "path_invalid")
 #: Keys every result's ``times`` has (seconds; 0 when that stage did not run).
-TIME_KEYS = ("inference", "collision", "repair", "numeric", "planning", "simplification", "smoothing", "total")
+TIME_KEYS = ("inference", "collision", "repair", "retreat", "numeric", "planning", "simplification", "smoothing",
+             "total")
 
 
 def _empty() -> np.ndarray:
@@ -35,7 +36,8 @@ class PlanResult:
         planner: which planner made the plan: ``direct`` (the free straight line), ``diffusion``,
             or a numeric planner's name (``rrtconnect``, ...). A hybrid names the one it used.
         times: seconds, every key of :data:`TIME_KEYS`: ``inference`` (network), ``collision``
-            (checks outside OMPL), ``repair`` (test-time repair), ``numeric`` (the numeric
+            (checks outside OMPL), ``repair`` (test-time repair), ``retreat`` (the retreat
+            configurations' IK and checks, ``DiffusionSettings.retreat``), ``numeric`` (the numeric
             planner's whole call), ``planning`` / ``simplification`` (OMPL's solve and path
             simplifier, inside ``numeric``), ``smoothing`` (shortcuts), ``total``.
         statistics: what the planner counted, by name: ``rounds`` and ``in_batch_success_rate``
