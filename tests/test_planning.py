@@ -274,7 +274,8 @@ def test_retreat_plans_between_the_retreat_configurations_when_the_query_fails(t
     a, b = ik.solve(np.array([0.6, -0.45, 1.0])).q, ik.solve(np.array([0.6, -0.2, 1.0])).q
     checker = CollisionChecker(Scene((Cuboid("board", (0.25, 0.02, 0.4), (0.66, -0.325, 1.0)),)))
     assert checker.check_configs(np.array([a, b])).all() and not checker.check_path(np.array([a, b]))
-    planner = DiffusionPlanner(tiny_model, checker, DiffusionSettings(batch_size=4, max_rounds=1, student=None))
+    planner = DiffusionPlanner(tiny_model, checker, DiffusionSettings(batch_size=4, max_rounds=1, student=None,
+                                                                      retreat=0.0))
     _fake_network(planner.model, _straight_plans)
     assert planner.plan(a, b).status == "no_plan_found"
     planner.settings = DiffusionSettings(batch_size=4, max_rounds=1, student=None, retreat=0.15)

@@ -29,10 +29,12 @@ SELECTIONS = ("first", "shortest")
 #: certified first and half the paper's batch, the fastest of the settings compared query by
 #: query in ``tools/bench_hybrid.py`` (``reports/learned_planner.md`` section 8); the hybrid's
 #: smoothing round brings the student's plans back to the refined plans' length.
-HYBRID_DEFAULTS = {"batch_size": 16, "check_student": True}
+HYBRID_DEFAULTS = {"batch_size": 16, "check_student": True, "retreat": 0.0}
 #: ... and for the diffusion planner alone (no backup, no smoothing): the paper's batch, every
-#: round refined by the model (shorter plans, and a few more queries solved).
-ALONE_DEFAULTS = {"batch_size": 32, "check_student": False}
+#: round refined by the model (shorter plans, and a few more queries solved), and the retreat
+#: when a query fails (on the 300 family test queries 75.7% -> 88.3%, shelves' blocked 11.5% ->
+#: 63.9%; in the hybrid it made the median slower, section 8k of the report).
+ALONE_DEFAULTS = {"batch_size": 32, "check_student": False, "retreat": 0.15}
 
 
 @dataclass(frozen=True)
@@ -70,7 +72,8 @@ class DiffusionSettings:
     retreat: when a query finds no plan, plan again between retreat configurations of its start
     and goal: the hand moved this far (m; 1.5x when that has no solution) towards the robot, its
     orientation kept (:func:`~nicol_drake.planning.retreat.retreat_configuration`, each retreat
-    segment certified); the plan is start, retreat, the network's plan, retreat, goal. 0: off.
+    segment certified); the plan is start, retreat, the network's plan, retreat, goal. 0: off;
+    ``None`` (default): the planner's own choice, as for ``batch_size``.
     traced: run the networks as TorchScript traces (``KeypointDiffusionModel.sample(traced=True)``:
     the same outputs to float rounding, 1.15-1.5x faster per network evaluation on a CPU, where
     Python's per-module overhead is a large share of a small U-Net's time); ``False``: eagerly.
@@ -99,7 +102,7 @@ class DiffusionSettings:
     traced: bool = True
     check_student: bool | None = None
     student_checks: int = 16
-    retreat: float = 0.0
+    retreat: float | None = None
 
     def __post_init__(self):
         for name in ("traced", "check_student"):
@@ -134,8 +137,8 @@ class DiffusionSettings:
                 raise ConfigError(f"{name}: expected an integer >= {low}, got {v!r}")
         if self.refine_steps > self.refine_from + 1:
             raise ConfigError(f"refine_steps: {self.refine_steps} exceeds refine_from + 1 ({self.refine_from + 1})")
-        if isinstance(self.retreat, bool) or not isinstance(self.retreat, (int, float)) or not (
-                np.isfinite(self.retreat) and self.retreat >= 0):
+        if self.retreat is not None and (isinstance(self.retreat, bool) or not isinstance(self.retreat, (int, float))
+                                         or not (np.isfinite(self.retreat) and self.retreat >= 0)):
             raise ConfigError(f"retreat: expected a distance >= 0 (m), got {self.retreat!r}")
         if self.threads is not None and (isinstance(self.threads, bool) or not isinstance(self.threads, int)
                                          or self.threads < 1):
@@ -257,7 +260,7 @@ class DiffusionPlanner:
     def _plan_or_retreat(self, q_start, q_goal) -> PlanResult:
         """:meth:`_plan`, then (``retreat`` > 0, no plan found) the same between retreats."""
         first = self._plan(q_start, q_goal)
-        d = self.settings.retreat
+        d = self.settings.retreat or 0.0
         if first.status != "no_plan_found" or d <= 0:
             return first
         from .retreat import retreat_configuration
