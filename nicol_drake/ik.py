@@ -62,7 +62,7 @@ class IKSolution:
 class SideGraspSampler:
     """Draws collision-free side-grasp configurations in the scene of ``checker``."""
 
-    def __init__(self, checker, config: SideGraspConfig | None = None):
+    def __init__(self, checker, config: SideGraspConfig | None = None, *, orientation=None):
         from pydrake.math import RotationMatrix
         from pydrake.multibody.inverse_kinematics import InverseKinematics
         from pydrake.solvers import Solve
@@ -74,7 +74,8 @@ class SideGraspSampler:
         self._frame = plant.GetFrameByName(HAND_FRAME)
         self._context = plant.CreateDefaultContext()
         plant.SetPositions(self._context, HOME)
-        self.R_WH = self._frame.CalcPoseInWorld(self._context).rotation()
+        # the hand's orientation: the side grasp's (that of HOME) unless one is given (a RotationMatrix)
+        self.R_WH = self._frame.CalcPoseInWorld(self._context).rotation() if orientation is None else orientation
         ik = InverseKinematics(plant, with_joint_limits=True)
         tol = self.config.position_tolerance / np.sqrt(3) * 0.5
         self._tol = tol

@@ -1,5 +1,5 @@
 """Where the network's candidates fail on one scene family: the diffusion planner alone (the
-default, one round, every candidate certified) on the first ``--queries`` blocked test queries of
+default, one round, every candidate certified, no retreat stage) on the first ``--queries`` blocked test queries of
 a family; prints how many it solved, the share of candidates that reach the goal, where along a
 failed candidate (0 start, 1 goal) its first colliding sample lies (every 0.01 rad), and the
 colliding pairs there.
@@ -41,7 +41,7 @@ def main() -> None:
     q, idx = blocked_family_queries(args.data, args.family, args.queries)
     c = CollisionChecker()
     pl = make_planner(PlannerSpec.from_dict({"name": "diffusion", "diffusion": {"selection": "shortest",
-                                                                                "max_rounds": 1}}), c)
+                                                                                "max_rounds": 1, "retreat": 0.0}}), c)
     solved, fracs, reach, pairs = 0, [], [], collections.Counter()
     for i in idx:
         c.set_scene(q["scenes"][int(q["scene_index"][i])])

@@ -2,7 +2,7 @@
 
 On shelves the network's candidates fail leaving the start's compartment (``diagnose_failures.py``).
 Here each blocked test query of a family is planned twice by the diffusion planner alone (the
-default): as it is, and between two retreat configurations
+default but for its own retreat stage, ``DiffusionSettings.retreat``, off here): as it is, and between two retreat configurations
 (:func:`nicol_drake.planning.retreat.retreat_configuration`: the hand moved ``--distance`` m
 towards the robot, -x, against the side grasp's fingers-forward approach, 1.5x that distance when
 the first has no solution; same orientation; each retreat segment certified) -- with the straight
@@ -26,7 +26,8 @@ def main() -> None:
 
     q, idx = blocked_family_queries(args.data, args.family, args.queries)
     checker = CollisionChecker()
-    planner = make_planner(PlannerSpec("diffusion"), checker)
+    # the diffusion planner without its own retreat stage (its default since report 8k)
+    planner = make_planner(PlannerSpec.from_dict({"name": "diffusion", "diffusion": {"retreat": 0.0}}), checker)
 
     def retreat(qq):
         return retreat_configuration(checker, qq, distances=(args.distance, 1.5 * args.distance))[0]

@@ -14,21 +14,18 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
-from ..robot import ARM_LOWER, ARM_UPPER, validate_q
+from ..robot import validate_q
 
 #: The side grasps' approach is fingers forward (+x): they are left towards the robot.
 TOWARDS_ROBOT = (-1.0, 0.0, 0.0)
 
 
-def retreat_configuration(checker, q, *, direction=TOWARDS_ROBOT, distances=(0.15, 0.225),
-                          position_tolerance: float = 1e-3, orientation_tolerance: float = 0.01):
+def retreat_configuration(checker, q, *, direction=TOWARDS_ROBOT, distances=(0.15, 0.225)):
     """The first of ``distances`` (m) whose retreat from ``q`` along ``direction`` has a solution
-    (see the module docstring): ``(q_retreat, distance)``, or ``(None, None)`` when none has."""
-    from pydrake.math import RotationMatrix
-    from pydrake.multibody.inverse_kinematics import InverseKinematics
-    from pydrake.solvers import Solve
-
-    from ..ik import HAND_FRAME
+    (see the module docstring): ``(q_retreat, distance)``, or ``(None, None)`` when none has. The
+    IK is :class:`~nicol_drake.ik.SideGraspSampler`'s, with the hand's orientation at ``q`` and
+    ``q`` as its nominal posture (its tolerances, limit margin and collision check)."""
+    from ..ik import HAND_FRAME, SideGraspConfig, SideGraspSampler
 
     q = validate_q(q, "q", check_limits=True)
     u = np.asarray(direction, float)
@@ -39,32 +36,14 @@ def retreat_configuration(checker, q, *, direction=TOWARDS_ROBOT, distances=(0.1
     if not distances or any(not (np.isfinite(d) and d > 0) for d in distances):
         raise InputError(f"distances: expected positive lengths (m), got {distances!r}")
     plant = checker.model.plant
-    frame = plant.GetFrameByName(HAND_FRAME)
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, q)
-    X = frame.CalcPoseInWorld(context)
+    X = plant.GetFrameByName(HAND_FRAME).CalcPoseInWorld(context)
+    solver = SideGraspSampler(checker, SideGraspConfig(nominal=tuple(float(v) for v in q)), orientation=X.rotation())
     for d in distances:
-        target = X.translation() + d * u
-        tol = position_tolerance / np.sqrt(3) * 0.5
-        ik = InverseKinematics(plant, with_joint_limits=True)
-        ik.AddPositionConstraint(frame, np.zeros(3), plant.world_frame(), target - tol, target + tol)
-        ik.AddOrientationConstraint(plant.world_frame(), X.rotation(), frame, RotationMatrix(),
-                                    orientation_tolerance * 0.5)
-        prog = ik.get_mutable_prog()
-        prog.AddQuadraticErrorCost(np.eye(len(q)), q, ik.q())
-        prog.SetInitialGuess(ik.q(), q)
-        result = Solve(prog)
-        if not result.is_success():
-            continue
-        q_r = np.clip(result.GetSolution(ik.q()), ARM_LOWER, ARM_UPPER)
-        plant.SetPositions(context, q_r)
-        X_r = frame.CalcPoseInWorld(context)
-        if np.linalg.norm(X_r.translation() - target) > position_tolerance:
-            continue
-        if X_r.rotation().multiply(X.rotation().inverse()).ToAngleAxis().angle() > orientation_tolerance:
-            continue
-        if checker.check_path(np.array([q, q_r])):
-            return q_r, d
+        sol = solver.solve(X.translation() + d * u, q_guess=q)
+        if sol is not None and checker.check_path(np.array([q, sol.q])):
+            return sol.q, d
     return None, None
 
 
