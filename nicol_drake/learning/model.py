@@ -131,11 +131,11 @@ class KeypointDiffusionModel(nn.Module):
                 cache.weights = None
             cache.params, cache.unet_id = params, id(self.unet)
         version = tuple(p._version for p in cache.params)
-        if self._traces.weights != version:  # new weights (load_state_dict, an update): rebuild
-            self._traces.clear()
-            self._traces.weights = version
+        if cache.weights != version:  # new weights (load_state_dict, an update): rebuild
+            cache.clear()
+            cache.weights = version
         key = (x.device, x.dtype, tuple(x.shape[1:]), cond.shape[-1])
-        net = self._traces.get(key)
+        net = cache.get(key)
         if net is None:
             from .fast_unet import FastUnet1D
 
@@ -149,7 +149,7 @@ class KeypointDiffusionModel(nn.Module):
                                           check_trace=False)
             except Exception:  # noqa: BLE001 -- an untraceable build plans eagerly, as before
                 net = self.unet
-            self._traces[key] = net
+            cache[key] = net
         return net
 
     # -- inputs ---------------------------------------------------------------------------------------

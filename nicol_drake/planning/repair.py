@@ -104,28 +104,29 @@ class SphereCost:
         P = torch.stack(poses, 1)[:, self.body]  # (N, S, 4, 4)
         return (P[..., :3, :3] @ self.centre[None, :, :, None]).squeeze(-1) + P[..., :3, 3]
 
+    def _box_distance(self, local, half, radius):
+        """Signed distance from spheres (centres ``local`` in their box's frame, radii ``radius``)
+        to boxes of half sizes ``half``: negative inside."""
+        torch = self.torch
+        q = local.abs() - half
+        return torch.linalg.norm(torch.clamp(q, min=0), dim=-1) + torch.clamp(q.max(-1).values, max=0) - radius
+
+    def distances(self, Q):
+        """(N, S, E) signed distance of every outer sphere to every box at configurations ``Q``."""
+        W = self.sphere_centres(Q)  # (N, S, 3)
+        local = self.torch.einsum("eji,nsej->nsei", self.R, W[:, :, None, :] - self.p[None, None])
+        return self._box_distance(local, self.half[None, None], self.radius[None, :, None])
+
     def penetration(self, Q, margin: float):
         """(N,) sum over checked sphere-box pairs of relu(margin - distance)^2."""
-        torch = self.torch
-        W = self.sphere_centres(Q)  # (N, S, 3)
-        local = torch.einsum("eji,nsej->nsei", self.R, W[:, :, None, :] - self.p[None, None])
-        q = local.abs() - self.half[None, None]
-        outside = torch.linalg.norm(torch.clamp(q, min=0), dim=-1)
-        inside = torch.clamp(q.max(-1).values, max=0)
-        d = outside + inside - self.radius[None, :, None]
-        return (torch.relu(margin - d) ** 2 * self.mask[None]).sum((1, 2))
+        return (self.torch.relu(margin - self.distances(Q)) ** 2 * self.mask[None]).sum((1, 2))
 
     def near_pairs(self, Q, cutoff: float):
         """(sample, sphere, box) index triples whose distance at ``Q`` (N, 8) is below ``cutoff``
         (m), among the checked pairs; no gradient."""
         torch = self.torch
         with torch.no_grad():
-            W = self.sphere_centres(Q)
-            local = torch.einsum("eji,nsej->nsei", self.R, W[:, :, None, :] - self.p[None, None])
-            q = local.abs() - self.half[None, None]
-            d = torch.linalg.norm(torch.clamp(q, min=0), dim=-1) + torch.clamp(q.max(-1).values, max=0)
-            d = d - self.radius[None, :, None]
-            return torch.nonzero((d < cutoff) & (self.mask[None] > 0), as_tuple=True)
+            return torch.nonzero((self.distances(Q) < cutoff) & (self.mask[None] > 0), as_tuple=True)
 
     def pair_penetration(self, Q, pairs, margin: float):
         """Sum of relu(margin - distance)^2 over the (sample, sphere, box) ``pairs`` at ``Q``."""
@@ -135,9 +136,7 @@ class SphereCost:
             return Q.sum() * 0.0
         W = self.sphere_centres(Q)[n, sph]  # (P, 3)
         local = torch.einsum("pji,pj->pi", self.R[e], W - self.p[e])
-        q = local.abs() - self.half[e]
-        d = torch.linalg.norm(torch.clamp(q, min=0), dim=-1) + torch.clamp(q.max(-1).values, max=0) - self.radius[sph]
-        return (torch.relu(margin - d) ** 2).sum()
+        return (torch.relu(margin - self._box_distance(local, self.half[e], self.radius[sph])) ** 2).sum()
 
     def limits(self, Q):
         torch = self.torch
