@@ -287,3 +287,18 @@ def test_retreat_plans_between_the_retreat_configurations_when_the_query_fails(t
     for bad in (-0.1, float("nan"), "far", True):
         with pytest.raises(ConfigError, match="retreat"):
             DiffusionSettings(retreat=bad)
+    # retreating only from covered ends: these grasps are not covered, so the query fails at once;
+    # under a roof they are, and the planner goes through the retreats again
+    planner.settings = DiffusionSettings(batch_size=4, max_rounds=1, student=None, retreat=0.15, retreat_where="covered")
+    res = planner.plan(a, b)
+    assert res.status == "no_plan_found" and res.times["retreat"] < 0.05
+    roof = Cuboid("roof", (0.3, 0.6, 0.02), (0.62, -0.325, 1.25))
+    covered = DiffusionPlanner(planner.model, CollisionChecker(Scene(checker.scene.cuboids + (roof,))),
+                               DiffusionSettings(batch_size=4, max_rounds=1, student=None, retreat=0.15,
+                                                 retreat_where="covered"))
+    res = covered.plan(a, b)
+    assert res.success and res.statistics["retreat"] == 0.15
+    assert covered.checker.certify_path(res.keypoints).certified
+    for bad in ("sometimes", 1, True):
+        with pytest.raises(ConfigError, match="retreat_where"):
+            DiffusionSettings(retreat_where=bad)

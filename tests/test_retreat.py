@@ -48,3 +48,21 @@ def test_bad_retreat_inputs_name_the_field():
         retreat_configuration(checker, HOME, distances=(-0.1,))
     with pytest.raises(InputError, match="q"):
         retreat_configuration(checker, np.full(8, np.nan))
+
+
+def test_a_hand_under_a_board_is_covered_and_one_beside_it_is_not():
+    from nicol_drake.planning.retreat import hand_covered, hand_point
+
+    p = hand_point(CollisionChecker(), HOME)
+    assert not hand_covered(CollisionChecker(), HOME)
+    above = Scene((Cuboid("board", (0.3, 0.3, 0.02), (p[0], p[1], p[2] + 0.2), (0.0, 0.0, 0.4)),))
+    assert hand_covered(CollisionChecker(above), HOME)
+    assert not hand_covered(CollisionChecker(above), HOME, height=0.1)       # the board is 0.19 m up
+    beside = Scene((Cuboid("board", (0.3, 0.3, 0.02), (p[0] + 0.3, p[1], p[2] + 0.2)),))
+    below = Scene((Cuboid("board", (0.3, 0.3, 0.02), (p[0], p[1], p[2] - 0.2)),))
+    assert not hand_covered(CollisionChecker(beside), HOME) and not hand_covered(CollisionChecker(below), HOME)
+    tilted = Scene((Cuboid("board", (0.02, 0.02, 0.6), (p[0] + 0.1, p[1], p[2] + 0.2), (0.0, -0.7, 0.0)),))
+    assert hand_covered(CollisionChecker(tilted), HOME)     # a thin pole leaning over the hand
+    for bad in (0.0, -1.0, float("nan"), True, "up"):
+        with pytest.raises(InputError, match="height"):
+            hand_covered(CollisionChecker(above), HOME, height=bad)

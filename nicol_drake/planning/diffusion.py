@@ -29,12 +29,12 @@ SELECTIONS = ("first", "shortest")
 #: certified first and half the paper's batch, the fastest of the settings compared query by
 #: query in ``tools/bench_hybrid.py`` (``reports/learned_planner.md`` section 8); the hybrid's
 #: smoothing round brings the student's plans back to the refined plans' length.
-HYBRID_DEFAULTS = {"batch_size": 16, "check_student": True, "retreat": 0.0}
+HYBRID_DEFAULTS = {"batch_size": 16, "check_student": True, "retreat": 0.0, "retreat_where": "covered"}
 #: ... and for the diffusion planner alone (no backup, no smoothing): the paper's batch, every
 #: round refined by the model (shorter plans, and a few more queries solved), and the retreat
 #: when a query fails (on the 300 family test queries 75.7% -> 88.3%, shelves' blocked 11.5% ->
 #: 63.9%; in the hybrid it made the median slower, section 8k of the report).
-ALONE_DEFAULTS = {"batch_size": 32, "check_student": False, "retreat": 0.15}
+ALONE_DEFAULTS = {"batch_size": 32, "check_student": False, "retreat": 0.15, "retreat_where": "always"}
 
 
 @dataclass(frozen=True)
@@ -72,8 +72,13 @@ class DiffusionSettings:
     retreat: when a query finds no plan, plan again between retreat configurations of its start
     and goal: the hand moved this far (m; 1.5x when that has no solution) towards the robot, its
     orientation kept (:func:`~nicol_drake.planning.retreat.retreat_configuration`, each retreat
-    segment certified); the plan is start, retreat, the network's plan, retreat, goal. 0: off;
+    segment certified); the plan is start, retreat, the network's plan, retreat, goal (an end
+    without a retreat, or not chosen by ``retreat_where``, is planned from as it is). 0: off;
     ``None`` (default): the planner's own choice, as for ``batch_size``.
+    retreat_where: which ends of a failed query retreat: ``always`` (each that has a retreat)
+    or ``covered`` (only an end whose hand is under a cuboid,
+    :func:`~nicol_drake.planning.retreat.hand_covered`: inside a shelf's compartment; a query
+    with no covered end fails at once). ``None`` (default): the planner's own choice.
     traced: run the networks as TorchScript traces (``KeypointDiffusionModel.sample(traced=True)``:
     the same outputs to float rounding, 1.15-1.5x faster per network evaluation on a CPU, where
     Python's per-module overhead is a large share of a small U-Net's time); ``False``: eagerly.
@@ -103,6 +108,7 @@ class DiffusionSettings:
     check_student: bool | None = None
     student_checks: int = 16
     retreat: float | None = None
+    retreat_where: str | None = None
 
     def __post_init__(self):
         for name in ("traced", "check_student"):
@@ -140,6 +146,10 @@ class DiffusionSettings:
         if self.retreat is not None and (isinstance(self.retreat, bool) or not isinstance(self.retreat, (int, float))
                                          or not (np.isfinite(self.retreat) and self.retreat >= 0)):
             raise ConfigError(f"retreat: expected a distance >= 0 (m), got {self.retreat!r}")
+        from .retreat import RETREAT_WHERE
+
+        if self.retreat_where is not None and self.retreat_where not in RETREAT_WHERE:
+            raise ConfigError(f"retreat_where: expected one of {RETREAT_WHERE}, got {self.retreat_where!r}")
         if self.threads is not None and (isinstance(self.threads, bool) or not isinstance(self.threads, int)
                                          or self.threads < 1):
             raise ConfigError(f"threads: expected an integer >= 1 or None, got {self.threads!r}")
@@ -263,14 +273,19 @@ class DiffusionPlanner:
         d = self.settings.retreat or 0.0
         if first.status != "no_plan_found" or d <= 0:
             return first
-        from .retreat import retreat_configuration
+        from .retreat import hand_covered, retreat_configuration
 
         t = time.perf_counter()
         q_start, q_goal = validate_q(q_start, "q_start"), validate_q(q_goal, "q_goal")
-        a = retreat_configuration(self.checker, q_start, distances=(d, 1.5 * d))[0]
-        b = None if a is None else retreat_configuration(self.checker, q_goal, distances=(d, 1.5 * d))[0]
+        ends = []
+        for q in (q_start, q_goal):
+            r = None
+            if self.settings.retreat_where != "covered" or hand_covered(self.checker, q):
+                r = retreat_configuration(self.checker, q, distances=(d, 1.5 * d))[0]
+            ends.append(q if r is None else r)
+        a, b = ends
         first.times["retreat"] = time.perf_counter() - t
-        if a is None or b is None:
+        if a is q_start and b is q_goal:
             first.times["total"] += first.times["retreat"]
             return first
         inner = self._plan(a, b)

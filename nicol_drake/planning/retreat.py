@@ -18,6 +18,53 @@ from ..robot import validate_q
 
 #: The side grasps' approach is fingers forward (+x): they are left towards the robot.
 TOWARDS_ROBOT = (-1.0, 0.0, 0.0)
+#: Where ``DiffusionSettings.retreat`` retreats: from every end of a failed query, or only from
+#: an end whose hand is covered (:func:`hand_covered`: under a shelf's board).
+RETREAT_WHERE = ("always", "covered")
+
+
+def hand_point(checker, q) -> np.ndarray:
+    """World position of the hand point (``r_laser``) at ``q``."""
+    from ..ik import HAND_FRAME
+
+    plant = checker.model.plant
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, np.asarray(q, float))
+    return plant.GetFrameByName(HAND_FRAME).CalcPoseInWorld(context).translation()
+
+
+def hand_covered(checker, q, *, height: float = 0.5) -> bool:
+    """Whether a cuboid of the checker's scene lies above the hand point at ``q``: the vertical
+    ray from it meets a cuboid within ``height`` (m). A grasp inside a shelf's compartment is
+    covered (the board above); one on a tabletop, in clutter, in an open bin or on top of a shelf
+    is not. The hybrid retreats only from covered ends (``retreat_where="covered"``): elsewhere
+    the -x retreat rarely has a solution or helps (``tools/retreat_experiment.py``)."""
+    q = validate_q(q, "q")
+    if not (isinstance(height, (int, float)) and not isinstance(height, bool) and np.isfinite(height) and height > 0):
+        raise InputError(f"height: expected a positive length (m), got {height!r}")
+    scene = checker.scene
+    if scene is None or not scene.cuboids:
+        return False
+    p = hand_point(checker, q)
+    up = np.array([0.0, 0.0, 1.0])
+    for c in scene.cuboids:
+        R = c.rotation()
+        o = R.T @ (p - np.asarray(c.translation))      # ray origin and direction in the box frame
+        u = R.T @ up
+        half = 0.5 * np.asarray(c.size)
+        lo, hi = 0.0, float(height)
+        for k in range(3):
+            if abs(u[k]) < 1e-12:
+                if abs(o[k]) > half[k]:
+                    break
+                continue
+            t1, t2 = (-half[k] - o[k]) / u[k], (half[k] - o[k]) / u[k]
+            lo, hi = max(lo, min(t1, t2)), min(hi, max(t1, t2))
+            if lo > hi:
+                break
+        else:
+            return True
+    return False
 
 
 def retreat_configuration(checker, q, *, direction=TOWARDS_ROBOT, distances=(0.15, 0.225)):
@@ -47,4 +94,4 @@ def retreat_configuration(checker, q, *, direction=TOWARDS_ROBOT, distances=(0.1
     return None, None
 
 
-__all__ = ["retreat_configuration", "TOWARDS_ROBOT"]
+__all__ = ["retreat_configuration", "hand_covered", "hand_point", "TOWARDS_ROBOT", "RETREAT_WHERE"]
