@@ -1,3 +1,5 @@
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -275,7 +277,7 @@ def test_retreat_plans_between_the_retreat_configurations_when_the_query_fails(t
     checker = CollisionChecker(Scene((Cuboid("board", (0.25, 0.02, 0.4), (0.66, -0.325, 1.0)),)))
     assert checker.check_configs(np.array([a, b])).all() and not checker.check_path(np.array([a, b]))
     planner = DiffusionPlanner(tiny_model, checker, DiffusionSettings(batch_size=4, max_rounds=1, student=None,
-                                                                      retreat=0.0))
+                                                                      retreat=0.0, repair_steps=0))
     _fake_network(planner.model, _straight_plans)
     assert planner.plan(a, b).status == "no_plan_found"
     planner.settings = DiffusionSettings(batch_size=4, max_rounds=1, student=None, retreat=0.15)
@@ -295,10 +297,40 @@ def test_retreat_plans_between_the_retreat_configurations_when_the_query_fails(t
     roof = Cuboid("roof", (0.3, 0.6, 0.02), (0.62, -0.325, 1.25))
     covered = DiffusionPlanner(planner.model, CollisionChecker(Scene(checker.scene.cuboids + (roof,))),
                                DiffusionSettings(batch_size=4, max_rounds=1, student=None, retreat=0.15,
-                                                 retreat_where="covered"))
+                                                 retreat_where="covered", retreat_first=False, repair_steps=0))
     res = covered.plan(a, b)
     assert res.success and res.statistics["retreat"] == 0.15
     assert covered.checker.certify_path(res.keypoints).certified
+    assert len(res.candidates) == 8  # the query as it is (4 candidates, none certified), then between the retreats
+    covered.settings = replace(covered.settings, retreat_first=True)
+    first = covered.plan(a, b)
+    assert first.success and len(first.candidates) == 4  # between the retreats at once
+    np.testing.assert_array_equal(first.keypoints, res.keypoints)
     for bad in ("sometimes", 1, True):
         with pytest.raises(ConfigError, match="retreat_where"):
             DiffusionSettings(retreat_where=bad)
+
+
+def test_a_query_gets_the_same_noise_whatever_was_planned_before(wall_query):
+    """The noise is seeded from the settings' seed and the query (``query_seed``): a planner that
+    planned another query first samples the same candidates as a fresh one; another seed differs."""
+    from nicol_drake.learning.config import ModelConfig
+    from nicol_drake.learning.model import KeypointDiffusionModel
+    from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings, query_seed
+
+    torch.manual_seed(0)  # a model of its own: other tests replace the shared one's network
+    tiny_model = KeypointDiffusionModel(ModelConfig(down_dims=(16, 32), step_embed_dim=16)).eval()
+    checker, a, b = wall_query
+    settings = DiffusionSettings(batch_size=4, max_rounds=1, student=None, steps=2, retreat=0.0, repair_steps=0)
+    used = DiffusionPlanner(tiny_model, checker, settings)
+    used.plan(b, a)
+    used.plan(HOME, a)
+    fresh = DiffusionPlanner(tiny_model, checker, settings)
+    first, second = used.plan(a, b).candidates, fresh.plan(a, b).candidates
+    assert len(first) == len(second) > 0
+    for (x, _, _), (y, _, _) in zip(first, second):
+        np.testing.assert_array_equal(x, y)
+    other = DiffusionPlanner(tiny_model, checker, replace(settings, seed=1)).plan(a, b).candidates
+    assert not np.array_equal(other[0][0], first[0][0])
+    assert query_seed(0, a, b) != query_seed(0, b, a) and query_seed(0, a, b) == query_seed(0, a.copy(), b.copy())
+    assert 0 <= query_seed(-5, a, b) < 2 ** 63

@@ -63,6 +63,10 @@ def test_a_hand_under_a_board_is_covered_and_one_beside_it_is_not():
     assert not hand_covered(CollisionChecker(beside), HOME) and not hand_covered(CollisionChecker(below), HOME)
     tilted = Scene((Cuboid("board", (0.02, 0.02, 0.6), (p[0] + 0.1, p[1], p[2] + 0.2), (0.0, -0.7, 0.0)),))
     assert hand_covered(CollisionChecker(tilted), HOME)     # a thin pole leaning over the hand
+    covered = CollisionChecker(above)
+    context = covered.model.plant.CreateDefaultContext()    # a context given is used (and reused)
+    assert hand_covered(covered, HOME, context=context) and hand_covered(covered, HOME, context=context)
+    np.testing.assert_allclose(hand_point(covered, HOME, context), p)
     for bad in (0.0, -1.0, float("nan"), True, "up"):
         with pytest.raises(InputError, match="height"):
             hand_covered(CollisionChecker(above), HOME, height=bad)

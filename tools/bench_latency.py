@@ -66,11 +66,12 @@ def main() -> None:
     qs = queries(checker, args.queries)
     model = load_checkpoint("keypoints")
     checker1 = CollisionChecker(checker.scene, threads=1)
+    plain = {"retreat": 0.0, "repair_steps": 0}  # the network's own rows: no retreat, no repair
     planners = {f"DDIM-10, torch default ({torch.get_num_threads()} threads)": DiffusionPlanner(
-                    model, checker, DiffusionSettings(threads=None, student=None)),
-                "DDIM-10, threads=1": DiffusionPlanner(model, checker, DiffusionSettings(threads=1, student=None)),
+                    model, checker, DiffusionSettings(threads=None, student=None, **plain)),
+                "DDIM-10, threads=1": DiffusionPlanner(model, checker, DiffusionSettings(threads=1, student=None, **plain)),
                 "threads=1, student, checker 1 thread": DiffusionPlanner(
-                    model, checker1, DiffusionSettings(threads=1, student="keypoints_1step")),
+                    model, checker1, DiffusionSettings(threads=1, student="keypoints_1step", **plain)),
                 "the default diffusion planner, checker 1 thread": make_planner(PlannerSpec("diffusion"), checker1),
                 "the default hybrid, checker 1 thread": make_planner(PlannerSpec("hybrid"), checker1)}
     for p in planners.values():

@@ -56,7 +56,9 @@ def main() -> None:
             kw = {"student": args.student, "refine_from": steps[1], "refine_steps": steps[2]}
         else:
             kw = {"sampler": "ddpm"} if steps == "ddpm" else {"steps": steps}
-        planner = DiffusionPlanner(model, checker, DiffusionSettings(batch_size=batch, seed=args.seed, **kw))
+        # the samplers alone: no retreat, no repair (the diffusion planner's defaults have both)
+        planner = DiffusionPlanner(model, checker, DiffusionSettings(batch_size=batch, seed=args.seed, retreat=0.0,
+                                                                     repair_steps=0, **kw))
         ok, inference, total = [], [], []
         t = time.perf_counter()
         for i in range(n):

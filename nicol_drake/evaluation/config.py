@@ -50,7 +50,7 @@ class EvalConfig:
     shootout_queries: int = 100
     # the variants are the checkpoints as they are: no student unless one is asked for
     diffusion: DiffusionSettings = field(default_factory=lambda: DiffusionSettings(
-        batch_size=32, student=None, selection="shortest", retreat=0.0))
+        batch_size=32, student=None, selection="shortest", retreat=0.0, repair_steps=0))
     numeric: PlannerSettings = field(default_factory=lambda: PlannerSettings(seed=0))
     recheck_step: float = 0.0005
     seed: int = 0

@@ -28,13 +28,18 @@ SELECTIONS = ("first", "shortest")
 #: ``DiffusionSettings`` fields left ``None`` inside the hybrid planner: the student's plans
 #: certified first and half the paper's batch, the fastest of the settings compared query by
 #: query in ``tools/bench_hybrid.py`` (``reports/learned_planner.md`` section 8); the hybrid's
-#: smoothing round brings the student's plans back to the refined plans' length.
-HYBRID_DEFAULTS = {"batch_size": 16, "check_student": True, "retreat": 0.0, "retreat_where": "covered"}
+#: smoothing round brings the student's plans back to the refined plans' length. A query with an
+#: end under a shelf's board is planned between retreats first (shelves' blocked median 0.349 ->
+#: 0.071 s, 84 -> 58 backups on the 300 family test queries, section 9); no repair (its failures
+#: cost time the backup spends better, section 8h).
+HYBRID_DEFAULTS = {"batch_size": 16, "check_student": True, "retreat": 0.15, "retreat_where": "covered",
+                   "retreat_first": True, "repair_steps": 0}
 #: ... and for the diffusion planner alone (no backup, no smoothing): the paper's batch, every
-#: round refined by the model (shorter plans, and a few more queries solved), and the retreat
-#: when a query fails (on the 300 family test queries 75.7% -> 88.3%, shelves' blocked 11.5% ->
-#: 63.9%; in the hybrid it made the median slower, section 8k of the report).
-ALONE_DEFAULTS = {"batch_size": 32, "check_student": False, "retreat": 0.15, "retreat_where": "always"}
+#: round refined by the model (shorter plans, and a few more queries solved), the retreat (first
+#: from covered ends, after a failure from the others) and repair: on the 300 family test queries
+#: 75.7% solved without either, 88.3% with the retreat, 92.7% with both (sections 8k, 9).
+ALONE_DEFAULTS = {"batch_size": 32, "check_student": False, "retreat": 0.15, "retreat_where": "always",
+                  "retreat_first": True, "repair_steps": 20}
 
 
 @dataclass(frozen=True)
@@ -47,7 +52,10 @@ class DiffusionSettings:
     the checkpoint's own ``sampling_steps``, 10 unless it is a distilled one-step student) or
     ``ddpm`` (the training schedule's 100 steps, the paper). max_rounds: continuation rounds.
     goal_tolerance: joint-space distance (rad) at which a plan has reached the goal.
-    seed: sampling seed (None: a fresh generator per query). Every candidate segment is
+    seed: sampling seed (None: a fresh generator per query). The noise of a query is drawn from
+    the seed and the query's start and goal (:func:`query_seed`), so a query gets the same plan
+    whatever was planned before it (two planners compared on the same queries see the same noise
+    where their settings agree). Every candidate segment is
     certified by the checker (its ``clearance_floor``); the shortest certified candidate wins.
     threads: torch's intra-op threads while the network runs (``None``: torch's default, one per
     core). One thread keeps the planning time flat when other processes load the machine, where
@@ -63,6 +71,7 @@ class DiffusionSettings:
     repair_steps: when no candidate is certified, the ``repair_candidates`` shortest plans that
     reached the goal get this many gradient steps on the sphere model's penetration cost
     (:mod:`nicol_drake.planning.repair`; 0: off) and are certified again (``times["repair"]``).
+    ``None`` (default): the planner's own choice, as for ``batch_size``.
     check_student: with a student, ``refine_steps`` > 0 and ``selection="first"``, certify the
     student's own plans first and refine the round only when none of those reaching the goal is
     certified: one network evaluation instead of ``1 + refine_steps`` where the student is right.
@@ -73,12 +82,15 @@ class DiffusionSettings:
     and goal: the hand moved this far (m; 1.5x when that has no solution) towards the robot, its
     orientation kept (:func:`~nicol_drake.planning.retreat.retreat_configuration`, each retreat
     segment certified); the plan is start, retreat, the network's plan, retreat, goal (an end
-    without a retreat, or not chosen by ``retreat_where``, is planned from as it is). 0: off;
+    without a retreat is planned from as it is; one without either fails). 0: off;
     ``None`` (default): the planner's own choice, as for ``batch_size``.
-    retreat_where: which ends of a failed query retreat: ``always`` (each that has a retreat)
-    or ``covered`` (only an end whose hand is under a cuboid,
-    :func:`~nicol_drake.planning.retreat.hand_covered`: inside a shelf's compartment; a query
-    with no covered end fails at once). ``None`` (default): the planner's own choice.
+    retreat_where: which failed queries retreat: ``always`` or ``covered`` (only a query with an
+    end whose hand is under a cuboid, :func:`~nicol_drake.planning.retreat.hand_covered`: inside
+    a shelf's compartment; the others fail at once). ``None`` (default): the planner's own choice.
+    retreat_first: a query with a covered end is planned between the retreats first, as it
+    is only when that fails (with either ``retreat_where``) (the network alone leaves a
+    shelf's compartment in few queries: 11.5% of the blocked shelf test queries). ``None``
+    (default): the planner's own choice.
     traced: run the networks as TorchScript traces (``KeypointDiffusionModel.sample(traced=True)``:
     the same outputs to float rounding, 1.15-1.5x faster per network evaluation on a CPU, where
     Python's per-module overhead is a large share of a small U-Net's time); ``False``: eagerly.
@@ -98,7 +110,7 @@ class DiffusionSettings:
     goal_tolerance: float = 0.1
     seed: int | None = 0
     threads: int | None = 1
-    repair_steps: int = 0
+    repair_steps: int | None = None
     repair_candidates: int = 4
     student: str | None = "auto"
     refine_from: int = 20
@@ -109,10 +121,11 @@ class DiffusionSettings:
     student_checks: int = 16
     retreat: float | None = None
     retreat_where: str | None = None
+    retreat_first: bool | None = None
 
     def __post_init__(self):
-        for name in ("traced", "check_student"):
-            if name == "check_student" and self.check_student is None:
+        for name in ("traced", "check_student", "retreat_first"):
+            if name != "traced" and getattr(self, name) is None:
                 continue
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name}: expected true or false, got {getattr(self, name)!r}")
@@ -122,6 +135,8 @@ class DiffusionSettings:
             raise ConfigError(f"sampler: expected 'ddim' or 'ddpm', got {self.sampler!r}")
         for name in ("repair_steps", "repair_candidates"):
             v = getattr(self, name)
+            if name == "repair_steps" and v is None:
+                continue
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise ConfigError(f"{name}: expected an integer >= 0, got {v!r}")
         for name in ("batch_size", "steps", "max_rounds", "student_checks"):
@@ -170,6 +185,30 @@ class DiffusionSettings:
         return asdict(self)
 
 
+def query_seed(seed: int, q_start, q_goal) -> int:
+    """The generator seed of one query: a hash of ``seed`` and the start and goal's float64 bytes
+    (63 bits)."""
+    import hashlib
+
+    h = hashlib.blake2b(digest_size=8)
+    h.update(int(seed).to_bytes(16, "little", signed=True))
+    h.update(np.ascontiguousarray(q_start, np.float64).tobytes())
+    h.update(np.ascontiguousarray(q_goal, np.float64).tobytes())
+    return int.from_bytes(h.digest(), "little") >> 1
+
+
+def _merged(before: PlanResult, after: PlanResult, planner) -> PlanResult:
+    """``after`` (the later attempt of one query) with the times and candidates of ``before``
+    added; statistics from whichever attempt found the plan (``before``'s when none did)."""
+    times = {k: before.times.get(k, 0.0) + after.times.get(k, 0.0) for k in set(before.times) | set(after.times)}
+    candidates = before.candidates + after.candidates
+    if after.success:
+        after.times, after.candidates = times, candidates
+        return after
+    return PlanResult(status=after.status, planner=planner.name, times=times, statistics=dict(before.statistics),
+                      clearance_floor=planner.checker.clearance_floor, candidates=candidates)
+
+
 def _dedupe(points: np.ndarray, tol: float = 1e-6) -> np.ndarray:
     keep = np.concatenate([[True], np.linalg.norm(np.diff(points, axis=0), axis=1) > tol])
     return points[keep]
@@ -192,9 +231,9 @@ class DiffusionPlanner:
         self.settings = (settings or DiffusionSettings()).for_planner(hybrid=False)  # a hybrid's come resolved
         self._cloud_scene = None
         self._cloud = None
-        self._calls = 0
         self._repair_cost = None
         self._repair_scene = None
+        self._hand_context = None  # (plant, a context of it) for the retreat's hand_covered
         self.student = None
         if self.settings.student not in (None, "auto"):  # "auto" is resolved by make_planner
             from ..learning.checkpoint import load_checkpoint
@@ -268,38 +307,72 @@ class DiffusionPlanner:
             torch.set_num_threads(previous)
 
     def _plan_or_retreat(self, q_start, q_goal) -> PlanResult:
-        """:meth:`_plan`, then (``retreat`` > 0, no plan found) the same between retreats."""
-        first = self._plan(q_start, q_goal)
+        """:meth:`_plan`, then (``retreat`` > 0, no plan found) the same between retreats; with
+        ``retreat_first``, a query with a covered end between the retreats first."""
         d = self.settings.retreat or 0.0
-        if first.status != "no_plan_found" or d <= 0:
+        if d <= 0:
+            return self._plan(q_start, q_goal)
+        q_start, q_goal = validate_q(q_start, "q_start"), validate_q(q_goal, "q_goal")
+        early = 0.0  # a retreat tried first that found no retreat configuration
+        if self.settings.retreat_first:
+            t = time.perf_counter()
+            a, b = self._retreats(q_start, q_goal, d, covered_only=True)
+            spent = time.perf_counter() - t
+            if a is not q_start or b is not q_goal:
+                res = self._between(q_start, q_goal, a, b, d, spent)
+                if res.success:
+                    return res
+                return _merged(res, self._plan(q_start, q_goal), self)
+            early = spent
+        first = self._plan(q_start, q_goal)
+        if early:
+            first.times["retreat"] = first.times.get("retreat", 0.0) + early
+            first.times["total"] += early
+        if first.status != "no_plan_found":
             return first
+        t = time.perf_counter()
+        a, b = self._retreats(q_start, q_goal, d)
+        spent = time.perf_counter() - t
+        if a is q_start and b is q_goal:
+            first.times["retreat"] = first.times.get("retreat", 0.0) + spent
+            first.times["total"] += spent
+            return first
+        return _merged(first, self._between(q_start, q_goal, a, b, d, spent), self)
+
+    def _retreats(self, q_start, q_goal, d, covered_only: bool = False):
+        """The retreat configuration of each end (the end itself where it has none), or the ends
+        themselves when neither end is covered and ``retreat_where`` is ``covered`` (or
+        ``covered_only``), or when an end is invalid (outside the limits or colliding)."""
         from .retreat import hand_covered, retreat_configuration
 
-        t = time.perf_counter()
-        q_start, q_goal = validate_q(q_start, "q_start"), validate_q(q_goal, "q_goal")
+        if covered_only or self.settings.retreat_where == "covered":
+            plant = self.checker.model.plant
+            if self._hand_context is None or self._hand_context[0] is not plant:
+                self._hand_context = (plant, plant.CreateDefaultContext())
+            context = self._hand_context[1]
+            if not (hand_covered(self.checker, q_start, context=context)
+                    or hand_covered(self.checker, q_goal, context=context)):
+                return q_start, q_goal
+        if not self.checker.check_configs(np.array([q_start, q_goal])).all():
+            return q_start, q_goal
         ends = []
         for q in (q_start, q_goal):
-            r = None
-            if self.settings.retreat_where != "covered" or hand_covered(self.checker, q):
-                r = retreat_configuration(self.checker, q, distances=(d, 1.5 * d))[0]
+            r = retreat_configuration(self.checker, q, distances=(d, 1.5 * d))[0]
             ends.append(q if r is None else r)
-        a, b = ends
-        first.times["retreat"] = time.perf_counter() - t
-        if a is q_start and b is q_goal:
-            first.times["total"] += first.times["retreat"]
-            return first
+        return ends
+
+    def _between(self, q_start, q_goal, a, b, d, spent) -> PlanResult:
+        """The network's plan from ``a`` to ``b`` as the plan start, a, ..., b, goal (start -> a
+        and b -> goal were certified by :func:`retreat_configuration`, a -> b by :meth:`_plan`)."""
         inner = self._plan(a, b)
-        times = {k: first.times.get(k, 0.0) + inner.times.get(k, 0.0) for k in set(first.times) | set(inner.times)}
-        times["total"] += times["retreat"]
+        inner.times["retreat"] = inner.times.get("retreat", 0.0) + spent
+        inner.times["total"] += spent
         if not inner.success:
-            return PlanResult(status="no_plan_found", planner=self.name, times=times, statistics=dict(first.statistics),
-                              clearance_floor=self.checker.clearance_floor,
-                              candidates=first.candidates + inner.candidates)
-        # start -> a and b -> goal were certified by retreat_configuration, a -> b by _plan
+            return inner
         keypoints = _dedupe(np.vstack([q_start[None], inner.keypoints, q_goal[None]]))
-        return PlanResult(status="success", keypoints=keypoints, planner=self.name, times=times,
+        return PlanResult(status="success", keypoints=keypoints, planner=self.name, times=inner.times,
                           statistics={**inner.statistics, "retreat": d}, certified=True,
-                          clearance_floor=self.checker.clearance_floor, candidates=first.candidates + inner.candidates)
+                          clearance_floor=self.checker.clearance_floor, candidates=inner.candidates)
 
     def _plan(self, q_start, q_goal) -> PlanResult:
         import torch
@@ -327,10 +400,9 @@ class DiffusionPlanner:
             return done("goal_invalid")
         generator = torch.Generator()
         if s.seed is not None:
-            generator.manual_seed(int(s.seed) + self._calls)
+            generator.manual_seed(query_seed(s.seed, q_start, q_goal))
         else:
             generator.seed()
-        self._calls += 1
         B = s.batch_size
         prefixes = [q_start[None].copy() for _ in range(B)]
         alive = np.ones(B, bool)
@@ -466,7 +538,7 @@ class DiffusionPlanner:
         """Repair the ``repair_candidates`` shortest uncertified plans (when repair is on); the
         first of them that is then certified, or None."""
         s = self.settings
-        if s.repair_steps <= 0 or not failed or self.checker.spheres is None:
+        if not s.repair_steps or not failed or self.checker.spheres is None:
             return None
         from .repair import RepairSettings, SphereCost, repair
 

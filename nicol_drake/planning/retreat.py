@@ -23,17 +23,18 @@ TOWARDS_ROBOT = (-1.0, 0.0, 0.0)
 RETREAT_WHERE = ("always", "covered")
 
 
-def hand_point(checker, q) -> np.ndarray:
-    """World position of the hand point (``r_laser``) at ``q``."""
+def hand_point(checker, q, context=None) -> np.ndarray:
+    """World position of the hand point (``r_laser``) at ``q`` (in ``context``, a context of the
+    checker's plant, when given: it saves creating one, ~0.25 ms)."""
     from ..ik import HAND_FRAME
 
     plant = checker.model.plant
-    context = plant.CreateDefaultContext()
+    context = plant.CreateDefaultContext() if context is None else context
     plant.SetPositions(context, np.asarray(q, float))
     return plant.GetFrameByName(HAND_FRAME).CalcPoseInWorld(context).translation()
 
 
-def hand_covered(checker, q, *, height: float = 0.5) -> bool:
+def hand_covered(checker, q, *, height: float = 0.5, context=None) -> bool:
     """Whether a cuboid of the checker's scene lies above the hand point at ``q``: the vertical
     ray from it meets a cuboid within ``height`` (m). A grasp inside a shelf's compartment is
     covered (the board above); one on a tabletop, in clutter, in an open bin or on top of a shelf
@@ -45,7 +46,7 @@ def hand_covered(checker, q, *, height: float = 0.5) -> bool:
     scene = checker.scene
     if scene is None or not scene.cuboids:
         return False
-    p = hand_point(checker, q)
+    p = hand_point(checker, q, context)
     up = np.array([0.0, 0.0, 1.0])
     for c in scene.cuboids:
         R = c.rotation()
