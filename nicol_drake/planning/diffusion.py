@@ -29,15 +29,15 @@ SELECTIONS = ("first", "shortest")
 #: certified first and half the paper's batch, the fastest of the settings compared query by
 #: query in ``tools/bench_hybrid.py`` (``reports/learned_planner.md`` section 8); the hybrid's
 #: smoothing round brings the student's plans back to the refined plans' length. A query with an
-#: end under a shelf's board is planned between retreats first (shelves' blocked median 0.349 ->
-#: 0.071 s, 84 -> 58 backups on the 300 family test queries, section 9); no repair (its failures
+#: end under a shelf's board is planned between retreats first (shelves' blocked median 0.326 ->
+#: 0.068 s, 82 -> 50 backups on the 300 family test queries, section 9); no repair (its failures
 #: cost time the backup spends better, section 8h).
 HYBRID_DEFAULTS = {"batch_size": 16, "check_student": True, "retreat": 0.15, "retreat_where": "covered",
                    "retreat_first": True, "repair_steps": 0}
 #: ... and for the diffusion planner alone (no backup, no smoothing): the paper's batch, every
 #: round refined by the model (shorter plans, and a few more queries solved), the retreat (first
 #: from covered ends, after a failure from the others) and repair: on the 300 family test queries
-#: 75.7% solved without either, 88.3% with the retreat, 92.7% with both (sections 8k, 9).
+#: 76.0% solved without either, 86.7% with the retreat, 93.0% with both (section 9).
 ALONE_DEFAULTS = {"batch_size": 32, "check_student": False, "retreat": 0.15, "retreat_where": "always",
                   "retreat_first": True, "repair_steps": 20}
 
@@ -82,14 +82,15 @@ class DiffusionSettings:
     and goal: the hand moved this far (m; 1.5x when that has no solution) towards the robot, its
     orientation kept (:func:`~nicol_drake.planning.retreat.retreat_configuration`, each retreat
     segment certified); the plan is start, retreat, the network's plan, retreat, goal (an end
-    without a retreat is planned from as it is; one without either fails). 0: off;
+    without a retreat solution is planned from as it is; when neither end has one, the query
+    stays failed). 0: off;
     ``None`` (default): the planner's own choice, as for ``batch_size``.
     retreat_where: which failed queries retreat: ``always`` or ``covered`` (only a query with an
     end whose hand is under a cuboid, :func:`~nicol_drake.planning.retreat.hand_covered`: inside
     a shelf's compartment; the others fail at once). ``None`` (default): the planner's own choice.
-    retreat_first: a query with a covered end is planned between the retreats first, as it
-    is only when that fails (with either ``retreat_where``) (the network alone leaves a
-    shelf's compartment in few queries: 11.5% of the blocked shelf test queries). ``None``
+    retreat_first: a query with a covered end is planned between the retreats first, and as it
+    is only when that fails, with either ``retreat_where``: the network alone finds its way out
+    of a shelf's compartment in few queries (13.1% of the blocked shelf test queries). ``None``
     (default): the planner's own choice.
     traced: run the networks as TorchScript traces (``KeypointDiffusionModel.sample(traced=True)``:
     the same outputs to float rounding, 1.15-1.5x faster per network evaluation on a CPU, where
