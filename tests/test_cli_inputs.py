@@ -136,7 +136,7 @@ def test_garbage_scenarios(capsys, tmp_path, text):
 spec_dicts = st.dictionaries(st.sampled_from(["numeric", "diffusion", "smooth", "direct_first", "speed", "smooth_rounds"]),
                              st.one_of(json_values, st.dictionaries(st.sampled_from(
                                  ["time_budget", "seed", "steps", "batch_size", "sampler", "tme", "check_student",
-                                  "student_checks", "retreat", "retreat_where", "retreat_first"]), json_values, max_size=2)), max_size=3)
+                                  "student_checks", "retreat", "retreat_where", "retreat_first", "first_batch"]), json_values, max_size=2)), max_size=3)
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])

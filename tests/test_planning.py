@@ -334,3 +334,27 @@ def test_a_query_gets_the_same_noise_whatever_was_planned_before(wall_query):
     assert not np.array_equal(other[0][0], first[0][0])
     assert query_seed(0, a, b) != query_seed(0, b, a) and query_seed(0, a, b) == query_seed(0, a.copy(), b.copy())
     assert 0 <= query_seed(-5, a, b) < 2 ** 63
+
+
+def test_first_batch_samples_a_few_then_the_rest_from_the_start(tiny_model, wall_query):
+    """``first_batch``: the first round samples that many; when none survives (straight plans
+    through the wall), the rest of the batch starts from the start, once; a free query is
+    answered by the first few alone. The shortest-selection loop ignores it."""
+    from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
+
+    checker, a, b = wall_query
+    settings = DiffusionSettings(batch_size=6, first_batch=2, max_rounds=3, student=None, retreat=0.0, repair_steps=0)
+    planner = DiffusionPlanner(tiny_model, checker, settings)
+    _fake_network(planner.model, _straight_plans)
+    res = planner.plan(a, b)
+    assert res.status == "no_plan_found" and res.statistics["rounds"] == 2
+    assert [r for _, r, _ in res.candidates] == [1, 1] + [2] * 4
+    free = DiffusionPlanner(tiny_model, CollisionChecker(), settings)
+    res = free.plan(a, b)
+    assert res.success and len(res.candidates) == 2 and res.statistics["rounds"] == 1
+    loop = DiffusionPlanner(tiny_model, checker, DiffusionSettings(
+        batch_size=6, first_batch=2, max_rounds=1, student=None, retreat=0.0, repair_steps=0, selection="shortest"))
+    assert len(loop.plan(a, b).candidates) == 6
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(ConfigError, match="first_batch"):
+            DiffusionSettings(first_batch=bad)

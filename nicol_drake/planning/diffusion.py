@@ -26,14 +26,15 @@ from .result import PlanResult
 #: How a round's certified candidate is chosen (``DiffusionSettings.selection``).
 SELECTIONS = ("first", "shortest")
 #: ``DiffusionSettings`` fields left ``None`` inside the hybrid planner: the student's plans
-#: certified first and half the paper's batch, the fastest of the settings compared query by
-#: query in ``tools/bench_hybrid.py`` (``reports/learned_planner.md`` section 8); the hybrid's
-#: smoothing round brings the student's plans back to the refined plans' length. A query with an
+#: certified first, 8 of them in the first round and 24 more from the start when none of those
+#: survives (the fastest of the settings compared query by query in ``tools/bench_hybrid.py``,
+#: ``reports/learned_planner.md`` sections 8 and 9f); the hybrid's smoothing round brings the
+#: student's plans back to the refined plans' length. A query with an
 #: end under a shelf's board is planned between retreats first (shelves' blocked median 0.326 ->
 #: 0.068 s, 82 -> 50 backups on the 300 family test queries, section 9); no repair (its failures
 #: cost time the backup spends better, section 8h).
-HYBRID_DEFAULTS = {"batch_size": 16, "check_student": True, "retreat": 0.15, "retreat_where": "covered",
-                   "retreat_first": True, "repair_steps": 0}
+HYBRID_DEFAULTS = {"batch_size": 32, "first_batch": 8, "check_student": True, "retreat": 0.15,
+                   "retreat_where": "covered", "retreat_first": True, "repair_steps": 0}
 #: ... and for the diffusion planner alone (no backup, no smoothing): the paper's batch, every
 #: round refined by the model (shorter plans, and a few more queries solved), the retreat (first
 #: from covered ends, after a failure from the others) and repair: on the 300 family test queries
@@ -92,6 +93,10 @@ class DiffusionSettings:
     is only when that fails, with either ``retreat_where``: the network alone finds its way out
     of a shelf's compartment in few queries (13.1% of the blocked shelf test queries). ``None``
     (default): the planner's own choice.
+    first_batch: with ``selection="first"``, the first round samples only this many of the
+    batch; when none of them survives it, the rest of the batch starts afresh from the start
+    (once; it counts as a round). A cheap first try where most queries are easy. ``None``
+    (default): the whole batch at once.
     traced: run the networks as TorchScript traces (``KeypointDiffusionModel.sample(traced=True)``:
     the same outputs to float rounding, 1.15-1.5x faster per network evaluation on a CPU, where
     Python's per-module overhead is a large share of a small U-Net's time); ``False``: eagerly.
@@ -123,6 +128,7 @@ class DiffusionSettings:
     retreat: float | None = None
     retreat_where: str | None = None
     retreat_first: bool | None = None
+    first_batch: int | None = None
 
     def __post_init__(self):
         for name in ("traced", "check_student", "retreat_first"):
@@ -140,9 +146,9 @@ class DiffusionSettings:
                 continue
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise ConfigError(f"{name}: expected an integer >= 0, got {v!r}")
-        for name in ("batch_size", "steps", "max_rounds", "student_checks"):
+        for name in ("batch_size", "steps", "max_rounds", "student_checks", "first_batch"):
             v = getattr(self, name)
-            if name in ("steps", "batch_size") and v is None:
+            if name in ("steps", "batch_size", "first_batch") and v is None:
                 continue
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ConfigError(f"{name}: expected an integer >= 1, got {v!r}")
@@ -405,17 +411,23 @@ class DiffusionPlanner:
         else:
             generator.seed()
         B = s.batch_size
+        # with first_batch, the first round samples that many; when none of them survives, the
+        # rest of the batch starts afresh from q_start (once)
+        first = min(s.first_batch, B) if s.first_batch and s.selection == "first" else B
         prefixes = [q_start[None].copy() for _ in range(B)]
-        alive = np.ones(B, bool)
+        alive = np.arange(B) < first
         reached = np.zeros(B, bool)
         goal = torch.from_numpy(np.repeat(q_goal[None], B, axis=0)).float()
         rounds = 0
         failed: list[np.ndarray] = []
-        for round_index in range(1, s.max_rounds + 1):
+        while rounds < s.max_rounds:
             active = np.flatnonzero(alive & ~reached)
+            if not active.size and first < B and not (alive & reached).any():
+                alive[first:], first = True, B
+                active = np.flatnonzero(alive & ~reached)
             if not active.size:
                 break
-            rounds = round_index  # rounds that sampled
+            rounds += 1  # rounds that sampled
             starts = torch.from_numpy(np.array([prefixes[b][-1] for b in active])).float()
             goal_b = goal[: len(active)]
             t = time.perf_counter()
