@@ -1,19 +1,30 @@
 #!/bin/bash
-# The shoot-out of reports/learned_planner.md section 9: the retreat where it pays. On all 300
-# random test queries of data/families_2400x3 (211 blocked), OMPL seeded: RRTConnect, AORRTC,
-# the hybrid as it is by default (the retreat first from a covered end: a hand under a shelf's
-# board) and without the retreat (its previous default), the diffusion planner alone by default
-# (the retreat first from covered ends, after a failure from the others, and repair), without
-# repair, and without either (the network as it is).
-#   bash tools/retreat_shootout.sh [OUT]     (about 20 min on the two cores, run it quiet)
+# The shoot-outs of reports/learned_planner.md section 9, on all 300 random test queries of
+# data/families_2400x3 (211 blocked), OMPL seeded, RRTConnect and AORRTC beside:
+#   bash tools/retreat_shootout.sh 9c [OUT]   the retreat where it pays: the hybrid with the retreat
+#       first from covered ends (a hand under a shelf's board; batch 16 at once, 9c's default) and
+#       without it, the diffusion planner alone with the retreat and repair (its defaults), without
+#       repair, and without either                        (about 20 min on the two cores, run it quiet)
+#   bash tools/retreat_shootout.sh 9f [OUT]   the hybrid's first round of 8 plans, 24 more when none
+#       survives (the default), against 9c's batch of 16 at once and the default before the retreat
+#                                                          (about 12 min)
 set -euo pipefail
-OUT=${1:-reports/retreat_covered/shootout}
-export OMP_NUM_THREADS=1
+WHICH=${1:?which shoot-out: 9c or 9f}
 SEED='"numeric": {"seed": 0}'
+B16='"batch_size": 16, "first_batch": 16'
+case "$WHICH" in
+  9c) OUT=${2:-reports/retreat_covered/shootout}
+      ROWS=("hybrid={\"name\": \"hybrid\", \"diffusion\": {$B16}, $SEED}"
+            "hybrid-no-retreat={\"name\": \"hybrid\", \"diffusion\": {$B16, \"retreat\": 0.0}, $SEED}"
+            'diffusion={"name": "diffusion"}'
+            'diffusion-no-repair={"name": "diffusion", "diffusion": {"repair_steps": 0}}'
+            'diffusion-network-only={"name": "diffusion", "diffusion": {"retreat": 0.0, "repair_steps": 0}}') ;;
+  9f) OUT=${2:-reports/retreat_covered/shootout_b}
+      ROWS=("hybrid={\"name\": \"hybrid\", $SEED}"
+            "hybrid-batch16={\"name\": \"hybrid\", \"diffusion\": {$B16}, $SEED}"
+            "hybrid-no-retreat={\"name\": \"hybrid\", \"diffusion\": {$B16, \"retreat\": 0.0}, $SEED}") ;;
+  *) echo "which shoot-out: 9c or 9f, got $WHICH" >&2; exit 2 ;;
+esac
+export OMP_NUM_THREADS=1
 nicol-drake evaluate --data data/families_2400x3 --out "$OUT" --variants --shootout rrtconnect,aorrtc \
-  --config "{\"shootout_queries\": 300, $SEED}" \
-  --shootout-spec "hybrid={\"name\": \"hybrid\", $SEED}" \
-  "hybrid-no-retreat={\"name\": \"hybrid\", \"diffusion\": {\"retreat\": 0.0}, $SEED}" \
-  'diffusion={"name": "diffusion"}' \
-  'diffusion-no-repair={"name": "diffusion", "diffusion": {"repair_steps": 0}}' \
-  'diffusion-network-only={"name": "diffusion", "diffusion": {"retreat": 0.0, "repair_steps": 0}}'
+  --config "{\"shootout_queries\": 300, $SEED}" --shootout-spec "${ROWS[@]}"
