@@ -30,16 +30,18 @@ SELECTIONS = ("first", "shortest")
 #: survives (the fastest of the settings compared query by query in ``tools/bench_hybrid.py``,
 #: ``reports/learned_planner.md`` sections 8 and 9f); the hybrid's smoothing round brings the
 #: student's plans back to the refined plans' length. A query with an
-#: end under a shelf's board is planned between retreats first (shelves' blocked median 0.326 ->
-#: 0.068 s, 82 -> 50 backups on the 300 family test queries, section 9); no repair (its failures
+#: end under a shelf's board is planned between retreats first, the hand 0.2 m back (shelves'
+#: blocked median 0.326 -> 0.068 s, 82 -> 50 backups on the 300 family test queries with 0.15 m,
+#: section 9; 0.2 m faster still, 9g); no repair (its failures
 #: cost time the backup spends better, section 8h).
-HYBRID_DEFAULTS = {"batch_size": 32, "first_batch": 8, "check_student": True, "retreat": 0.15,
+HYBRID_DEFAULTS = {"batch_size": 32, "first_batch": 8, "check_student": True, "retreat": 0.2,
                    "retreat_where": "covered", "retreat_first": True, "repair_steps": 0}
 #: ... and for the diffusion planner alone (no backup, no smoothing): the paper's batch, every
 #: round refined by the model (shorter plans, and a few more queries solved), the retreat (first
 #: from covered ends, after a failure from the others) and repair: on the 300 family test queries
-#: 76.0% solved without either, 86.7% with the retreat, 93.0% with both (section 9).
-ALONE_DEFAULTS = {"batch_size": 32, "check_student": False, "retreat": 0.15, "retreat_where": "always",
+#: 76.0% solved without either, 86.7% with the retreat, 93.0% with both (section 9); 0.2 m
+#: rather than 0.15 m takes the blocked shelf queries from 72% to 90% (section 9g).
+ALONE_DEFAULTS = {"batch_size": 32, "check_student": False, "retreat": 0.2, "retreat_where": "always",
                   "retreat_first": True, "repair_steps": 20}
 
 
