@@ -70,3 +70,31 @@ def test_a_hand_under_a_board_is_covered_and_one_beside_it_is_not():
     for bad in (0.0, -1.0, float("nan"), True, "up"):
         with pytest.raises(InputError, match="height"):
             hand_covered(CollisionChecker(above), HOME, height=bad)
+
+
+def test_hand_covered_agrees_with_the_sampled_ray():
+    """Against points along the vertical ray (every 0.5 mm): random boxes, any orientation; the
+    two may differ only where the ray passes within 2 mm of a box's surface."""
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from nicol_drake.planning.retreat import hand_covered, hand_point
+
+    checker = CollisionChecker()
+    p = hand_point(checker, HOME)
+    f = st.floats(-1.0, 1.0)
+
+    @settings(max_examples=40, deadline=None)
+    @given(offset=st.tuples(st.floats(-0.3, 0.3), st.floats(-0.3, 0.3), st.floats(-0.4, 0.8)),
+           size=st.tuples(st.floats(0.01, 0.5), st.floats(0.01, 0.5), st.floats(0.01, 0.5)), rpy=st.tuples(f, f, f))
+    def check(offset, size, rpy):
+        box = Cuboid("b", size, tuple(p + np.array(offset)), rpy)
+        checker.set_scene(Scene((box,)))
+        R, c, half = box.rotation(), np.asarray(box.translation), 0.5 * np.asarray(size)
+        pts = (p + np.linspace(0.0, 0.5, 1001)[:, None] * np.array([0.0, 0.0, 1.0]) - c) @ R  # in the box frame
+        gap = np.max(np.abs(pts) - half, axis=1)  # < 0 inside
+        if np.min(np.abs(gap)) < 2e-3 and not (gap < -2e-3).any():
+            return  # grazing: either answer is right to the sampling's resolution
+        assert hand_covered(checker, HOME) == bool((gap <= 0).any())
+
+    check()

@@ -18,7 +18,7 @@ from ..robot import validate_q
 
 #: The side grasps' approach is fingers forward (+x): they are left towards the robot.
 TOWARDS_ROBOT = (-1.0, 0.0, 0.0)
-#: Where ``DiffusionSettings.retreat`` retreats: from every end of a failed query, or only from
+#: Which queries ``DiffusionSettings.retreat`` retreats in: every failed one, or only those with
 #: an end whose hand is covered (:func:`hand_covered`: under a shelf's board).
 RETREAT_WHERE = ("always", "covered")
 
@@ -38,8 +38,8 @@ def hand_covered(checker, q, *, height: float = 0.5, context=None) -> bool:
     """Whether a cuboid of the checker's scene lies above the hand point at ``q``: the vertical
     ray from it meets a cuboid within ``height`` (m). A grasp inside a shelf's compartment is
     covered (the board above); one on a tabletop, in clutter, in an open bin or on top of a shelf
-    is not. The hybrid retreats only from covered ends (``retreat_where="covered"``): elsewhere
-    the -x retreat rarely has a solution or helps (``tools/retreat_experiment.py``)."""
+    is not. The hybrid retreats only in queries with a covered end (``retreat_where="covered"``):
+    elsewhere the -x retreat rarely has a solution or helps (``tools/retreat_experiment.py``)."""
     q = validate_q(q, "q")
     if not (isinstance(height, (int, float)) and not isinstance(height, bool) and np.isfinite(height) and height > 0):
         raise InputError(f"height: expected a positive length (m), got {height!r}")
