@@ -309,6 +309,18 @@ def test_retreat_plans_between_the_retreat_configurations_when_the_query_fails(t
     for bad in ("sometimes", 1, True):
         with pytest.raises(ConfigError, match="retreat_where"):
             DiffusionSettings(retreat_where=bad)
+    # in the hybrid, a query the network fails (its plans never leave the start) goes to the
+    # backup after the retreats were tried, with the retreat's time kept in the result's times
+    from nicol_drake.planning.hybrid import HybridPlanner
+    from nicol_drake.planning.numeric import NumericPlanner, PlannerSettings
+
+    stuck = DiffusionPlanner(tiny_model, covered.checker, DiffusionSettings(
+        batch_size=4, max_rounds=1, student=None, retreat=0.15, retreat_where="covered", retreat_first=True,
+        repair_steps=0))
+    _fake_network(stuck.model, lambda s, g: s[:, None].repeat(1, 16, 1))
+    res = HybridPlanner(stuck, NumericPlanner(covered.checker, PlannerSettings(seed=1))).plan(a, b)
+    assert res.success and res.planner == "rrtconnect" and res.times["retreat"] > 0
+    _fake_network(stuck.model, _straight_plans)  # the shared model as the tests before left it
 
 
 def test_a_query_gets_the_same_noise_whatever_was_planned_before(wall_query):

@@ -34,8 +34,8 @@ class EvalConfig:
             row takes the schedule's steps, the repair row adds ``REPAIR_STEPS``); by default
             without a student (``student=None``), so a variant is its checkpoint alone, and with
             ``selection="shortest"``: every candidate certified, for the in-batch success rate; at
-            the paper's batch of 32 (the hybrid's default is 16) and without the retreat (the
-            paper's loop).
+            the paper's batch of 32 at once, without the retreat and without repair (the paper's
+            loop).
         numeric: the numeric planners' settings (the shoot-out's; the ``planner`` field is set
             per row). The hybrid rows' backup takes ``PlannerSpec.backup_time_budget`` (5 s), the
             hybrid's default.

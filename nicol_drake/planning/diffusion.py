@@ -206,6 +206,14 @@ def query_seed(seed: int, q_start, q_goal) -> int:
     return int.from_bytes(h.digest(), "little") >> 1
 
 
+def _charged(res: PlanResult, spent: float) -> PlanResult:
+    """``res`` with ``spent`` seconds of the retreat stage added to its times."""
+    if spent:
+        res.times["retreat"] = res.times.get("retreat", 0.0) + spent
+        res.times["total"] += spent
+    return res
+
+
 def _merged(before: PlanResult, after: PlanResult, planner) -> PlanResult:
     """``after`` (the later attempt of one query) with the times and candidates of ``before``
     added; statistics from whichever attempt found the plan (``before``'s when none did)."""
@@ -317,53 +325,52 @@ class DiffusionPlanner:
 
     def _plan_or_retreat(self, q_start, q_goal) -> PlanResult:
         """:meth:`_plan`, then (``retreat`` > 0, no plan found) the same between retreats; with
-        ``retreat_first``, a query with a covered end between the retreats first."""
-        d = self.settings.retreat or 0.0
+        ``retreat_first``, a query with a covered end between the retreats first. The covered
+        test and the retreats' IK count as ``times["retreat"]``."""
+        s = self.settings
+        d = s.retreat or 0.0
         if d <= 0:
             return self._plan(q_start, q_goal)
         q_start, q_goal = validate_q(q_start, "q_start"), validate_q(q_goal, "q_goal")
-        early = 0.0  # a retreat tried first that found no retreat configuration
-        if self.settings.retreat_first:
+        covered, spent = None, 0.0  # whether an end is covered: tested once, when first needed
+        if s.retreat_first:
             t = time.perf_counter()
-            a, b = self._retreats(q_start, q_goal, d, covered_only=True)
+            covered = self._covered(q_start, q_goal)
+            if covered and self.checker.check_configs(np.array([q_start, q_goal])).all():
+                a, b = self._retreats(q_start, q_goal, d)
+                spent = time.perf_counter() - t
+                if a is not q_start or b is not q_goal:
+                    res = self._between(q_start, q_goal, a, b, d, spent)
+                    return res if res.success else _merged(res, self._plan(q_start, q_goal), self)
             spent = time.perf_counter() - t
-            if a is not q_start or b is not q_goal:
-                res = self._between(q_start, q_goal, a, b, d, spent)
-                if res.success:
-                    return res
-                return _merged(res, self._plan(q_start, q_goal), self)
-            early = spent
-        first = self._plan(q_start, q_goal)
-        if early:
-            first.times["retreat"] = first.times.get("retreat", 0.0) + early
-            first.times["total"] += early
-        if first.status != "no_plan_found":
+        first = _charged(self._plan(q_start, q_goal), spent)
+        if first.status != "no_plan_found" or (covered and s.retreat_first):  # that retreat was tried
             return first
         t = time.perf_counter()
-        a, b = self._retreats(q_start, q_goal, d)
+        if s.retreat_where == "covered" and covered is None:
+            covered = self._covered(q_start, q_goal)
+        a, b = (q_start, q_goal) if s.retreat_where == "covered" and not covered else self._retreats(q_start, q_goal, d)
         spent = time.perf_counter() - t
         if a is q_start and b is q_goal:
-            first.times["retreat"] = first.times.get("retreat", 0.0) + spent
-            first.times["total"] += spent
-            return first
+            return _charged(first, spent)
         return _merged(first, self._between(q_start, q_goal, a, b, d, spent), self)
 
-    def _retreats(self, q_start, q_goal, d, covered_only: bool = False):
-        """The retreat configuration of each end (the end itself where it has none), or the ends
-        themselves when neither end is covered and ``retreat_where`` is ``covered`` (or
-        ``covered_only``), or when an end is invalid (outside the limits or colliding)."""
-        from .retreat import hand_covered, retreat_configuration
+    def _covered(self, q_start, q_goal) -> bool:
+        """Whether the hand is covered at either end (:func:`~nicol_drake.planning.retreat.hand_covered`,
+        in one plant context kept for it)."""
+        from .retreat import hand_covered
 
-        if covered_only or self.settings.retreat_where == "covered":
-            plant = self.checker.model.plant
-            if self._hand_context is None or self._hand_context[0] is not plant:
-                self._hand_context = (plant, plant.CreateDefaultContext())
-            context = self._hand_context[1]
-            if not (hand_covered(self.checker, q_start, context=context)
-                    or hand_covered(self.checker, q_goal, context=context)):
-                return q_start, q_goal
-        if not self.checker.check_configs(np.array([q_start, q_goal])).all():
-            return q_start, q_goal
+        plant = self.checker.model.plant
+        if self._hand_context is None or self._hand_context[0] is not plant:
+            self._hand_context = (plant, plant.CreateDefaultContext())
+        context = self._hand_context[1]
+        return hand_covered(self.checker, q_start, context=context) or hand_covered(self.checker, q_goal,
+                                                                                     context=context)
+
+    def _retreats(self, q_start, q_goal, d):
+        """The retreat configuration of each end (valid ends), or the end itself where it has none."""
+        from .retreat import retreat_configuration
+
         ends = []
         for q in (q_start, q_goal):
             r = retreat_configuration(self.checker, q, distances=(d, 1.5 * d))[0]
@@ -373,9 +380,7 @@ class DiffusionPlanner:
     def _between(self, q_start, q_goal, a, b, d, spent) -> PlanResult:
         """The network's plan from ``a`` to ``b`` as the plan start, a, ..., b, goal (start -> a
         and b -> goal were certified by :func:`retreat_configuration`, a -> b by :meth:`_plan`)."""
-        inner = self._plan(a, b)
-        inner.times["retreat"] = inner.times.get("retreat", 0.0) + spent
-        inner.times["total"] += spent
+        inner = _charged(self._plan(a, b), spent)
         if not inner.success:
             return inner
         keypoints = _dedupe(np.vstack([q_start[None], inner.keypoints, q_goal[None]]))

@@ -79,7 +79,7 @@ class HybridPlanner:
         res.times["collision"] += direct_time
         if res.status == "no_plan_found":
             backup = self.numeric.plan(q_start, q_goal)
-            for key in ("inference", "collision", "repair"):
+            for key in ("inference", "collision", "repair", "retreat"):
                 backup.times[key] += res.times[key]
             backup.statistics.update(res.statistics)
             backup.candidates = res.candidates

@@ -23,15 +23,20 @@ TOWARDS_ROBOT = (-1.0, 0.0, 0.0)
 RETREAT_WHERE = ("always", "covered")
 
 
-def hand_point(checker, q, context=None) -> np.ndarray:
-    """World position of the hand point (``r_laser``) at ``q`` (in ``context``, a context of the
-    checker's plant, when given: it saves creating one, ~0.25 ms)."""
+def hand_pose(checker, q, context=None):
+    """World pose (a ``RigidTransform``) of the hand frame (``r_laser``) at ``q``, computed in
+    ``context`` (a context of the checker's plant) when given: it saves creating one, ~0.25 ms."""
     from ..ik import HAND_FRAME
 
     plant = checker.model.plant
     context = plant.CreateDefaultContext() if context is None else context
     plant.SetPositions(context, np.asarray(q, float))
-    return plant.GetFrameByName(HAND_FRAME).CalcPoseInWorld(context).translation()
+    return plant.GetFrameByName(HAND_FRAME).CalcPoseInWorld(context)
+
+
+def hand_point(checker, q, context=None) -> np.ndarray:
+    """World position of the hand point at ``q`` (see :func:`hand_pose`)."""
+    return hand_pose(checker, q, context).translation()
 
 
 def hand_covered(checker, q, *, height: float = 0.5, context=None) -> bool:
@@ -73,7 +78,7 @@ def retreat_configuration(checker, q, *, direction=TOWARDS_ROBOT, distances=(0.1
     (see the module docstring): ``(q_retreat, distance)``, or ``(None, None)`` when none has. The
     IK is :class:`~nicol_drake.ik.SideGraspSampler`'s, with the hand's orientation at ``q`` and
     ``q`` as its nominal posture (its tolerances, limit margin and collision check)."""
-    from ..ik import HAND_FRAME, SideGraspConfig, SideGraspSampler
+    from ..ik import SideGraspConfig, SideGraspSampler
 
     q = validate_q(q, "q", check_limits=True)
     u = np.asarray(direction, float)
@@ -83,10 +88,7 @@ def retreat_configuration(checker, q, *, direction=TOWARDS_ROBOT, distances=(0.1
     distances = [float(d) for d in distances]
     if not distances or any(not (np.isfinite(d) and d > 0) for d in distances):
         raise InputError(f"distances: expected positive lengths (m), got {distances!r}")
-    plant = checker.model.plant
-    context = plant.CreateDefaultContext()
-    plant.SetPositions(context, q)
-    X = plant.GetFrameByName(HAND_FRAME).CalcPoseInWorld(context)
+    X = hand_pose(checker, q)
     solver = SideGraspSampler(checker, SideGraspConfig(nominal=tuple(float(v) for v in q)), orientation=X.rotation())
     for d in distances:
         sol = solver.solve(X.translation() + d * u, q_guess=q)
@@ -95,4 +97,4 @@ def retreat_configuration(checker, q, *, direction=TOWARDS_ROBOT, distances=(0.1
     return None, None
 
 
-__all__ = ["retreat_configuration", "hand_covered", "hand_point", "TOWARDS_ROBOT", "RETREAT_WHERE"]
+__all__ = ["retreat_configuration", "hand_covered", "hand_point", "hand_pose", "TOWARDS_ROBOT", "RETREAT_WHERE"]
