@@ -7,8 +7,9 @@ default but for its own retreat stage, ``DiffusionSettings.retreat``, off here):
 towards the robot, -x, against the side grasp's fingers-forward approach, 1.5x that distance when
 the first has no solution; same orientation; each retreat segment certified) -- with the straight
 line between the retreats tried first. Prints how
-many each way solves. Not part of the planners yet (the retreat has no rule for bins, whose grasps
-leave upwards).
+many each way solves. The experiment that led to the planners' retreat stage
+(``DiffusionSettings.retreat``, ``retreat_where``, ``retreat_first``; report sections 8i, 8k, 9),
+kept as its figures were made (without repair; no rule for bins, whose grasps leave upwards).
 Run: ``python tools/retreat_experiment.py [--family shelf --distance 0.15 --queries 20]``.
 """
 import numpy as np
