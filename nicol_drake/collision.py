@@ -439,7 +439,7 @@ class CollisionChecker:
         samples, offsets = _interpolate_stacked(paths, SCREEN_STEP)
         return self.spheres.classify_paths(samples, offsets)
 
-    def certify_paths(self, paths, *, screen: bool = True) -> list[PathCertificate]:
+    def certify_paths(self, paths, *, screen: bool = True, drake_steps: int | None = None) -> list[PathCertificate]:
         """Certify each path (K, 8) of ``paths``: see the module docstring.
 
         With ``screen`` (default), each path is first sampled every :data:`SCREEN_STEP` rad and
@@ -448,9 +448,15 @@ class CollisionChecker:
         Then all segments advance together in the sphere tier; where a segment's bound reaches
         the floor, Drake's exact clearance takes over for that step, and the segment goes back
         to the sphere tier after it. :attr:`SPHERE_STEPS` and :attr:`DRAKE_STEPS` cap the work per
-        segment; a segment that needs more is ``undecided`` (not certified).
+        segment; a segment that needs more is ``undecided`` (not certified). ``drake_steps`` lowers
+        Drake's cap for this call (a cheaper call for optional work such as smoothing: a segment
+        that grazes an obstacle for longer comes back ``undecided``); a certificate is the same
+        proof whatever the cap.
         """
-        return self._certify(paths, screen=screen)
+        if drake_steps is not None and (isinstance(drake_steps, bool) or not isinstance(drake_steps, int)
+                                        or drake_steps < 1):
+            raise ConfigError(f"drake_steps: expected an integer >= 1 or None, got {drake_steps!r}")
+        return self._certify(paths, screen=screen, drake_budget=drake_steps)
 
     def _certify(self, paths, *, screen: bool = True, stop_first: bool = False,
                  drake_budget: int | None = None) -> list[PathCertificate]:
@@ -529,11 +535,12 @@ class CollisionChecker:
                     active[j] = False
                     continue
                 q = A[j] + t[j] * (B[j] - A[j])
-                failure, dt = self._exact_step(q, bounds[j])
-                certs[i].drake_steps += 1
-                drake_steps[j] += 1
-                if not failure and drake_steps[j] >= drake_budget:
-                    failure = "undecided"
+                if drake_steps[j] >= drake_budget:  # it needs one more than it may take
+                    failure, dt = "undecided", 0.0
+                else:
+                    failure, dt = self._exact_step(q, bounds[j])
+                    certs[i].drake_steps += 1
+                    drake_steps[j] += 1
                 if failure:
                     certs[i] = PathCertificate(failure, floor, q, certs[i].sphere_steps, certs[i].drake_steps)
                     active[seg_owner == i] = False

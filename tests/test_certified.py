@@ -304,6 +304,31 @@ def test_first_certified_defers_a_path_that_needs_drakes_steps(rng, monkeypatch)
     close = [p for p, c in zip(paths, certs) if c.certified and c.drake_steps > 0]
     clear = [p for p, c in zip(paths, certs) if c.certified and c.drake_steps == 0]
     assert close and clear
-    monkeypatch.setattr(CollisionChecker, "FIRST_PASS_DRAKE_STEPS", 1)  # no Drake step in the first pass
+    monkeypatch.setattr(CollisionChecker, "FIRST_PASS_DRAKE_STEPS", 0)  # no Drake step in the first pass
     assert checker.first_certified([close[0], clear[0]]) == 1
     assert checker.first_certified([close[0]]) == 0
+
+
+def test_certify_paths_with_fewer_drake_steps_certifies_a_subset(rng):
+    """A lower cap on Drake's steps certifies only paths the full cap certifies too (a grazing
+    path comes back undecided), the cheap ones alike; a bad cap is a clear error."""
+    from nicol_drake.families import sample_family_scene
+    from nicol_drake.scene import SceneSamplingConfig
+
+    scene = sample_family_scene(np.random.default_rng([21, 2]), SceneSamplingConfig(family="shelf"),
+                                is_valid=home_is_free).scene
+    checker = CollisionChecker(scene)
+    free = [q for q in HOME + rng.normal(0, 0.6, size=(1200, 8)) if checker.check_config(q)][:180]
+    paths = [np.vstack([free[i], free[i + 1]]) for i in range(len(free) - 1)]
+    full = checker.certify_paths(paths)
+    capped = checker.certify_paths(paths, drake_steps=1)
+    assert any(c.certified and c.drake_steps > 1 for c in full)  # the cap matters here
+    for f, c in zip(full, capped):
+        assert not c.certified or f.certified
+        if f.certified and f.drake_steps <= 1:
+            assert c.certified
+        if f.certified and f.drake_steps > 1:
+            assert c.status == "undecided"
+    for bad in (0, -2, 1.5, True, "2"):
+        with pytest.raises(ConfigError, match="drake_steps"):
+            checker.certify_paths(paths[:1], drake_steps=bad)

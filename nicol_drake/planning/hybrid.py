@@ -11,17 +11,26 @@ import numpy as np
 from ..collision import interpolate_path
 from ..robot import validate_q
 from .result import PlanResult
-from .smoothing import partial_shortcuts, shortcut
+from .smoothing import corner_cuts, partial_shortcuts, shortcut
+
+#: The hybrid's corner cuts: Drake's exact steps a cut may take (a cut that grazes an obstacle
+#: for longer is not made), and the least a cut must save, relative to the plan's length, to be
+#: tried (``reports/learned_planner.md`` section 10: a cut that saves less costs as much).
+CORNER_DRAKE_STEPS = 1
+CORNER_MIN_GAIN = 0.003
 
 
-def _smooth(checker, res: PlanResult, rounds: int = 0) -> None:
-    """Shortcut ``res`` (a certified plan) in place: vertex reduction, then ``rounds`` rounds of
-    batched shortcuts between points inside segments; each segment of the result is a certified
-    shortcut or a piece of one of the plan's own segments, so the smoothed plan is certified too."""
+def _smooth(checker, res: PlanResult, rounds: int = 0, corner_rounds: int = 0) -> None:
+    """Shorten ``res`` (a certified plan) in place: vertex reduction, then ``rounds`` rounds of
+    batched shortcuts between points inside segments, then ``corner_rounds`` rounds of corner
+    cuts; each segment of the result is a certified shortcut or cut or a piece of one of the
+    plan's own segments, so the smoothed plan is certified too."""
     t = time.perf_counter()
     kp = shortcut(checker, res.keypoints)
     if rounds:
         kp = partial_shortcuts(checker, kp, rounds=rounds)
+    if corner_rounds:
+        kp = corner_cuts(checker, kp, rounds=corner_rounds, drake_steps=CORNER_DRAKE_STEPS, min_gain=CORNER_MIN_GAIN)
     if not np.array_equal(kp, res.keypoints):
         res.keypoints, res.path = kp, interpolate_path(kp, res.path_step)
     res.times["smoothing"] = res.times.get("smoothing", 0.0) + time.perf_counter() - t
@@ -36,8 +45,10 @@ class HybridPlanner:
         numeric: a :class:`~nicol_drake.planning.numeric.NumericPlanner` on the same checker.
         smooth: shortcut the chosen plan (re-checked) before returning it.
         smooth_rounds: rounds of shortcuts between points inside segments after the vertex
-            reduction (:func:`~nicol_drake.planning.smoothing.partial_shortcuts`, 16 certified
+            reduction (:func:`~nicol_drake.planning.smoothing.partial_shortcuts`, 32
             candidates a round in one batch).
+        corner_rounds: rounds of certified corner cuts after them
+            (:func:`~nicol_drake.planning.smoothing.corner_cuts`).
         direct_first: check the straight segment start -> goal at the final check step first and
             return it (``planner == "direct"``) when it is free: no plan is shorter, and about half
             of the tabletop queries are direct. ``False`` gives the paper's loop.
@@ -50,7 +61,8 @@ class HybridPlanner:
 
     name = "hybrid"
 
-    def __init__(self, diffusion, numeric, *, smooth: bool = True, direct_first: bool = True, smooth_rounds: int = 1):
+    def __init__(self, diffusion, numeric, *, smooth: bool = True, direct_first: bool = True, smooth_rounds: int = 0,
+                 corner_rounds: int = 4):
         if diffusion.checker is not numeric.checker:
             from ..errors import ConfigError
 
@@ -60,6 +72,7 @@ class HybridPlanner:
         self.checker = diffusion.checker
         self.smooth = smooth
         self.smooth_rounds = int(smooth_rounds)
+        self.corner_rounds = int(corner_rounds)
         self.direct_first = direct_first
 
     def plan(self, q_start, q_goal) -> PlanResult:
@@ -85,6 +98,6 @@ class HybridPlanner:
             backup.candidates = res.candidates
             res = backup
         if res.success and self.smooth:
-            _smooth(self.checker, res, self.smooth_rounds)
+            _smooth(self.checker, res, self.smooth_rounds, self.corner_rounds)
         res.times["total"] = time.perf_counter() - t0
         return res

@@ -47,8 +47,12 @@ class PlannerSpec:
         diffusion: the diffusion planner's settings (``diffusion`` and ``hybrid``).
         smooth: ``hybrid``: shortcut the returned plan (every shortcut certified).
         smooth_rounds: ``hybrid``: rounds of batched shortcuts between points inside segments
-            after the vertex reduction (0: vertices only; 1 by default, which brings the plans
-            the student makes alone back to the length of refined ones for ~5 ms).
+            after the vertex reduction (:func:`~nicol_drake.planning.smoothing.partial_shortcuts`;
+            0 by default: the corner cuts below make shorter plans in less time).
+        corner_rounds: ``hybrid``: rounds of certified corner cuts after them
+            (:func:`~nicol_drake.planning.smoothing.corner_cuts`; 4 by default: on the family
+            test split's blocked queries plans 1.037x AORRTC's against 1.072x for one round of
+            shortcuts inside segments, in 0.9x its time, ``reports/learned_planner.md`` section 10).
         direct_first: ``hybrid``: return the straight line at once when it is certified free.
         backup_time_budget: ``hybrid``: the numeric backup's time budget (s), for the queries the
             network did not solve (``None``: ``numeric.time_budget``). RRTConnect stops at its
@@ -61,7 +65,8 @@ class PlannerSpec:
     numeric: PlannerSettings = field(default_factory=PlannerSettings)
     diffusion: DiffusionSettings = field(default_factory=DiffusionSettings)
     smooth: bool = True
-    smooth_rounds: int = 1
+    smooth_rounds: int = 0
+    corner_rounds: int = 4
     direct_first: bool = True
     backup_time_budget: float | None = 5.0
 
@@ -77,8 +82,10 @@ class PlannerSpec:
         for name in ("smooth", "direct_first"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name}: expected true or false, got {getattr(self, name)!r}")
-        if isinstance(self.smooth_rounds, bool) or not isinstance(self.smooth_rounds, int) or self.smooth_rounds < 0:
-            raise ConfigError(f"smooth_rounds: expected an integer >= 0, got {self.smooth_rounds!r}")
+        for name in ("smooth_rounds", "corner_rounds"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise ConfigError(f"{name}: expected an integer >= 0, got {v!r}")
         b = self.backup_time_budget
         if b is not None and (isinstance(b, bool) or not isinstance(b, (int, float)) or not (math.isfinite(b) and b > 0)):
             raise ConfigError(f"backup_time_budget: expected a finite number > 0 (s) or None, got {b!r}")
@@ -174,7 +181,8 @@ def _hybrid(spec: PlannerSpec, checker):
     backup = spec.numeric if spec.backup_time_budget is None else replace(spec.numeric,
                                                                          time_budget=spec.backup_time_budget)
     return HybridPlanner(_diffusion(spec, checker, hybrid=True), NumericPlanner(checker, backup),
-                         smooth=spec.smooth, direct_first=spec.direct_first, smooth_rounds=spec.smooth_rounds)
+                         smooth=spec.smooth, direct_first=spec.direct_first, smooth_rounds=spec.smooth_rounds,
+                         corner_rounds=spec.corner_rounds)
 
 
 register_planner("hybrid", _hybrid, learned=True)

@@ -75,3 +75,77 @@ def partial_shortcuts(checker, keypoints, *, rounds: int = 4, candidates: int = 
 
 def dense(keypoints, step: float = 0.05) -> np.ndarray:
     return interpolate_path(keypoints, step)
+
+
+def corner_cuts(checker, keypoints, *, fractions=(0.5, 0.25, 0.1), rounds: int = 1,
+                drake_steps: int | None = None, min_gain: float = 0.0) -> np.ndarray:
+    """Cut the corners of a polyline, every cut certified: at each interior vertex ``v`` the
+    straight segment from ``v - f (v - prev)`` to ``v + f (next - v)`` for each ``f`` of
+    ``fractions`` (all of them, for every vertex, certified in one batched
+    :meth:`~nicol_drake.collision.CollisionChecker.certify_paths` call), and the vertex replaced
+    by the ends of its widest certified cut. With every ``f <= 0.5`` the cuts of neighbouring
+    vertices do not overlap, so all of them apply at once; each segment of the result is a
+    certified cut or a piece of one of the input's segments, so a certified input stays
+    certified, and the ends stay where they were. Each round cuts the corners the previous one
+    made (``rounds`` rounds, fewer when no cut is certified). ``drake_steps`` caps Drake's exact
+    steps per cut (a cut that grazes an obstacle for longer is not made: cheaper, the same proof
+    for the cuts that are). A cut that would save less than ``min_gain`` times the path's length
+    is not tried."""
+    fr = np.sort(np.asarray(fractions, float))[::-1]
+    if fr.size == 0 or fr[0] > 0.5 or fr[-1] <= 0:
+        raise ValueError(f"fractions: expected values in (0, 0.5], got {list(fractions)!r}")
+    kp = np.asarray(keypoints, float)
+    for _ in range(rounds):
+        if len(kp) < 3:
+            break
+        prev, v, nxt = kp[:-2], kp[1:-1], kp[2:]
+        a = v[:, None] - fr[None, :, None] * (v - prev)[:, None]  # (V, F, 8)
+        b = v[:, None] + fr[None, :, None] * (nxt - v)[:, None]
+        saved = (np.linalg.norm(v - prev, axis=1)[:, None] + np.linalg.norm(nxt - v, axis=1)[:, None]) * fr[None] \
+            - np.linalg.norm(b - a, axis=2)  # (V, F)
+        gain = max(1e-6, min_gain * float(np.linalg.norm(np.diff(kp, axis=0), axis=1).sum()))
+        todo = [(i, k) for i in range(len(v)) for k in range(len(fr)) if saved[i, k] > gain]
+        if not todo:
+            break
+        certs = checker.certify_paths([np.vstack([a[i, k], b[i, k]]) for i, k in todo], drake_steps=drake_steps)
+        best = {}
+        for (i, k), c in zip(todo, certs):
+            if c.certified and i not in best:  # the widest first
+                best[i] = k
+        if not best:
+            break
+        out = [kp[0]]
+        for i in range(len(v)):
+            if i in best:
+                out += [a[i, best[i]], b[i, best[i]]]
+            else:
+                out.append(v[i])
+        out.append(kp[-1])
+        kp = np.array(out)
+        kp = kp[np.concatenate([[True], np.linalg.norm(np.diff(kp, axis=0), axis=1) > 1e-9])]
+    return kp
+
+
+def drop_vertices(checker, keypoints, *, drake_steps: int | None = None) -> np.ndarray:
+    """Drop interior vertices, every new segment certified: for each interior vertex ``v`` the
+    straight segment between its neighbours (all of them certified in one batched
+    :meth:`~nicol_drake.collision.CollisionChecker.certify_paths` call), then, in order of the
+    length they save, the vertices with a certified segment whose neighbours are both kept.
+    A cheaper relative of :func:`shortcut` (one call, neighbours only) for paths with many
+    vertices, such as those :func:`corner_cuts` makes. A certified input stays certified; the
+    ends stay where they were."""
+    kp = np.asarray(keypoints, float)
+    if len(kp) < 3:
+        return kp.copy()
+    prev, v, nxt = kp[:-2], kp[1:-1], kp[2:]
+    saved = np.linalg.norm(v - prev, axis=1) + np.linalg.norm(nxt - v, axis=1) - np.linalg.norm(nxt - prev, axis=1)
+    todo = np.flatnonzero(saved > 1e-6)
+    if not todo.size:
+        return kp.copy()
+    certs = checker.certify_paths([np.vstack([prev[i], nxt[i]]) for i in todo], drake_steps=drake_steps)
+    ok = {int(i) for i, c in zip(todo, certs) if c.certified}
+    drop = np.zeros(len(kp), bool)
+    for i in sorted(ok, key=lambda i: -saved[i]):
+        if not drop[i] and not drop[i + 2]:  # vertex i + 1 of kp; its neighbours kept
+            drop[i + 1] = True
+    return kp[~drop]
