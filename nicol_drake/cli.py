@@ -338,10 +338,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--refined-min-keypoints", type=int, default=5,
                    help="keypoints a plan needs to be in the refined subset (5: the paper's > 4)")
     p.add_argument("--point-cloud", action=argparse.BooleanOptionalAction, default=False, help="condition on the scene point cloud")
-    p.add_argument("--encoder", help="pre-trained encoder directory (pretrain-encoder --out)")
+    p.add_argument("--encoder", help="pre-trained encoder directory (pretrain-encoder --out), or a point-cloud "
+                                     "checkpoint whose encoder to take")
     p.add_argument("--init", help="fine-tune: start from this checkpoint's weights (a directory or shipped name, "
                                   "e.g. keypoints; its model config must be the recipe's; a point-cloud model "
-                                  "keeps its encoder)")
+                                  "keeps its encoder; a start/goal model grows into a --point-cloud model that "
+                                  "starts as it, with --encoder)")
     p.add_argument("--config", default="cpu_small",
                    help="JSON file {\"model\": {ModelConfig fields}, \"train\": {TrainConfig fields}}, or the name "
                         "of a shipped recipe (models/configs/: cpu_small is the shipped checkpoints')")

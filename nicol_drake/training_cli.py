@@ -65,6 +65,19 @@ def _write_manifest(directory: Path, ds) -> None:
     atomic_write_json(directory / "dataset_manifest.json", ds.manifest)
 
 
+def _encoder(source):
+    """A pre-trained encoder directory (``pretrain-encoder --out``), or a point-cloud checkpoint
+    (a shipped name or a directory) whose encoder is taken."""
+    from .learning.checkpoint import load_checkpoint, read_checkpoint_config, resolve_checkpoint
+    from .learning.pretrain import ENCODER_CONFIG, load_encoder
+
+    if (Path(source) / ENCODER_CONFIG).exists():
+        return load_encoder(source)
+    if not read_checkpoint_config(resolve_checkpoint(source))[0].use_point_cloud:
+        raise ConfigError(f"--encoder: {source!r} is a checkpoint without a point-cloud encoder")
+    return load_checkpoint(source).encoder
+
+
 def run_training(data_dir, out_dir, *, representation: str, refined: bool, point_cloud: bool,
                  config_file=None, encoder_dir=None, command: str = "", overrides: dict | None = None,
                  refined_min_keypoints: int = 5, init_from=None, partial: bool = False):
@@ -78,15 +91,19 @@ def run_training(data_dir, out_dir, *, representation: str, refined: bool, point
     cfg = read_config_file(config_file)
     model_cfg = ModelConfig.from_dict({**cfg.get("model", {}), "use_point_cloud": point_cloud})
     train_cfg = TrainConfig.from_dict({**cfg.get("train", {}), **(overrides or {})})
-    if init_from is not None and point_cloud and encoder_dir:
-        raise ConfigError("--encoder: a fine-tuned point-cloud model keeps the encoder of --init; give one of the two")
-    encoder = load_encoder(encoder_dir) if (point_cloud and encoder_dir) else None
-    if init_from is not None and point_cloud and model_cfg.freeze_encoder:  # the frozen encoder embeds the data
-        from .learning.checkpoint import load_checkpoint
+    from .learning.checkpoint import load_checkpoint, read_checkpoint_config, resolve_checkpoint
 
+    init_scene = None
+    if init_from is not None and point_cloud:
+        init_scene = read_checkpoint_config(resolve_checkpoint(init_from))[0].use_point_cloud
+        if init_scene and encoder_dir:
+            raise ConfigError("--encoder: a fine-tuned point-cloud model keeps the encoder of --init; give one of the two")
+        if not init_scene and not encoder_dir:
+            raise ConfigError(f"--init: {init_from!r} is a start/goal model; a scene model grown from it needs "
+                              "--encoder (a pre-trained encoder or a point-cloud checkpoint)")
+    encoder = _encoder(encoder_dir) if (point_cloud and encoder_dir) else None
+    if init_scene and model_cfg.freeze_encoder:  # the frozen encoder embeds the data
         encoder = load_checkpoint(init_from).encoder
-        if encoder is None:
-            raise ConfigError(f"--init: {init_from!r} has no point-cloud encoder; train it with --no-point-cloud")
     if point_cloud and encoder is None and model_cfg.freeze_encoder:
         raise ConfigError("--encoder: a point-cloud model with a frozen encoder needs a pre-trained encoder "
                           "(nicol-drake pretrain-encoder)")

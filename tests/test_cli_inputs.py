@@ -180,7 +180,10 @@ def test_fine_tuning_a_point_cloud_model_keeps_its_encoder(capsys, tmp_path):
     assert code == 2 and "keeps the encoder of --init" in err
     code, err = run(capsys, ["train", "--data", str(tmp_path), "--out", str(tmp_path / "r"), "--point-cloud",
                              "--init", "keypoints"])
-    assert code == 2 and "'keypoints' has no point-cloud encoder" in err
+    assert code == 2 and "'keypoints' is a start/goal model; a scene model grown from it needs --encoder" in err
+    code, err = run(capsys, ["train", "--data", str(tmp_path), "--out", str(tmp_path / "r"), "--point-cloud",
+                             "--init", "keypoints", "--encoder", "keypoints_families"])
+    assert code == 2 and "'keypoints_families' is a checkpoint without a point-cloud encoder" in err
 
 
 def test_a_bad_shootout_spec_names_its_label(capsys, tmp_path):

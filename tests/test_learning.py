@@ -418,6 +418,47 @@ def test_fine_tuning_starts_from_the_checkpoint_weights(tmp_path):
               init_from=base.final_dir)
 
 
+def test_a_scene_model_grown_from_a_start_goal_model_starts_as_it():
+    """Every weight copied, the FiLM columns of the scene embedding zero: whatever the scene, the
+    grown model's noise prediction is the start/goal model's; training can then move it."""
+    from nicol_drake.learning.train import grow_scene_model
+
+    torch.manual_seed(0)
+    source = KeypointDiffusionModel(tiny_config()).eval()
+    for p in source.parameters():
+        p.data.normal_(0, 0.2)  # not the initial values, so copying is seen
+    grown = KeypointDiffusionModel(tiny_config(use_point_cloud=True)).eval()
+    grow_scene_model(grown, source)
+    x, t = torch.randn(5, 16, 8), torch.randint(0, 100, (5,))
+    start, goal = torch.rand(5, 8), torch.rand(5, 8)
+    with torch.no_grad():
+        want = source.unet(x, t, source.global_condition(start, goal))
+        for emb in (torch.randn(5, 32), 10 * torch.randn(5, 32), torch.zeros(5, 32)):
+            got = grown.unet(x, t, grown.global_condition(start, goal, scene_embedding=emb))
+            torch.testing.assert_close(got, want, rtol=1e-5, atol=1e-5)
+    with pytest.raises(ConfigError, match="start/goal source"):
+        grow_scene_model(source, grown)
+
+
+def test_fine_tuning_a_start_goal_checkpoint_into_a_scene_model(tmp_path):
+    """``train(..., init_from=<start/goal run>)`` with a point-cloud config grows the model and
+    records it; a start/goal source of another architecture is still refused."""
+    dataset = InterpolationDataset(32)
+    base = train(tiny_config(), quick_train_config(steps=3), dataset, None, tmp_path / "base", "base")
+    from nicol_drake.learning.train import _init_weights
+
+    model = KeypointDiffusionModel(tiny_config(use_point_cloud=True))
+    record = _init_weights(model, model.config, base.final_dir)
+    assert record["grown"] and record["files"]
+    source = load_checkpoint(base.final_dir).state_dict()
+    for name, value in model.unet.state_dict().items():
+        theirs = source["unet." + name]
+        torch.testing.assert_close(value[..., : theirs.shape[-1]] if value.shape != theirs.shape else value, theirs)
+    other = KeypointDiffusionModel(tiny_config(use_point_cloud=True, kernel_size=3))
+    with pytest.raises(ConfigError, match="kernel_size"):
+        _init_weights(other, other.config, base.final_dir)
+
+
 def test_training_loss_falls_and_writes_outputs(tmp_path):
     dataset = InterpolationDataset(64, fixed=True)
     result = train(tiny_config(), quick_train_config(steps=200, batch_size=32, lr=2e-3, warmup_steps=10,

@@ -101,17 +101,52 @@ def _init_record(init_from) -> dict:
 
 
 def _init_weights(model: KeypointDiffusionModel, model_config: ModelConfig, init_from) -> dict:
-    """Copy a checkpoint's weights (normaliser and encoder included) into ``model``."""
+    """Copy a checkpoint's weights (normaliser and encoder included) into ``model``. A start/goal
+    checkpoint (no point cloud) of the same architecture also initialises a scene-conditioned
+    ``model`` (:func:`grow_scene_model`): the model then starts as the start/goal model exactly."""
     from .checkpoint import load_checkpoint
 
     source = load_checkpoint(init_from)
     mine, theirs = model_config.to_dict(), source.config.to_dict()
     differ = sorted(k for k in set(mine) | set(theirs) if mine.get(k) != theirs.get(k))
+    if differ == ["use_point_cloud"] and model_config.use_point_cloud:
+        grow_scene_model(model, source)
+        return {**_init_record(init_from), "grown": "scene embedding's FiLM weights zero"}
     if differ:
         raise ConfigError(f"init_from: {init_from!r} has another model config (differs in "
                           + ", ".join(f"{k}: {theirs.get(k)!r} vs {mine.get(k)!r}" for k in differ) + ")")
     model.load_state_dict(source.state_dict())
     return _init_record(init_from)
+
+
+def grow_scene_model(model: KeypointDiffusionModel, source: KeypointDiffusionModel) -> None:
+    """Initialise the scene-conditioned ``model`` from the start/goal model ``source`` (the same
+    architecture without the point cloud): every weight copied, and in each FiLM layer's linear
+    map the columns that read the scene embedding set to zero, so that ``model`` predicts what
+    ``source`` predicts whatever the scene, and training starts from the start/goal model rather
+    than below it. ``model``'s encoder is left as it is."""
+    if source.config.use_point_cloud or not model.config.use_point_cloud:
+        raise ConfigError("init_from: growing a scene model needs a start/goal source and a point-cloud model")
+    theirs = source.state_dict()
+    mine = model.state_dict()
+    grown = 0
+    with torch.no_grad():
+        for name, value in theirs.items():
+            if name not in mine:
+                raise ConfigError(f"init_from: the scene model has no weight {name!r}")
+            target = mine[name]
+            if target.shape == value.shape:
+                target.copy_(value)
+            elif target.dim() == 2 and target.shape[0] == value.shape[0] and target.shape[1] > value.shape[1]:
+                target.zero_()  # the global condition is [step, start, goal, embedding]: the embedding's columns last
+                target[:, : value.shape[1]] = value
+                grown += 1
+            else:
+                raise ConfigError(f"init_from: weight {name!r} is {tuple(value.shape)}, the scene model's "
+                                  f"{tuple(target.shape)}")
+    if not grown:
+        raise ConfigError("init_from: no FiLM layer reads the scene embedding")
+    model.load_state_dict(mine)
 
 
 # -- the loop -----------------------------------------------------------------------------------------
