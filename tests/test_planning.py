@@ -396,6 +396,7 @@ def test_corner_cuts_and_dropped_vertices_shorten_a_certified_plan_and_keep_it_c
     kp = shortcut(checker, raw)
     assert len(kp) >= 3  # a corner to cut
     for out in (corner_cuts(checker, kp), corner_cuts(checker, kp, rounds=3, drake_steps=1, min_gain=0.001),
+                corner_cuts(checker, kp, rounds=4, fractions=(0.5, 0.2), freeze=True),
                 drop_vertices(checker, raw), drop_vertices(checker, raw, drake_steps=1)):
         assert checker.certify_paths([out])[0].certified
         np.testing.assert_array_equal(out[0], kp[0])
@@ -431,7 +432,7 @@ def test_corner_cuts_keep_random_certified_polylines_certified():
         kp = raw[i] + np.vstack([np.zeros(8), rng.normal(0, scale, (k - 1, 8))]).cumsum(axis=0)
         if not checker.certify_paths([kp])[0].certified:
             return
-        out = corner_cuts(checker, kp, rounds=2, drake_steps=2)
+        out = corner_cuts(checker, kp, rounds=3, drake_steps=2, freeze=bool(seed % 2))
         assert checker.certify_paths([out])[0].certified
         np.testing.assert_array_equal(out[0], kp[0])
         np.testing.assert_array_equal(out[-1], kp[-1])

@@ -14,8 +14,8 @@ against the first smoother's.
         --smoother 'default=shortcut+partial:1' --smoother 'corner=shortcut+corner:2'
 
 A smoother is ``label=STAGE+STAGE...``: ``shortcut`` (vertex reduction), ``partial:R``
-(``partial_shortcuts``, R rounds), ``corner:R[:D[:F/F/F[:G]]]`` (``corner_cuts``, R rounds,
-at most D of Drake's steps a cut, these fractions, min_gain G), ``drop[:D]`` (``drop_vertices``).
+(``partial_shortcuts``, R rounds), ``corner:R[:D[:F/F/F[:G[:freeze]]]]`` (``corner_cuts``,
+R rounds, at most D of Drake's steps a cut, these fractions, min_gain G, freeze), ``drop[:D]`` (``drop_vertices``).
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ def _smoother(text: str):
             stages.append(lambda c, kp, d=int(arg) if arg else None: drop_vertices(c, kp, drake_steps=d))
         elif name in ("partial", "corner"):
             try:
-                rounds, steps, fractions, gain = (arg.split(":") + ["", "", "", ""])[:4]
+                rounds, steps, fractions, gain, freeze = (arg.split(":") + ["", "", "", "", ""])[:5]
                 rounds, steps, gain = int(rounds or 1), (int(steps) if steps else None), float(gain or 0)
                 fractions = tuple(float(f) for f in fractions.split("/")) if fractions else (0.5, 0.25, 0.1)
             except ValueError:
@@ -52,8 +52,8 @@ def _smoother(text: str):
             if name == "partial":
                 stages.append(lambda c, kp, r=rounds: partial_shortcuts(c, kp, rounds=r))
             else:
-                stages.append(lambda c, kp, r=rounds, d=steps, f=fractions, g=gain: corner_cuts(
-                    c, kp, rounds=r, drake_steps=d, fractions=f, min_gain=g))
+                stages.append(lambda c, kp, r=rounds, d=steps, f=fractions, g=gain, z=freeze == "freeze": corner_cuts(
+                    c, kp, rounds=r, drake_steps=d, fractions=f, min_gain=g, freeze=z))
         else:
             raise SystemExit(f"--smoother {label}: unknown stage {name!r} (shortcut, partial:R, corner:R)")
 

@@ -13,11 +13,14 @@ from ..robot import validate_q
 from .result import PlanResult
 from .smoothing import corner_cuts, partial_shortcuts, shortcut
 
-#: The hybrid's corner cuts: Drake's exact steps a cut may take (a cut that grazes an obstacle
-#: for longer is not made), and the least a cut must save, relative to the plan's length, to be
-#: tried (``reports/learned_planner.md`` section 10: a cut that saves less costs as much).
+#: The hybrid's corner cuts (``reports/learned_planner.md`` section 10a): the fractions of the
+#: neighbouring segments a cut spans, Drake's exact steps a cut may take (a cut that grazes an
+#: obstacle for longer is not made), the least a cut must save, relative to the plan's length, to
+#: be tried (a cut that saves less costs as much), and vertices without a certified cut frozen.
+CORNER_FRACTIONS = (0.5, 0.2)
 CORNER_DRAKE_STEPS = 1
 CORNER_MIN_GAIN = 0.003
+CORNER_FREEZE = True
 
 
 def _smooth(checker, res: PlanResult, rounds: int = 0, corner_rounds: int = 0) -> None:
@@ -30,7 +33,8 @@ def _smooth(checker, res: PlanResult, rounds: int = 0, corner_rounds: int = 0) -
     if rounds:
         kp = partial_shortcuts(checker, kp, rounds=rounds)
     if corner_rounds:
-        kp = corner_cuts(checker, kp, rounds=corner_rounds, drake_steps=CORNER_DRAKE_STEPS, min_gain=CORNER_MIN_GAIN)
+        kp = corner_cuts(checker, kp, rounds=corner_rounds, fractions=CORNER_FRACTIONS, drake_steps=CORNER_DRAKE_STEPS,
+                         min_gain=CORNER_MIN_GAIN, freeze=CORNER_FREEZE)
     if not np.array_equal(kp, res.keypoints):
         res.keypoints, res.path = kp, interpolate_path(kp, res.path_step)
     res.times["smoothing"] = res.times.get("smoothing", 0.0) + time.perf_counter() - t

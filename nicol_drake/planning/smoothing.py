@@ -78,7 +78,7 @@ def dense(keypoints, step: float = 0.05) -> np.ndarray:
 
 
 def corner_cuts(checker, keypoints, *, fractions=(0.5, 0.25, 0.1), rounds: int = 1,
-                drake_steps: int | None = None, min_gain: float = 0.0) -> np.ndarray:
+                drake_steps: int | None = None, min_gain: float = 0.0, freeze: bool = False) -> np.ndarray:
     """Cut the corners of a polyline, every cut certified: at each interior vertex ``v`` the
     straight segment from ``v - f (v - prev)`` to ``v + f (next - v)`` for each ``f`` of
     ``fractions`` (all of them, for every vertex, certified in one batched
@@ -90,11 +90,13 @@ def corner_cuts(checker, keypoints, *, fractions=(0.5, 0.25, 0.1), rounds: int =
     made (``rounds`` rounds, fewer when no cut is certified). ``drake_steps`` caps Drake's exact
     steps per cut (a cut that grazes an obstacle for longer is not made: cheaper, the same proof
     for the cuts that are). A cut that would save less than ``min_gain`` times the path's length
-    is not tried."""
+    is not tried. With ``freeze``, a vertex none of whose cuts was certified is not tried again
+    in later rounds (only the corners that cuts made are)."""
     fr = np.sort(np.asarray(fractions, float))[::-1]
     if fr.size == 0 or fr[0] > 0.5 or fr[-1] <= 0:
         raise ValueError(f"fractions: expected values in (0, 0.5], got {list(fractions)!r}")
     kp = np.asarray(keypoints, float)
+    live = np.ones(len(kp), bool)  # interior vertices still tried
     for _ in range(rounds):
         if len(kp) < 3:
             break
@@ -104,7 +106,7 @@ def corner_cuts(checker, keypoints, *, fractions=(0.5, 0.25, 0.1), rounds: int =
         saved = (np.linalg.norm(v - prev, axis=1)[:, None] + np.linalg.norm(nxt - v, axis=1)[:, None]) * fr[None] \
             - np.linalg.norm(b - a, axis=2)  # (V, F)
         gain = max(1e-6, min_gain * float(np.linalg.norm(np.diff(kp, axis=0), axis=1).sum()))
-        todo = [(i, k) for i in range(len(v)) for k in range(len(fr)) if saved[i, k] > gain]
+        todo = [(i, k) for i in range(len(v)) for k in range(len(fr)) if saved[i, k] > gain and live[i + 1]]
         if not todo:
             break
         certs = checker.certify_paths([np.vstack([a[i, k], b[i, k]]) for i, k in todo], drake_steps=drake_steps)
@@ -114,15 +116,18 @@ def corner_cuts(checker, keypoints, *, fractions=(0.5, 0.25, 0.1), rounds: int =
                 best[i] = k
         if not best:
             break
-        out = [kp[0]]
+        out, alive = [kp[0]], [True]
         for i in range(len(v)):
             if i in best:
                 out += [a[i, best[i]], b[i, best[i]]]
+                alive += [True, True]
             else:
                 out.append(v[i])
+                alive.append(not freeze)
         out.append(kp[-1])
-        kp = np.array(out)
-        kp = kp[np.concatenate([[True], np.linalg.norm(np.diff(kp, axis=0), axis=1) > 1e-9])]
+        alive.append(True)
+        keep = np.concatenate([[True], np.linalg.norm(np.diff(np.array(out), axis=0), axis=1) > 1e-9])
+        kp, live = np.array(out)[keep], np.array(alive)[keep]
     return kp
 
 
