@@ -8,30 +8,42 @@
 #   bash tools/retreat_shootout.sh 9f [OUT]   the hybrid's first round of 8 plans, 24 more when none
 #       survives (the default), against 9c's batch of 16 at once and the default before the retreat
 #                                                          (about 12 min)
-#   bash tools/retreat_shootout.sh 9g [OUT]   today's defaults (the retreat 0.2 m): the hybrid and the
-#       diffusion planner alone, each beside its 9f settings (retreat 0.15 m)   (about 13 min)
+#   bash tools/retreat_shootout.sh 9g [OUT]   the retreat 0.2 m: the hybrid and the diffusion planner
+#       alone, each beside its 9f settings (retreat 0.15 m)   (about 13 min)
+#   bash tools/retreat_shootout.sh 10 [OUT]   section 10's defaults (corner cuts; the models trained on
+#       the whole second family dataset): the hybrid and the diffusion planner alone, beside 9g's
+#       (about 15 min)
+# The rows of 9c-9g pin the smoothing they were made with (one round of shortcuts inside
+# segments, no corner cuts: section 10 changed the default).
 set -euo pipefail
-WHICH=${1:?which shoot-out: 9c, 9f or 9g}
+WHICH=${1:?which shoot-out: 9c, 9f, 9g or 10}
 SEED='"numeric": {"seed": 0}'
+S9='"smooth_rounds": 1, "corner_rounds": 0'  # the hybrid's smoothing in 9c-9g
 B16='"batch_size": 16, "first_batch": 16'
 R15='"retreat": 0.15'  # the retreat distance of 9c and 9f (0.2 m since 9g)
 case "$WHICH" in
   9c) OUT=${2:-reports/retreat_covered/shootout}
-      ROWS=("hybrid={\"name\": \"hybrid\", \"diffusion\": {$B16, $R15}, $SEED}"
-            "hybrid-no-retreat={\"name\": \"hybrid\", \"diffusion\": {$B16, \"retreat\": 0.0}, $SEED}"
+      ROWS=("hybrid={\"name\": \"hybrid\", \"diffusion\": {$B16, $R15}, $S9, $SEED}"
+            "hybrid-no-retreat={\"name\": \"hybrid\", \"diffusion\": {$B16, \"retreat\": 0.0}, $S9, $SEED}"
             "diffusion={\"name\": \"diffusion\", \"diffusion\": {$R15}}"
             "diffusion-no-repair={\"name\": \"diffusion\", \"diffusion\": {$R15, \"repair_steps\": 0}}"
             'diffusion-network-only={"name": "diffusion", "diffusion": {"retreat": 0.0, "repair_steps": 0}}') ;;
   9f) OUT=${2:-reports/retreat_covered/shootout_b}
-      ROWS=("hybrid={\"name\": \"hybrid\", \"diffusion\": {$R15}, $SEED}"
-            "hybrid-batch16={\"name\": \"hybrid\", \"diffusion\": {$B16, $R15}, $SEED}"
-            "hybrid-no-retreat={\"name\": \"hybrid\", \"diffusion\": {$B16, \"retreat\": 0.0}, $SEED}") ;;
+      ROWS=("hybrid={\"name\": \"hybrid\", \"diffusion\": {$R15}, $S9, $SEED}"
+            "hybrid-batch16={\"name\": \"hybrid\", \"diffusion\": {$B16, $R15}, $S9, $SEED}"
+            "hybrid-no-retreat={\"name\": \"hybrid\", \"diffusion\": {$B16, \"retreat\": 0.0}, $S9, $SEED}") ;;
   9g) OUT=${2:-reports/retreat_covered/shootout_g}
-      ROWS=("hybrid={\"name\": \"hybrid\", $SEED}"
-            "hybrid-retreat0.15={\"name\": \"hybrid\", \"diffusion\": {\"retreat\": 0.15}, $SEED}"
+      ROWS=("hybrid={\"name\": \"hybrid\", $S9, $SEED}"
+            "hybrid-retreat0.15={\"name\": \"hybrid\", \"diffusion\": {\"retreat\": 0.15}, $S9, $SEED}"
             'diffusion={"name": "diffusion"}'
             'diffusion-retreat0.15={"name": "diffusion", "diffusion": {"retreat": 0.15}}') ;;
-  *) echo "which shoot-out: 9c, 9f or 9g, got $WHICH" >&2; exit 2 ;;
+  10) OUT=${2:-reports/smoothing/shootout}
+      PREV="\"checkpoint\": \"runs/families_mix/keypoints_ft2/final\", \"diffusion\": {\"student\": \"runs/families_mix/keypoints_ft2_1step\"}"
+      ROWS=("hybrid={\"name\": \"hybrid\", $SEED}"
+            "hybrid-9g={\"name\": \"hybrid\", $PREV, $S9, $SEED}"
+            'diffusion={"name": "diffusion"}'
+            "diffusion-9g={\"name\": \"diffusion\", $PREV}") ;;
+  *) echo "which shoot-out: 9c, 9f, 9g or 10, got $WHICH" >&2; exit 2 ;;
 esac
 export OMP_NUM_THREADS=1
 nicol-drake evaluate --data data/families_2400x3 --out "$OUT" --variants --shootout rrtconnect,aorrtc \
