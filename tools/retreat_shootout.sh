@@ -13,36 +13,38 @@
 #   bash tools/retreat_shootout.sh 10 [OUT]   section 10's defaults (corner cuts; the models trained on
 #       the whole second family dataset): the hybrid and the diffusion planner alone, beside 9g's
 #       (about 15 min)
-# The rows of 9c-9g pin the smoothing they were made with (one round of shortcuts inside
-# segments, no corner cuts: section 10 changed the default).
+# The rows of 9c-9g pin the pair and the smoothing they were made with (section 10 changed both).
 set -euo pipefail
 WHICH=${1:?which shoot-out: 9c, 9f, 9g or 10}
 SEED='"numeric": {"seed": 0}'
-S9='"smooth_rounds": 1, "corner_rounds": 0'  # the hybrid's smoothing in 9c-9g
+# 9c-9g ran the pair shipped before section 10 (ft2 and its student; their run directories) and,
+# in the hybrid, one round of shortcuts inside segments without corner cuts: their rows pin both
+CK='"checkpoint": "runs/families_mix/keypoints_ft2/final"'
+ST='"student": "runs/families_mix/keypoints_ft2_1step"'
+S9='"smooth_rounds": 1, "corner_rounds": 0'
 B16='"batch_size": 16, "first_batch": 16'
 R15='"retreat": 0.15'  # the retreat distance of 9c and 9f (0.2 m since 9g)
 case "$WHICH" in
   9c) OUT=${2:-reports/retreat_covered/shootout}
-      ROWS=("hybrid={\"name\": \"hybrid\", \"diffusion\": {$B16, $R15}, $S9, $SEED}"
-            "hybrid-no-retreat={\"name\": \"hybrid\", \"diffusion\": {$B16, \"retreat\": 0.0}, $S9, $SEED}"
-            "diffusion={\"name\": \"diffusion\", \"diffusion\": {$R15}}"
-            "diffusion-no-repair={\"name\": \"diffusion\", \"diffusion\": {$R15, \"repair_steps\": 0}}"
-            'diffusion-network-only={"name": "diffusion", "diffusion": {"retreat": 0.0, "repair_steps": 0}}') ;;
+      ROWS=("hybrid={\"name\": \"hybrid\", $CK, \"diffusion\": {$ST, $B16, $R15}, $S9, $SEED}"
+            "hybrid-no-retreat={\"name\": \"hybrid\", $CK, \"diffusion\": {$ST, $B16, \"retreat\": 0.0}, $S9, $SEED}"
+            "diffusion={\"name\": \"diffusion\", $CK, \"diffusion\": {$ST, $R15}}"
+            "diffusion-no-repair={\"name\": \"diffusion\", $CK, \"diffusion\": {$ST, $R15, \"repair_steps\": 0}}"
+            "diffusion-network-only={\"name\": \"diffusion\", $CK, \"diffusion\": {$ST, \"retreat\": 0.0, \"repair_steps\": 0}}") ;;
   9f) OUT=${2:-reports/retreat_covered/shootout_b}
-      ROWS=("hybrid={\"name\": \"hybrid\", \"diffusion\": {$R15}, $S9, $SEED}"
-            "hybrid-batch16={\"name\": \"hybrid\", \"diffusion\": {$B16, $R15}, $S9, $SEED}"
-            "hybrid-no-retreat={\"name\": \"hybrid\", \"diffusion\": {$B16, \"retreat\": 0.0}, $S9, $SEED}") ;;
+      ROWS=("hybrid={\"name\": \"hybrid\", $CK, \"diffusion\": {$ST, $R15}, $S9, $SEED}"
+            "hybrid-batch16={\"name\": \"hybrid\", $CK, \"diffusion\": {$ST, $B16, $R15}, $S9, $SEED}"
+            "hybrid-no-retreat={\"name\": \"hybrid\", $CK, \"diffusion\": {$ST, $B16, \"retreat\": 0.0}, $S9, $SEED}") ;;
   9g) OUT=${2:-reports/retreat_covered/shootout_g}
-      ROWS=("hybrid={\"name\": \"hybrid\", $S9, $SEED}"
-            "hybrid-retreat0.15={\"name\": \"hybrid\", \"diffusion\": {\"retreat\": 0.15}, $S9, $SEED}"
-            'diffusion={"name": "diffusion"}'
-            'diffusion-retreat0.15={"name": "diffusion", "diffusion": {"retreat": 0.15}}') ;;
+      ROWS=("hybrid={\"name\": \"hybrid\", $CK, \"diffusion\": {$ST}, $S9, $SEED}"
+            "hybrid-retreat0.15={\"name\": \"hybrid\", $CK, \"diffusion\": {$ST, $R15}, $S9, $SEED}"
+            "diffusion={\"name\": \"diffusion\", $CK, \"diffusion\": {$ST}}"
+            "diffusion-retreat0.15={\"name\": \"diffusion\", $CK, \"diffusion\": {$ST, $R15}}") ;;
   10) OUT=${2:-reports/smoothing/shootout}
-      PREV="\"checkpoint\": \"runs/families_mix/keypoints_ft2/final\", \"diffusion\": {\"student\": \"runs/families_mix/keypoints_ft2_1step\"}"
       ROWS=("hybrid={\"name\": \"hybrid\", $SEED}"
-            "hybrid-9g={\"name\": \"hybrid\", $PREV, $S9, $SEED}"
+            "hybrid-9g={\"name\": \"hybrid\", $CK, \"diffusion\": {$ST}, $S9, $SEED}"
             'diffusion={"name": "diffusion"}'
-            "diffusion-9g={\"name\": \"diffusion\", $PREV}") ;;
+            "diffusion-9g={\"name\": \"diffusion\", $CK, \"diffusion\": {$ST}}") ;;
   *) echo "which shoot-out: 9c, 9f, 9g or 10, got $WHICH" >&2; exit 2 ;;
 esac
 export OMP_NUM_THREADS=1
