@@ -410,9 +410,16 @@ def test_corner_cuts_and_dropped_vertices_shorten_a_certified_plan_and_keep_it_c
     line = np.array([kp[0], kp[-1]])
     np.testing.assert_array_equal(corner_cuts(checker, line), line)
     np.testing.assert_array_equal(drop_vertices(checker, line), line)
-    for bad in ((0.6,), (), (0.0, 0.25)):
-        with pytest.raises(ValueError, match="fractions"):
+    for bad in ((0.6,), (), (0.0, 0.25), (float("nan"),)):
+        with pytest.raises(ConfigError, match="fractions"):
             corner_cuts(checker, kp, fractions=bad)
+    for field, value in (("rounds", -1), ("rounds", 1.5), ("rounds", True), ("min_gain", -0.1),
+                         ("min_gain", float("inf")), ("drake_steps", 0)):
+        with pytest.raises(ConfigError, match=field):
+            corner_cuts(checker, kp, **{field: value})
+    for bad in (kp[:, :7], np.where(np.arange(8) == 3, np.nan, kp)):
+        with pytest.raises(InputError, match="keypoints"):
+            corner_cuts(checker, bad)
 
 
 def test_corner_cuts_keep_random_certified_polylines_certified():

@@ -51,8 +51,8 @@ class PlannerSpec:
             0 by default: the corner cuts below make shorter plans in less time).
         corner_rounds: ``hybrid``: rounds of certified corner cuts after them
             (:func:`~nicol_drake.planning.smoothing.corner_cuts`; 4 by default: on the family
-            test split's blocked queries plans 1.037x AORRTC's against 1.072x for one round of
-            shortcuts inside segments, in 0.9x its time, ``reports/learned_planner.md`` section 10).
+            test split's blocked queries plans 1.044x AORRTC's against 1.073x for one round of
+            shortcuts inside segments, in about its time, ``reports/learned_planner.md`` section 10a).
         direct_first: ``hybrid``: return the straight line at once when it is certified free.
         backup_time_budget: ``hybrid``: the numeric backup's time budget (s), for the queries the
             network did not solve (``None``: ``numeric.time_budget``). RRTConnect stops at its

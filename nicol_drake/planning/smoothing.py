@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..collision import interpolate_path
+from ..errors import ConfigError
+from ..robot import validate_configs
 
 
 def shortcut(checker, keypoints) -> np.ndarray:
@@ -93,9 +95,13 @@ def corner_cuts(checker, keypoints, *, fractions=(0.5, 0.25, 0.1), rounds: int =
     is not tried. With ``freeze``, a vertex none of whose cuts was certified is not tried again
     in later rounds (only the corners that cuts made are)."""
     fr = np.sort(np.asarray(fractions, float))[::-1]
-    if fr.size == 0 or fr[0] > 0.5 or fr[-1] <= 0:
-        raise ValueError(f"fractions: expected values in (0, 0.5], got {list(fractions)!r}")
-    kp = np.asarray(keypoints, float)
+    if fr.ndim != 1 or fr.size == 0 or not np.all(np.isfinite(fr)) or fr[0] > 0.5 or fr[-1] <= 0:
+        raise ConfigError(f"fractions: expected values in (0, 0.5], got {list(fractions)!r}")
+    if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 0:
+        raise ConfigError(f"rounds: expected an integer >= 0, got {rounds!r}")
+    if isinstance(min_gain, bool) or not isinstance(min_gain, (int, float)) or not 0 <= min_gain < np.inf:
+        raise ConfigError(f"min_gain: expected a finite number >= 0, got {min_gain!r}")
+    kp = validate_configs(keypoints, "keypoints")
     live = np.ones(len(kp), bool)  # interior vertices still tried
     for _ in range(rounds):
         if len(kp) < 3:
