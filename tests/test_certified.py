@@ -288,18 +288,24 @@ def test_first_certified_returns_a_certified_path_cheap_first(rng, monkeypatch):
         checker.first_certified(paths, chunk=0)
 
 
-def test_first_certified_defers_a_path_that_needs_drakes_steps(rng, monkeypatch):
-    """A certified path that needs Drake's exact steps (it passes an obstacle closely) waits for
-    the paths the sphere tier certifies alone in the first pass, and is found when it is the only
-    certified one."""
+def _shelf_segments(rng, samples: int, keep: int):
+    """A shelf scene's checker and segments between consecutive free configurations near HOME
+    (the first ``keep`` free of ``samples``): some free, some colliding, some grazing a board."""
     from nicol_drake.families import sample_family_scene
     from nicol_drake.scene import SceneSamplingConfig
 
     scene = sample_family_scene(np.random.default_rng([21, 2]), SceneSamplingConfig(family="shelf"),
                                 is_valid=home_is_free).scene
     checker = CollisionChecker(scene)
-    free = [q for q in HOME + rng.normal(0, 0.6, size=(400, 8)) if checker.check_config(q)][:60]
-    paths = [np.vstack([free[i], free[i + 1]]) for i in range(len(free) - 1)]
+    free = [q for q in HOME + rng.normal(0, 0.6, size=(samples, 8)) if checker.check_config(q)][:keep]
+    return checker, [np.vstack([free[i], free[i + 1]]) for i in range(len(free) - 1)]
+
+
+def test_first_certified_defers_a_path_that_needs_drakes_steps(rng, monkeypatch):
+    """A certified path that needs Drake's exact steps (it passes an obstacle closely) waits for
+    the paths the sphere tier certifies alone in the first pass, and is found when it is the only
+    certified one."""
+    checker, paths = _shelf_segments(rng, 400, 60)
     certs = checker.certify_paths(paths)
     close = [p for p, c in zip(paths, certs) if c.certified and c.drake_steps > 0]
     clear = [p for p, c in zip(paths, certs) if c.certified and c.drake_steps == 0]
@@ -312,14 +318,7 @@ def test_first_certified_defers_a_path_that_needs_drakes_steps(rng, monkeypatch)
 def test_certify_paths_with_fewer_drake_steps_certifies_a_subset(rng):
     """A lower cap on Drake's steps certifies only paths the full cap certifies too (a grazing
     path comes back undecided), the cheap ones alike; a bad cap is a clear error."""
-    from nicol_drake.families import sample_family_scene
-    from nicol_drake.scene import SceneSamplingConfig
-
-    scene = sample_family_scene(np.random.default_rng([21, 2]), SceneSamplingConfig(family="shelf"),
-                                is_valid=home_is_free).scene
-    checker = CollisionChecker(scene)
-    free = [q for q in HOME + rng.normal(0, 0.6, size=(1200, 8)) if checker.check_config(q)][:180]
-    paths = [np.vstack([free[i], free[i + 1]]) for i in range(len(free) - 1)]
+    checker, paths = _shelf_segments(rng, 1200, 180)
     full = checker.certify_paths(paths)
     capped = checker.certify_paths(paths, drake_steps=1)
     assert any(c.certified and c.drake_steps > 1 for c in full)  # the cap matters here

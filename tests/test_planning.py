@@ -247,20 +247,13 @@ def test_settings_validation():
 
 
 def test_partial_shortcuts_shorten_a_certified_plan_and_keep_it_certified():
-    from nicol_drake.planning import PlannerSpec, make_planner
     from nicol_drake.planning.smoothing import partial_shortcuts, shortcut
-    from nicol_drake.robot import HOME
-    from nicol_drake.scene import Cuboid, Scene
 
-    wall = Scene((Cuboid("wall", (0.2, 0.06, 0.3), (0.6, -0.3, 0.95)),))
-    goal = np.array([1.197, 0.544, 0.214, -0.109, -0.158, -0.107, -0.286, -0.626])
-    checker = CollisionChecker(wall)
-    res = make_planner(PlannerSpec.from_dict({"name": "rrtconnect", "numeric": {"simplify": False, "seed": 0}}),
-                       checker).plan(HOME, goal)
-    kp = shortcut(checker, res.keypoints)
+    checker, raw = _wall_plan()
+    goal = raw[-1]
+    kp = shortcut(checker, raw)
     out = partial_shortcuts(checker, kp, rounds=2, candidates=16)
-    length = lambda k: float(np.linalg.norm(np.diff(k, axis=0), axis=1).sum())  # noqa: E731
-    assert length(out) < length(kp) and checker.check_path(out)
+    assert _length(out) < _length(kp) and checker.check_path(out)
     assert np.array_equal(out[0], HOME) and np.array_equal(out[-1], goal)
     assert np.array_equal(partial_shortcuts(checker, np.array([HOME, goal]), rounds=3), np.array([HOME, goal]))
 
