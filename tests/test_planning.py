@@ -382,27 +382,24 @@ def _length(kp) -> float:
     return float(np.linalg.norm(np.diff(kp, axis=0), axis=1).sum())
 
 
-def test_corner_cuts_and_dropped_vertices_shorten_a_certified_plan_and_keep_it_certified():
-    from nicol_drake.planning.smoothing import corner_cuts, drop_vertices, shortcut
+def test_corner_cuts_shorten_a_certified_plan_and_keep_it_certified():
+    from nicol_drake.planning.smoothing import corner_cuts, shortcut
 
     checker, raw = _wall_plan()
     kp = shortcut(checker, raw)
     assert len(kp) >= 3  # a corner to cut
     for out in (corner_cuts(checker, kp), corner_cuts(checker, kp, rounds=3, drake_steps=1, min_gain=0.001),
-                corner_cuts(checker, kp, rounds=4, fractions=(0.5, 0.2), freeze=True),
-                drop_vertices(checker, raw), drop_vertices(checker, raw, drake_steps=1)):
+                corner_cuts(checker, kp, rounds=4, fractions=(0.5, 0.2), freeze=True)):
         assert checker.certify_paths([out])[0].certified
         np.testing.assert_array_equal(out[0], kp[0])
         np.testing.assert_array_equal(out[-1], kp[-1])
     assert _length(corner_cuts(checker, kp, rounds=2)) < _length(kp)
-    assert _length(drop_vertices(checker, raw)) < _length(raw) and len(drop_vertices(checker, raw)) < len(raw)
     # more rounds never lengthen; a cut that saves too little is not made; a straight line stays
     one, three = corner_cuts(checker, kp, rounds=1), corner_cuts(checker, kp, rounds=3)
     assert _length(three) <= _length(one) + 1e-12
     np.testing.assert_array_equal(corner_cuts(checker, kp, min_gain=1.0), kp)
     line = np.array([kp[0], kp[-1]])
     np.testing.assert_array_equal(corner_cuts(checker, line), line)
-    np.testing.assert_array_equal(drop_vertices(checker, line), line)
     for bad in ((0.6,), (), (0.0, 0.25), (float("nan"),)):
         with pytest.raises(ConfigError, match="fractions"):
             corner_cuts(checker, kp, fractions=bad)
@@ -423,6 +420,7 @@ def test_corner_cuts_keep_random_certified_polylines_certified():
     from nicol_drake.planning.smoothing import corner_cuts
 
     checker, raw = _wall_plan()
+    tried = []
 
     @settings(max_examples=15, deadline=None, derandomize=True)
     @given(st.integers(0, 2**32 - 1), st.integers(3, 6), st.floats(0.05, 0.5))
@@ -432,6 +430,7 @@ def test_corner_cuts_keep_random_certified_polylines_certified():
         kp = raw[i] + np.vstack([np.zeros(8), rng.normal(0, scale, (k - 1, 8))]).cumsum(axis=0)
         if not checker.certify_paths([kp])[0].certified:
             return
+        tried.append(seed)
         out = corner_cuts(checker, kp, rounds=3, drake_steps=2, freeze=bool(seed % 2))
         assert checker.certify_paths([out])[0].certified
         np.testing.assert_array_equal(out[0], kp[0])
@@ -439,11 +438,12 @@ def test_corner_cuts_keep_random_certified_polylines_certified():
         assert _length(out) <= _length(kp) + 1e-9
 
     check()
+    assert len(tried) >= 3  # enough drawn polylines were certified for the property to mean something
 
 
 def test_hybrid_corner_rounds_setting(tiny_model, wall_query):
     """The hybrid's backup plan around the wall, with and without corner cuts: both certified,
-    the cut one no longer; the spec's field is checked."""
+    the cut one shorter; the spec's field is checked."""
     from nicol_drake.planning import PlannerSpec
 
     checker, a, b = wall_query
@@ -453,7 +453,7 @@ def test_hybrid_corner_rounds_setting(tiny_model, wall_query):
     planner.corner_rounds = 4
     cut = planner.plan(a, b)
     assert plain.success and cut.success and checker.certify_paths([plain.keypoints, cut.keypoints])[1].certified
-    assert cut.length <= plain.length + 1e-9 and cut.times["smoothing"] > 0
+    assert cut.length < plain.length and cut.times["smoothing"] > 0
     assert PlannerSpec().corner_rounds == 4 and PlannerSpec().smooth_rounds == 0
     assert PlannerSpec.from_dict({"name": "hybrid", "corner_rounds": 0}).corner_rounds == 0
     for bad in (-1, 1.5, True, "4"):

@@ -15,7 +15,7 @@ against the first smoother's.
 
 A smoother is ``label=STAGE+STAGE...``: ``shortcut`` (vertex reduction), ``partial:R``
 (``partial_shortcuts``, R rounds), ``corner:R[:D[:F/F/F[:G[:freeze]]]]`` (``corner_cuts``,
-R rounds, at most D of Drake's steps a cut, these fractions, min_gain G, freeze), ``drop[:D]`` (``drop_vertices``).
+R rounds, at most D of Drake's steps a cut, these fractions, min_gain G, freeze).
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ import numpy as np
 
 
 def _smoother(text: str):
-    from nicol_drake.planning.smoothing import corner_cuts, drop_vertices, partial_shortcuts, shortcut
+    from nicol_drake.planning.smoothing import corner_cuts, partial_shortcuts, shortcut
 
     label, sep, body = text.partition("=")
     if not sep or not label:
@@ -40,8 +40,6 @@ def _smoother(text: str):
         name, _, arg = part.partition(":")
         if name == "shortcut":
             stages.append(lambda c, kp: shortcut(c, kp))
-        elif name == "drop":
-            stages.append(lambda c, kp, d=int(arg) if arg else None: drop_vertices(c, kp, drake_steps=d))
         elif name in ("partial", "corner"):
             try:
                 rounds, steps, fractions, gain, freeze = (arg.split(":") + ["", "", "", "", ""])[:5]

@@ -135,28 +135,3 @@ def corner_cuts(checker, keypoints, *, fractions=(0.5, 0.25, 0.1), rounds: int =
         keep = np.concatenate([[True], np.linalg.norm(np.diff(np.array(out), axis=0), axis=1) > 1e-9])
         kp, live = np.array(out)[keep], np.array(alive)[keep]
     return kp
-
-
-def drop_vertices(checker, keypoints, *, drake_steps: int | None = None) -> np.ndarray:
-    """Drop interior vertices, every new segment certified: for each interior vertex ``v`` the
-    straight segment between its neighbours (all of them certified in one batched
-    :meth:`~nicol_drake.collision.CollisionChecker.certify_paths` call), then, in order of the
-    length they save, the vertices with a certified segment whose neighbours are both kept.
-    A cheaper relative of :func:`shortcut` (one call, neighbours only) for paths with many
-    vertices, such as those :func:`corner_cuts` makes. A certified input stays certified; the
-    ends stay where they were."""
-    kp = np.asarray(keypoints, float)
-    if len(kp) < 3:
-        return kp.copy()
-    prev, v, nxt = kp[:-2], kp[1:-1], kp[2:]
-    saved = np.linalg.norm(v - prev, axis=1) + np.linalg.norm(nxt - v, axis=1) - np.linalg.norm(nxt - prev, axis=1)
-    todo = np.flatnonzero(saved > 1e-6)
-    if not todo.size:
-        return kp.copy()
-    certs = checker.certify_paths([np.vstack([prev[i], nxt[i]]) for i in todo], drake_steps=drake_steps)
-    ok = {int(i) for i, c in zip(todo, certs) if c.certified}
-    drop = np.zeros(len(kp), bool)
-    for i in sorted(ok, key=lambda i: -saved[i]):
-        if not drop[i] and not drop[i + 2]:  # vertex i + 1 of kp; its neighbours kept
-            drop[i + 1] = True
-    return kp[~drop]
