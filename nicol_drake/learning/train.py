@@ -128,7 +128,7 @@ def grow_scene_model(model: KeypointDiffusionModel, source: KeypointDiffusionMod
     if source.config.use_point_cloud or not model.config.use_point_cloud:
         raise ConfigError("init_from: growing a scene model needs a start/goal source and a point-cloud model")
     theirs = source.state_dict()
-    mine = model.state_dict()
+    mine = model.state_dict()  # the model's own tensors: copied into in place
     grown = 0
     with torch.no_grad():
         for name, value in theirs.items():
@@ -146,7 +146,6 @@ def grow_scene_model(model: KeypointDiffusionModel, source: KeypointDiffusionMod
                                   f"{tuple(target.shape)}")
     if not grown:
         raise ConfigError("init_from: no FiLM layer reads the scene embedding")
-    model.load_state_dict(mine)
 
 
 # -- the loop -----------------------------------------------------------------------------------------
