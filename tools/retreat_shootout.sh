@@ -22,29 +22,28 @@ SEED='"numeric": {"seed": 0}'
 CK='"checkpoint": "runs/families_mix/keypoints_ft2/final"'
 ST='"student": "runs/families_mix/keypoints_ft2_1step"'
 S9='"smooth_rounds": 1, "corner_rounds": 0'
-B16='"batch_size": 16, "first_batch": 16'
-R15='"retreat": 0.15'  # the retreat distance of 9c and 9f (0.2 m since 9g)
+B16='"batch_size": 16, "first_batch": 16, '
+R15='"retreat": 0.15, '  # the retreat distance of 9c and 9f (0.2 m since 9g)
+# a row of 9c-9g: label, planner, then the diffusion settings beside the previous student
+old() {
+  local extra=""
+  [ "$2" = hybrid ] && extra=", $S9, $SEED"
+  echo "$1={\"name\": \"$2\", $CK, \"diffusion\": {${3:-}$ST}$extra}"
+}
 case "$WHICH" in
   9c) OUT=${2:-reports/retreat_covered/shootout}
-      ROWS=("hybrid={\"name\": \"hybrid\", $CK, \"diffusion\": {$ST, $B16, $R15}, $S9, $SEED}"
-            "hybrid-no-retreat={\"name\": \"hybrid\", $CK, \"diffusion\": {$ST, $B16, \"retreat\": 0.0}, $S9, $SEED}"
-            "diffusion={\"name\": \"diffusion\", $CK, \"diffusion\": {$ST, $R15}}"
-            "diffusion-no-repair={\"name\": \"diffusion\", $CK, \"diffusion\": {$ST, $R15, \"repair_steps\": 0}}"
-            "diffusion-network-only={\"name\": \"diffusion\", $CK, \"diffusion\": {$ST, \"retreat\": 0.0, \"repair_steps\": 0}}") ;;
+      ROWS=("$(old hybrid hybrid "$B16$R15")" "$(old hybrid-no-retreat hybrid "$B16\"retreat\": 0.0, ")"
+            "$(old diffusion diffusion "$R15")" "$(old diffusion-no-repair diffusion "$R15\"repair_steps\": 0, ")"
+            "$(old diffusion-network-only diffusion '"retreat": 0.0, "repair_steps": 0, ')") ;;
   9f) OUT=${2:-reports/retreat_covered/shootout_b}
-      ROWS=("hybrid={\"name\": \"hybrid\", $CK, \"diffusion\": {$ST, $R15}, $S9, $SEED}"
-            "hybrid-batch16={\"name\": \"hybrid\", $CK, \"diffusion\": {$ST, $B16, $R15}, $S9, $SEED}"
-            "hybrid-no-retreat={\"name\": \"hybrid\", $CK, \"diffusion\": {$ST, $B16, \"retreat\": 0.0}, $S9, $SEED}") ;;
+      ROWS=("$(old hybrid hybrid "$R15")" "$(old hybrid-batch16 hybrid "$B16$R15")"
+            "$(old hybrid-no-retreat hybrid "$B16\"retreat\": 0.0, ")") ;;
   9g) OUT=${2:-reports/retreat_covered/shootout_g}
-      ROWS=("hybrid={\"name\": \"hybrid\", $CK, \"diffusion\": {$ST}, $S9, $SEED}"
-            "hybrid-retreat0.15={\"name\": \"hybrid\", $CK, \"diffusion\": {$ST, $R15}, $S9, $SEED}"
-            "diffusion={\"name\": \"diffusion\", $CK, \"diffusion\": {$ST}}"
-            "diffusion-retreat0.15={\"name\": \"diffusion\", $CK, \"diffusion\": {$ST, $R15}}") ;;
+      ROWS=("$(old hybrid hybrid)" "$(old hybrid-retreat0.15 hybrid "$R15")"
+            "$(old diffusion diffusion)" "$(old diffusion-retreat0.15 diffusion "$R15")") ;;
   10) OUT=${2:-reports/smoothing/shootout}
-      ROWS=("hybrid={\"name\": \"hybrid\", $SEED}"
-            "hybrid-9g={\"name\": \"hybrid\", $CK, \"diffusion\": {$ST}, $S9, $SEED}"
-            'diffusion={"name": "diffusion"}'
-            "diffusion-9g={\"name\": \"diffusion\", $CK, \"diffusion\": {$ST}}") ;;
+      ROWS=("hybrid={\"name\": \"hybrid\", $SEED}" "$(old hybrid-9g hybrid)"
+            'diffusion={"name": "diffusion"}' "$(old diffusion-9g diffusion)") ;;
   *) echo "which shoot-out: 9c, 9f, 9g or 10, got $WHICH" >&2; exit 2 ;;
 esac
 export OMP_NUM_THREADS=1
