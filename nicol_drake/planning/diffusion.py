@@ -28,8 +28,8 @@ SELECTIONS = ("first", "shortest")
 #: ``DiffusionSettings`` fields left ``None`` inside the hybrid planner: the student's plans
 #: certified first, 8 of them in the first round and 24 more from the start when none of those
 #: survives (the fastest of the settings compared query by query in ``tools/bench_hybrid.py``,
-#: ``reports/learned_planner.md`` sections 8 and 9f); the hybrid's smoothing round brings the
-#: student's plans back to the refined plans' length. A query with an
+#: ``reports/learned_planner.md`` sections 8 and 9f); the hybrid's smoothing (vertex reduction
+#: and corner cuts, section 10a) shortens the student's plans. A query with an
 #: end under a shelf's board is planned between retreats first, the hand 0.2 m back (shelves'
 #: blocked median 0.326 -> 0.068 s, 82 -> 50 backups on the 300 family test queries with 0.15 m,
 #: section 9; 0.2 m faster still, 9g); no repair (its failures
