@@ -74,7 +74,7 @@ def test_the_planner_samples_the_student_and_refines_with_the_teacher(teacher, t
     calls = {"student": 0, "teacher": 0}
     planner = DiffusionPlanner(teacher, CollisionChecker(), DiffusionSettings(
         batch_size=4, max_rounds=1, student=str(tmp_path / "student"), refine_from=10, refine_steps=2, traced=False,
-        check_student=False, retreat=0.0))
+        check_student=False, retreat=0.0, attempts=1))
     h1 = planner.student.unet.register_forward_hook(lambda *a: calls.__setitem__("student", calls["student"] + 1))
     h2 = teacher.unet.register_forward_hook(lambda *a: calls.__setitem__("teacher", calls["teacher"] + 1))
     res = planner.plan(HOME, HOME + np.r_[0.3, 0, 0, 0, 0, 0, 0, 0])

@@ -341,6 +341,48 @@ def test_a_query_gets_the_same_noise_whatever_was_planned_before(wall_query):
     assert 0 <= query_seed(-5, a, b) < 2 ** 63
 
 
+def test_attempts_plan_a_failed_query_again_with_noise_of_its_own(tiny_model):
+    """``attempts``: a query that finds no plan is planned again, attempt k with the generator
+    seeded by ``query_seed(seed, start, goal, k)``; the result carries every attempt's candidates
+    and times. Here the (fake) network's plans never leave the start in its first call and are
+    straight lines after that: one attempt fails, two succeed; a solved query makes one."""
+    import copy
+
+    from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings, query_seed
+
+    checker = CollisionChecker()
+    a, b = HOME.copy(), HOME.copy()
+    b[3] += 0.4
+    model = copy.copy(tiny_model)
+    seeds = []
+
+    def sample(start, goal, *args, generator=None, **k):
+        seeds.append(generator.initial_seed())
+        start, goal = torch.as_tensor(start).float(), torch.as_tensor(goal).float()
+        return start[:, None].repeat(1, 16, 1) if len(seeds) == 1 else _straight_plans(start, goal)
+
+    model.sample = sample
+    settings = DiffusionSettings(batch_size=4, max_rounds=1, student=None, retreat=0.0, repair_steps=0, attempts=1,
+                                 traced=False)  # no warm-up calls
+    res = DiffusionPlanner(model, checker, settings).plan(a, b)
+    assert res.status == "no_plan_found" and res.statistics["attempts"] == 1
+    seeds.clear()
+    res = DiffusionPlanner(model, checker, replace(settings, attempts=3)).plan(a, b)
+    assert res.success and res.certified and res.statistics["attempts"] == 2
+    assert seeds == [query_seed(0, a, b), query_seed(0, a, b, 1)] and seeds[0] != seeds[1]
+    assert len(res.candidates) == 8  # 4 of each attempt: the first's stay at the start, one of the second's wins
+    assert all(len(c) == 1 for c, _, _ in res.candidates[:4]) and sum(ok for _, _, ok in res.candidates[4:]) == 1
+    assert res.times["total"] >= res.times["inference"] + res.times["collision"]
+    res = DiffusionPlanner(model, checker, replace(settings, attempts=3)).plan(a, b)
+    assert res.success and res.statistics["attempts"] == 1 and len(seeds) == 3
+    assert query_seed(0, a, b, 0) == query_seed(0, a, b)
+    for bad in (0, -1, 1.5, True, "3"):
+        with pytest.raises(ConfigError, match="attempts"):
+            DiffusionSettings(attempts=bad)
+    assert DiffusionSettings().for_planner(hybrid=False).attempts == 3
+    assert DiffusionSettings().for_planner(hybrid=True).attempts == 1
+
+
 def test_first_batch_samples_a_few_then_the_rest_from_the_start(tiny_model, wall_query):
     """``first_batch``: the first round samples that many; when none survives (straight plans
     through the wall), the rest of the batch starts from the start, once; a free query is
@@ -348,7 +390,8 @@ def test_first_batch_samples_a_few_then_the_rest_from_the_start(tiny_model, wall
     from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
 
     checker, a, b = wall_query
-    settings = DiffusionSettings(batch_size=6, first_batch=2, max_rounds=3, student=None, retreat=0.0, repair_steps=0)
+    settings = DiffusionSettings(batch_size=6, first_batch=2, max_rounds=3, student=None, retreat=0.0, repair_steps=0,
+                                 attempts=1)
     planner = DiffusionPlanner(tiny_model, checker, settings)
     _fake_network(planner.model, _straight_plans)
     res = planner.plan(a, b)
@@ -358,7 +401,8 @@ def test_first_batch_samples_a_few_then_the_rest_from_the_start(tiny_model, wall
     res = free.plan(a, b)
     assert res.success and len(res.candidates) == 2 and res.statistics["rounds"] == 1
     loop = DiffusionPlanner(tiny_model, checker, DiffusionSettings(
-        batch_size=6, first_batch=2, max_rounds=1, student=None, retreat=0.0, repair_steps=0, selection="shortest"))
+        batch_size=6, first_batch=2, max_rounds=1, student=None, retreat=0.0, repair_steps=0, selection="shortest",
+        attempts=1))
     assert len(loop.plan(a, b).candidates) == 6
     for bad in (0, -1, 1.5, True):
         with pytest.raises(ConfigError, match="first_batch"):

@@ -66,7 +66,7 @@ def main() -> None:
     qs = queries(checker, args.queries)
     model = load_checkpoint("keypoints")
     checker1 = CollisionChecker(checker.scene, threads=1)
-    plain = {"retreat": 0.0, "repair_steps": 0}  # the network's own rows: no retreat, no repair
+    plain = {"retreat": 0.0, "repair_steps": 0, "attempts": 1}  # the network's own rows: no retreat, no repair, one attempt
     planners = {f"DDIM-10, torch default ({torch.get_num_threads()} threads)": DiffusionPlanner(
                     model, checker, DiffusionSettings(threads=None, student=None, **plain)),
                 "DDIM-10, threads=1": DiffusionPlanner(model, checker, DiffusionSettings(threads=1, student=None, **plain)),

@@ -27,9 +27,9 @@ def main() -> None:
 
     checker = CollisionChecker()
     model = load_checkpoint(args.checkpoint)
-    planners = {"no repair": DiffusionPlanner(model, checker, DiffusionSettings(retreat=0.0, repair_steps=0)),
+    planners = {"no repair": DiffusionPlanner(model, checker, DiffusionSettings(retreat=0.0, repair_steps=0, attempts=1)),
                 f"repair ({args.steps} steps, 4 candidates)": DiffusionPlanner(
-                    model, checker, DiffusionSettings(retreat=0.0, repair_steps=args.steps))}
+                    model, checker, DiffusionSettings(retreat=0.0, repair_steps=args.steps, attempts=1))}
     rows = {name: [] for name in planners}
     for s in range(args.scenes):
         checker.set_scene(sample_scene(np.random.default_rng(1000 + s)))

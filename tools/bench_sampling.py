@@ -58,7 +58,7 @@ def main() -> None:
             kw = {"sampler": "ddpm"} if steps == "ddpm" else {"steps": steps}
         # the samplers alone: no retreat, no repair (the diffusion planner's defaults have both)
         planner = DiffusionPlanner(model, checker, DiffusionSettings(batch_size=batch, seed=args.seed, retreat=0.0,
-                                                                     repair_steps=0, **kw))
+                                                                     repair_steps=0, attempts=1, **kw))
         ok, inference, total = [], [], []
         t = time.perf_counter()
         for i in range(n):

@@ -41,7 +41,7 @@ def main() -> None:
     q, idx = blocked_family_queries(args.data, args.family, args.queries)
     c = CollisionChecker()
     pl = make_planner(PlannerSpec.from_dict({"name": "diffusion", "diffusion": {
-        "selection": "shortest", "max_rounds": 1, "retreat": 0.0, "repair_steps": 0}}), c)
+        "selection": "shortest", "max_rounds": 1, "retreat": 0.0, "repair_steps": 0, "attempts": 1}}), c)
     solved, fracs, reach, pairs = 0, [], [], collections.Counter()
     for i in idx:
         c.set_scene(q["scenes"][int(q["scene_index"][i])])

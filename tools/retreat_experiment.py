@@ -28,7 +28,7 @@ def main() -> None:
     q, idx = blocked_family_queries(args.data, args.family, args.queries)
     checker = CollisionChecker()
     # the diffusion planner without its own retreat stage (its default since report 8k)
-    planner = make_planner(PlannerSpec.from_dict({"name": "diffusion", "diffusion": {"retreat": 0.0, "repair_steps": 0}}), checker)
+    planner = make_planner(PlannerSpec.from_dict({"name": "diffusion", "diffusion": {"retreat": 0.0, "repair_steps": 0, "attempts": 1}}), checker)
 
     def retreat(qq):
         return retreat_configuration(checker, qq, distances=(args.distance, 1.5 * args.distance))[0]

@@ -13,9 +13,13 @@
 #   bash tools/retreat_shootout.sh 10 [OUT]   section 10's defaults (corner cuts; the models trained on
 #       the whole second family dataset): the hybrid and the diffusion planner alone, beside 9g's
 #       (about 15 min)
-# The rows of 9c-9g pin the pair and the smoothing they were made with (section 10 changed both).
+#   bash tools/retreat_shootout.sh 11 [OUT]   section 11's defaults (the diffusion planner alone makes up
+#       to three attempts): the hybrid and the diffusion planner alone, beside section 10's planner
+#       alone (one attempt)                                 (about 13 min)
+# The rows of 9c-9g pin the pair and the smoothing they were made with (section 10 changed both),
+# and every row before section 11 one attempt.
 set -euo pipefail
-WHICH=${1:?which shoot-out: 9c, 9f, 9g or 10}
+WHICH=${1:?which shoot-out: 9c, 9f, 9g, 10 or 11}
 SEED='"numeric": {"seed": 0}'
 # 9c-9g ran the pair shipped before section 10 (ft2 and its student; their run directories) and,
 # in the hybrid, one round of shortcuts inside segments without corner cuts: their rows pin both
@@ -24,11 +28,12 @@ ST='"student": "runs/families_mix/keypoints_ft2_1step"'
 S9='"smooth_rounds": 1, "corner_rounds": 0'
 B16='"batch_size": 16, "first_batch": 16, '
 R15='"retreat": 0.15, '  # the retreat distance of 9c and 9f (0.2 m since 9g)
+ONE='"attempts": 1'  # the diffusion planner alone's attempts before section 11
 # a row of 9c-9g: label, planner, then the diffusion settings beside the previous student
 old() {
   local extra=""
   [ "$2" = hybrid ] && extra=", $S9, $SEED"
-  echo "$1={\"name\": \"$2\", $CK, \"diffusion\": {${3:-}$ST}$extra}"
+  echo "$1={\"name\": \"$2\", $CK, \"diffusion\": {${3:-}$ONE, $ST}$extra}"
 }
 case "$WHICH" in
   9c) OUT=${2:-reports/retreat_covered/shootout}
@@ -43,8 +48,11 @@ case "$WHICH" in
             "$(old diffusion diffusion)" "$(old diffusion-retreat0.15 diffusion "$R15")") ;;
   10) OUT=${2:-reports/smoothing/shootout}
       ROWS=("hybrid={\"name\": \"hybrid\", $SEED}" "$(old hybrid-9g hybrid)"
-            'diffusion={"name": "diffusion"}' "$(old diffusion-9g diffusion)") ;;
-  *) echo "which shoot-out: 9c, 9f, 9g or 10, got $WHICH" >&2; exit 2 ;;
+            "diffusion={\"name\": \"diffusion\", \"diffusion\": {$ONE}}" "$(old diffusion-9g diffusion)") ;;
+  11) OUT=${2:-reports/attempts/shootout}
+      ROWS=("hybrid={\"name\": \"hybrid\", $SEED}" 'diffusion={"name": "diffusion"}'
+            "diffusion-10={\"name\": \"diffusion\", \"diffusion\": {$ONE}}") ;;
+  *) echo "which shoot-out: 9c, 9f, 9g, 10 or 11, got $WHICH" >&2; exit 2 ;;
 esac
 export OMP_NUM_THREADS=1
 nicol-drake evaluate --data data/families_2400x3 --out "$OUT" --variants --shootout rrtconnect,aorrtc \

@@ -34,8 +34,8 @@ class EvalConfig:
             row takes the schedule's steps, the repair row adds ``REPAIR_STEPS``); by default
             without a student (``student=None``), so a variant is its checkpoint alone, and with
             ``selection="shortest"``: every candidate certified, for the in-batch success rate; at
-            the paper's batch of 32 at once, without the retreat and without repair (the paper's
-            loop).
+            the paper's batch of 32 at once, without the retreat, without repair and in one
+            attempt (the paper's loop).
         numeric: the numeric planners' settings (the shoot-out's; the ``planner`` field is set
             per row). The hybrid rows' backup takes ``PlannerSpec.backup_time_budget`` (5 s), the
             hybrid's default.
@@ -50,7 +50,7 @@ class EvalConfig:
     shootout_queries: int = 100
     # the variants are the checkpoints as they are: no student unless one is asked for
     diffusion: DiffusionSettings = field(default_factory=lambda: DiffusionSettings(
-        batch_size=32, student=None, selection="shortest", retreat=0.0, repair_steps=0))
+        batch_size=32, student=None, selection="shortest", retreat=0.0, repair_steps=0, attempts=1))
     numeric: PlannerSettings = field(default_factory=lambda: PlannerSettings(seed=0))
     recheck_step: float = 0.0005
     seed: int = 0

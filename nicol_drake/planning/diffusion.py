@@ -35,14 +35,17 @@ SELECTIONS = ("first", "shortest")
 #: section 9; 0.2 m faster still, 9g); no repair (its failures
 #: cost time the backup spends better, section 8h).
 HYBRID_DEFAULTS = {"batch_size": 32, "first_batch": 8, "check_student": True, "retreat": 0.2,
-                   "retreat_where": "covered", "retreat_first": True, "repair_steps": 0}
+                   "retreat_where": "covered", "retreat_first": True, "repair_steps": 0, "attempts": 1}
+#: Attempts of the diffusion planner alone (``DiffusionSettings.attempts``; section 11a of
+#: ``reports/learned_planner.md``). The hybrid makes one: its backup answers sooner.
+ALONE_ATTEMPTS = 3
 #: ... and for the diffusion planner alone (no backup, no smoothing): the paper's batch, every
 #: round refined by the model (shorter plans, and a few more queries solved), the retreat (first
 #: from covered ends, after a failure from the others) and repair: on the 300 family test queries
 #: 76.0% solved without either, 86.7% with the retreat, 93.0% with both (section 9); 0.2 m
 #: rather than 0.15 m takes the blocked shelf queries from 72% to 90% (section 9g).
 ALONE_DEFAULTS = {"batch_size": 32, "check_student": False, "retreat": 0.2, "retreat_where": "always",
-                  "retreat_first": True, "repair_steps": 20}
+                  "retreat_first": True, "repair_steps": 20, "attempts": ALONE_ATTEMPTS}
 
 
 @dataclass(frozen=True)
@@ -95,6 +98,13 @@ class DiffusionSettings:
     is only when that fails, with either ``retreat_where``: the network alone finds its way out
     of a shelf's compartment in few queries (13.1% of the blocked shelf test queries). ``None``
     (default): the planner's own choice.
+    attempts: how many times at most a query is planned: while it finds no plan
+    (``no_plan_found``), the whole query again (retreats and repair included) with noise of its
+    own: attempt ``k``
+    draws from :func:`query_seed` (``seed``, start, goal, ``k``), so the first attempt is the
+    planner's plan whatever ``attempts`` is, and a query solved by it costs no more. The result
+    carries every attempt's times and candidates, ``statistics["attempts"]`` the attempts made.
+    ``None`` (default): the planner's own choice, as for ``batch_size``.
     first_batch: with ``selection="first"``, the first round samples only this many of the
     batch; when none of them survives it, the rest of the batch starts afresh from the start
     (once; it counts as a round). A cheap first try where most queries are easy. ``None``
@@ -131,6 +141,7 @@ class DiffusionSettings:
     retreat_where: str | None = None
     retreat_first: bool | None = None
     first_batch: int | None = None
+    attempts: int | None = None
 
     def __post_init__(self):
         for name in ("traced", "check_student", "retreat_first"):
@@ -148,9 +159,9 @@ class DiffusionSettings:
                 continue
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise ConfigError(f"{name}: expected an integer >= 0, got {v!r}")
-        for name in ("batch_size", "steps", "max_rounds", "student_checks", "first_batch"):
+        for name in ("batch_size", "steps", "max_rounds", "student_checks", "first_batch", "attempts"):
             v = getattr(self, name)
-            if name in ("steps", "batch_size", "first_batch") and v is None:
+            if name in ("steps", "batch_size", "first_batch", "attempts") and v is None:
                 continue
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ConfigError(f"{name}: expected an integer >= 1, got {v!r}")
@@ -194,13 +205,15 @@ class DiffusionSettings:
         return asdict(self)
 
 
-def query_seed(seed: int, q_start, q_goal) -> int:
-    """The generator seed of one query: a hash of ``seed`` and the start and goal's float64 bytes
-    (63 bits)."""
+def query_seed(seed: int, q_start, q_goal, attempt: int = 0) -> int:
+    """The generator seed of one query: a hash of ``seed``, the start and goal's float64 bytes
+    and (from the second on) the attempt's number (63 bits)."""
     import hashlib
 
     h = hashlib.blake2b(digest_size=8)
     h.update(int(seed).to_bytes(16, "little", signed=True))
+    if attempt:
+        h.update(int(attempt).to_bytes(8, "little"))
     h.update(np.ascontiguousarray(q_start, np.float64).tobytes())
     h.update(np.ascontiguousarray(q_goal, np.float64).tobytes())
     return int.from_bytes(h.digest(), "little") >> 1
@@ -315,22 +328,34 @@ class DiffusionPlanner:
         import torch
 
         if self.settings.threads is None:
-            return self._plan_or_retreat(q_start, q_goal)
+            return self._attempts(q_start, q_goal)
         previous = torch.get_num_threads()
         torch.set_num_threads(self.settings.threads)
         try:
-            return self._plan_or_retreat(q_start, q_goal)
+            return self._attempts(q_start, q_goal)
         finally:
             torch.set_num_threads(previous)
 
-    def _plan_or_retreat(self, q_start, q_goal) -> PlanResult:
+    def _attempts(self, q_start, q_goal) -> PlanResult:
+        """:meth:`_plan_or_retreat` until a plan is found, up to ``attempts`` times, each attempt
+        with noise of its own."""
+        res = None
+        for attempt in range(self.settings.attempts or 1):  # None (settings not resolved): one
+            now = self._plan_or_retreat(q_start, q_goal, attempt)
+            res = now if res is None else _merged(res, now, self)
+            res.statistics["attempts"] = attempt + 1
+            if res.status != "no_plan_found":
+                break
+        return res
+
+    def _plan_or_retreat(self, q_start, q_goal, attempt: int = 0) -> PlanResult:
         """:meth:`_plan`, then (``retreat`` > 0, no plan found) the same between retreats; with
         ``retreat_first``, a query with a covered end between the retreats first. The covered
         test and the retreats' IK count as ``times["retreat"]``."""
         s = self.settings
         d = s.retreat or 0.0
         if d <= 0:
-            return self._plan(q_start, q_goal)
+            return self._plan(q_start, q_goal, attempt)
         q_start, q_goal = validate_q(q_start, "q_start"), validate_q(q_goal, "q_goal")
         covered, spent = None, 0.0  # whether an end is covered: tested once, when first needed
         if s.retreat_first:
@@ -340,10 +365,10 @@ class DiffusionPlanner:
                 a, b = self._retreats(q_start, q_goal, d)
                 spent = time.perf_counter() - t
                 if a is not q_start or b is not q_goal:
-                    res = self._between(q_start, q_goal, a, b, d, spent)
-                    return res if res.success else _merged(res, self._plan(q_start, q_goal), self)
+                    res = self._between(q_start, q_goal, a, b, d, spent, attempt)
+                    return res if res.success else _merged(res, self._plan(q_start, q_goal, attempt), self)
             spent = time.perf_counter() - t
-        first = _charged(self._plan(q_start, q_goal), spent)
+        first = _charged(self._plan(q_start, q_goal, attempt), spent)
         if first.status != "no_plan_found" or (covered and s.retreat_first):  # that retreat was tried
             return first
         t = time.perf_counter()
@@ -353,7 +378,7 @@ class DiffusionPlanner:
         spent = time.perf_counter() - t
         if a is q_start and b is q_goal:
             return _charged(first, spent)
-        return _merged(first, self._between(q_start, q_goal, a, b, d, spent), self)
+        return _merged(first, self._between(q_start, q_goal, a, b, d, spent, attempt), self)
 
     def _covered(self, q_start, q_goal) -> bool:
         """Whether the hand is covered at either end (:func:`~nicol_drake.planning.retreat.hand_covered`,
@@ -377,10 +402,10 @@ class DiffusionPlanner:
             ends.append(q if r is None else r)
         return ends
 
-    def _between(self, q_start, q_goal, a, b, d, spent) -> PlanResult:
+    def _between(self, q_start, q_goal, a, b, d, spent, attempt: int = 0) -> PlanResult:
         """The network's plan from ``a`` to ``b`` as the plan start, a, ..., b, goal (start -> a
         and b -> goal were certified by :func:`retreat_configuration`, a -> b by :meth:`_plan`)."""
-        inner = _charged(self._plan(a, b), spent)
+        inner = _charged(self._plan(a, b, attempt), spent)
         if not inner.success:
             return inner
         keypoints = _dedupe(np.vstack([q_start[None], inner.keypoints, q_goal[None]]))
@@ -388,7 +413,8 @@ class DiffusionPlanner:
                           statistics={**inner.statistics, "retreat": d}, certified=True,
                           clearance_floor=self.checker.clearance_floor, candidates=inner.candidates)
 
-    def _plan(self, q_start, q_goal) -> PlanResult:
+    def _plan(self, q_start, q_goal, attempt: int = 0) -> PlanResult:
+        """One attempt (its noise: ``attempt``) of the query, without retreats."""
         import torch
 
         s = self.settings
@@ -414,7 +440,7 @@ class DiffusionPlanner:
             return done("goal_invalid")
         generator = torch.Generator()
         if s.seed is not None:
-            generator.manual_seed(query_seed(s.seed, q_start, q_goal))
+            generator.manual_seed(query_seed(s.seed, q_start, q_goal, attempt))
         else:
             generator.seed()
         B = s.batch_size
