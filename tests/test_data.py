@@ -187,3 +187,41 @@ def test_several_datasets_and_one_still_being_generated(tiny_dataset, tmp_path):
     for bad in ([], 123, [tiny_dataset, 4], None):
         with pytest.raises(InputError, match="data_dir"):
             PlanDataset(bad, "train")
+
+
+def test_a_learned_label_planner_labels_the_blocked_queries(tmp_path):
+    """``label_planner``: the blocked queries are planned by the hybrid (the shipped checkpoint,
+    named in the manifest), every stored path certified; the same config gives the same plans
+    (its noise and its backup's seed come from the plan); bad specs are named."""
+    pytest.importorskip("torch")
+    config = DatasetConfig(**{**TINY, "scenes": 2, "mix": "blocked"}, label_planner={"name": "hybrid"})
+    assert config.label_planner["checkpoint"] == "keypoints_families"
+    out = tmp_path / "labelled"
+    manifest = generate_dataset(config, out, workers=0, progress=False)
+    assert manifest["config"]["label_planner"] == {"name": "hybrid", "checkpoint": "keypoints_families"}
+    weights = manifest["config"]["label_weights"]
+    assert set(weights) == {"keypoints_families", "keypoints_families_1step"} and all(len(h) == 64 for h in weights.values())
+    assert not {"label_planner", "label_weights"} & set(DatasetConfig(**TINY).to_dict())  # numeric manifests as before
+    plans = load_plans(out)
+    assert len(plans["path"]) == 4 and plans["blocked"].any()
+    checker = CollisionChecker(threads=1)
+    for path, scene_index in zip(plans["path"], plans["scene_index"]):
+        checker.set_scene(plans["scenes"][int(scene_index)])
+        assert checker.certify_path(path).certified
+    again = generate_dataset(config, tmp_path / "again", workers=0, progress=False)
+    assert [s["content_sha256"] for s in again["shards"]] == [s["content_sha256"] for s in manifest["shards"]]
+    assert DatasetConfig.from_dict(config.to_dict()) == config
+    for bad, match in (({"name": "rrtconnect"}, "learned planner"), ("hybrid", "planner spec mapping"),
+                       ({"name": "hybrid", "diffusion": {"steps": "x"}}, r"label_planner\.diffusion\.steps"),
+                       ({"name": "nope"}, "unknown planner")):
+        with pytest.raises(ConfigError, match=match):
+            DatasetConfig(label_planner=bad)
+    with pytest.raises(ConfigError, match="label_weights"):
+        DatasetConfig(label_weights=weights)
+    # other weights than the dataset's (a retrained checkpoint under the same name): refused
+    from nicol_drake.data.shards import generate_shard
+
+    other = DatasetConfig(**{**TINY, "scenes": 2, "mix": "blocked", "seed": 9}, label_planner={"name": "hybrid"},
+                          label_weights={**weights, "keypoints_families": "0" * 64})
+    with pytest.raises(ConfigError, match="label_weights"):
+        generate_shard(other, 0)

@@ -5,15 +5,22 @@ Runs ``--scenes`` scenes in this process (one core, no Ray) and, side by side, t
 with ``restarts=1`` (a single RRTConnect + simplify per query) as the baseline. With ``--screen``
 the baseline is instead the default config with the edge screening of
 :meth:`~nicol_drake.collision.CollisionChecker.check_edge` switched off (same plans, since the
-answers are the same). ``--family`` draws every scene from one scene family.
+answers are the same). ``--family`` draws every scene from one scene family. With
+``--label-planner JSON`` (a learned planner's spec, ``DatasetConfig.label_planner``) the baseline
+is the default config and the second row labels the blocked queries with that planner; the
+table then adds the median length of the blocked plans and, over the queries both rows drew,
+the median of the per-query length ratios against the baseline.
 Run: ``python tools/bench_data.py [--scenes 6] [--plans-per-scene 10] [--cores 2] [--screen]
-[--family shelf]``.
+[--family shelf] [--label-planner '{"name": "hybrid"}']``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
+
+import numpy as np
 
 from nicol_drake.collision import CollisionChecker
 from nicol_drake.data.generate import DatasetConfig, generate_shard
@@ -24,13 +31,17 @@ def measure(config: DatasetConfig, screen: bool = True) -> tuple[float, dict]:
     generate_shard(DatasetConfig.from_dict({**config.to_dict(), "scenes": 1, "scenes_per_shard": 1}), 0)  # warm-up
     t = time.perf_counter()
     plans = failures = 0
-    paths = []
+    paths, blocked = [], {}
     for shard in range(config.num_shards):
         arrays, summary = generate_shard(config, shard)
         plans += summary["plans"]
         failures += summary["failures"]
         paths.append(arrays["plans/path"])
-    return plans / (time.perf_counter() - t), {"plans": plans, "failures": failures, "paths": paths}
+        for k in np.flatnonzero(arrays["plans/blocked"]):  # blocked plans' lengths by their query
+            query = (arrays["plans/start"][k].tobytes(), arrays["plans/goal"][k].tobytes())
+            blocked[query] = float(arrays["plans/length"][k])
+    return plans / (time.perf_counter() - t), {"plans": plans, "failures": failures, "paths": paths,
+                                               "blocked": blocked}
 
 
 def main() -> None:
@@ -43,12 +54,18 @@ def main() -> None:
     ap.add_argument("--screen", action="store_true",
                     help="baseline: the default config without check_edge's screening")
     ap.add_argument("--family", default=None, help="every scene of this family (default: tabletop)")
+    ap.add_argument("--label-planner", type=json.loads, default=None,
+                    help="a learned planner's spec (JSON) labelling the blocked queries, against the default")
     args = ap.parse_args()
     base = dict(scenes=args.scenes, plans_per_scene=args.plans_per_scene, scenes_per_shard=1,
                 seed=args.seed, mix=args.mix)
     if args.family:
         base["families"] = {args.family: 1.0}
-    if args.screen:
+    if args.label_planner is not None:
+        runs = (("default config (baseline)", DatasetConfig(**base), True),
+                (f"label planner {json.dumps(args.label_planner)}", DatasetConfig(**base, label_planner=args.label_planner),
+                 True))
+    elif args.screen:
         runs = (("no edge screening (baseline)", DatasetConfig(**base), False),
                 ("default config", DatasetConfig(**base), True))
     else:
@@ -62,11 +79,16 @@ def main() -> None:
     print(f"mix {args.mix}, family {args.family or 'tabletop'}, {args.scenes} scenes x "
           f"{args.plans_per_scene} plans, one core")
     print("| config | restarts | plans/s/core | x baseline | paper scale (100,000 plans) on "
-          f"{args.cores} cores |")
-    print("| --- | ---: | ---: | ---: | ---: |")
+          f"{args.cores} cores | blocked plans | median blocked length (rad) | per-query length x baseline |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    base_blocked = rows[0][3]["blocked"]
     for name, restarts, rate, info in rows:
         hours = 100_000 / (rate * args.cores) / 3600
-        print(f"| {name} | {restarts} | {rate:.2f} | {rate / rows[0][2]:.2f} | {hours:.2f} h |")
+        lengths = list(info["blocked"].values())
+        both = [info["blocked"][q] / base_blocked[q] for q in info["blocked"] if q in base_blocked]
+        print(f"| {name} | {restarts} | {rate:.2f} | {rate / rows[0][2]:.2f} | {hours:.2f} h | {len(lengths)} "
+              f"| {np.median(lengths) if lengths else float('nan'):.3f} "
+              f"| {np.median(both) if both else float('nan'):.3f} (n={len(both)}) |")
     if args.screen:
         a, b = rows[0][3]["paths"], rows[1][3]["paths"]
         same = len(a) == len(b) and all(x.shape == y.shape and (x == y).all() for x, y in zip(a, b))

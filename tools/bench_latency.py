@@ -3,7 +3,9 @@ alone (shipped ``keypoints`` checkpoint, batch 32, DDIM-10) with torch's default
 and with ``DiffusionSettings(threads=1)``, with the shipped one-step student (2 network
 evaluations a round) on a one-thread collision checker, the planners' defaults
 (``PlannerSpec("diffusion")`` and ``PlannerSpec("hybrid")``: ``keypoints_families`` with its
-student) on a one-thread checker. Each of ``--rounds`` rounds plans every query with every planner
+student) on a one-thread checker, and a floor: a fixed pure-Python loop of about the hybrid's
+quiet time (no torch, no Drake, one thread), whose loaded / quiet ratio is what the machine's
+scheduler leaves any one-thread computation with the busy processes beside it. Each of ``--rounds`` rounds plans every query with every planner
 with nothing else running, then again with ``--busy`` processes spinning on the CPU; prints the
 median times over all rounds, the loaded / quiet ratio of those medians, and the range of the
 per-round ratios.
@@ -24,6 +26,19 @@ def _spin(stop):
     while not stop.is_set():
         for _ in range(100_000):
             x += 1
+
+
+class FixedWork:
+    """The floor row: ``plan`` runs a fixed pure-Python loop (one thread, CPU only)."""
+
+    def __init__(self, n: int = 300_000):
+        self.n = n
+
+    def plan(self, a, b):
+        x = 0
+        for i in range(self.n):
+            x += i * i
+        return x
 
 
 def queries(checker, n, seed=0):
@@ -73,7 +88,8 @@ def main() -> None:
                 "threads=1, student, checker 1 thread": DiffusionPlanner(
                     model, checker1, DiffusionSettings(threads=1, student="keypoints_1step", **plain)),
                 "the default diffusion planner, checker 1 thread": make_planner(PlannerSpec("diffusion"), checker1),
-                "the default hybrid, checker 1 thread": make_planner(PlannerSpec("hybrid"), checker1)}
+                "the default hybrid, checker 1 thread": make_planner(PlannerSpec("hybrid"), checker1),
+                "floor: a fixed pure-Python loop": FixedWork()}
     for p in planners.values():
         p.plan(*qs[0])
     quiet = {name: [] for name in planners}

@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, InputError
 from ..ik import SideGraspConfig
 from ..planning.numeric import PlannerSettings
 from ..scene import SceneSamplingConfig
@@ -61,11 +61,25 @@ class DatasetConfig:
     # and the scene index. The default is left out of to_dict, so one-family datasets (and their
     # manifests) are those of before families existed.
     families: dict = field(default_factory=lambda: dict(DEFAULT_FAMILIES))
+    # a learned planner that labels the blocked queries instead of the numeric planner's
+    # restarts: a PlannerSpec mapping ({"name": "hybrid"}), its checkpoint named (the default
+    # checkpoint's name is written in), its numeric backup seeded with the plan's first seed.
+    # None (the default, left out of to_dict): the numeric planner.
+    label_planner: dict | None = None
+    # the SHA-256 of the label planner's weights (its checkpoint and student by name), read from
+    # their checkpoints when the config is made; a worker whose checkpoints differ refuses to plan
+    label_weights: dict | None = None
 
     def __post_init__(self):
         from ..families import validate_family_weights
 
         object.__setattr__(self, "families", validate_family_weights(self.families, "families"))
+        if self.label_planner is not None:
+            object.__setattr__(self, "label_planner", _label_spec(self.label_planner))
+            if self.label_weights is None:
+                object.__setattr__(self, "label_weights", label_weights(self.label_planner))
+        elif self.label_weights is not None:
+            raise ConfigError(f"label_weights: given without a label_planner ({self.label_weights!r})")
         for name, cls in (("numeric", PlannerSettings), ("scene", SceneSamplingConfig), ("ik", SideGraspConfig)):
             if not isinstance(getattr(self, name), cls):
                 raise ConfigError(f"{name}: expected {cls.__name__}, got {type(getattr(self, name)).__name__}")
@@ -102,6 +116,8 @@ class DatasetConfig:
         d = asdict(self)
         if d["families"] == DEFAULT_FAMILIES:
             del d["families"]  # the default: manifests stay as before families existed
+        if d["label_planner"] is None:
+            del d["label_planner"], d["label_weights"]  # the numeric planner: manifests stay as before
         return d
 
     @classmethod
@@ -120,6 +136,42 @@ class DatasetConfig:
                 if old in d:
                     d[new] = d.pop(old)
         return dataclass_from_dict(cls, d, "dataset config")
+
+
+def _label_spec(spec) -> dict:
+    """``DatasetConfig.label_planner`` validated: a learned planner's spec as a mapping, with its
+    checkpoint named."""
+    from ..planning.registry import DEFAULT_CHECKPOINT, PlannerSpec
+
+    if not isinstance(spec, dict):
+        raise ConfigError(f"label_planner: expected a planner spec mapping such as {{'name': 'hybrid'}}, got {spec!r}")
+    parsed = PlannerSpec.from_dict(spec, "label_planner")
+    if not parsed.learned:
+        raise ConfigError(f"label_planner: expected a learned planner (hybrid or diffusion), got {parsed.name!r}; "
+                          f"numeric plans are the default (leave label_planner out, set 'numeric')")
+    return {**spec, "checkpoint": parsed.checkpoint or DEFAULT_CHECKPOINT}
+
+
+def label_weights(spec: dict) -> dict:
+    """{checkpoint name: SHA-256 of its ``model.safetensors``} for a label planner's checkpoint
+    and its student (from their ``config.json``, which loading verifies against the files)."""
+    import json
+
+    from ..learning.checkpoint import resolve_checkpoint
+    from ..planning.registry import PlannerSpec, resolve_student
+
+    parsed = PlannerSpec.from_dict(spec, "label_planner")
+    names = [parsed.checkpoint, resolve_student(parsed.checkpoint, parsed.diffusion).student]
+    out = {}
+    for name in names:
+        if name in (None, "auto"):
+            continue
+        try:
+            files = json.loads((resolve_checkpoint(name) / "config.json").read_text())["files"]
+            out[str(name)] = str(files["model.safetensors"])
+        except (OSError, KeyError, TypeError, ValueError, InputError) as e:
+            raise ConfigError(f"label_planner: checkpoint {name!r} has no readable weights hash ({e})") from None
+    return out
 
 
 def scene_split(seed: int, scene_index: int, config: DatasetConfig) -> str:

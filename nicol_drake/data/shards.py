@@ -34,9 +34,28 @@ def _worker_tools(config: DatasetConfig):
             _worker_cache["is_valid"])
 
 
+def _label_planner(checker, config: DatasetConfig):
+    """The learned planner of ``config.label_planner`` on ``checker``, built once per process."""
+    from ..planning.registry import PlannerSpec, make_planner
+
+    key = (id(checker), json.dumps([config.label_planner, config.label_weights], sort_keys=True))
+    if _worker_cache.get("label_key") != key:
+        from ..errors import ConfigError
+        from .config import label_weights
+
+        here = label_weights(config.label_planner)
+        if here != config.label_weights:
+            raise ConfigError(f"label_weights: the label planner's checkpoints here ({here}) are not those the "
+                              f"dataset was made with ({config.label_weights})")
+        _worker_cache.update(label_key=key, label_planner=make_planner(PlannerSpec.from_dict(config.label_planner,
+                                                                                            "label_planner"), checker))
+    return _worker_cache["label_planner"]
+
+
 def plan_query(checker, config: DatasetConfig, q_start, q_goal, direct: bool, seeds):
     """The straight line when it is free; else the shortest of ``len(seeds)`` seeded plans (each
-    certified by the planner)."""
+    certified by the planner), or with ``config.label_planner`` that planner's plan (its numeric
+    backup seeded with ``seeds[0]``; certified too)."""
     from ..planning.numeric import NumericPlanner
     from ..planning.result import PlanResult
 
@@ -46,6 +65,16 @@ def plan_query(checker, config: DatasetConfig, q_start, q_goal, direct: bool, se
         line = np.vstack([q_start, q_goal])
         return PlanResult("success", line, path=line, planner=config.numeric.planner,
                           statistics={"straight_line": True}), stats
+    if config.label_planner is not None:
+        planner = _label_planner(checker, config)
+        backup = getattr(planner, "numeric", None)
+        if backup is not None:
+            backup.settings = replace(backup.settings, seed=int(seeds[0]))
+        res = planner.plan(q_start, q_goal)
+        stats.update(attempts=1, total_time=res.times["total"], simplification_time=res.times.get("smoothing", 0.0),
+                     num_collision_checks=int(res.statistics.get("num_collision_checks", 0)))
+        stats["planning_time"] = stats["total_time"] - stats["simplification_time"]
+        return (res if res.success and res.certified else None), stats
     found = []
     for seed in seeds:
         settings = replace(config.numeric, seed=int(seed), try_straight_line=False)
