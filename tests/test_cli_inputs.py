@@ -136,7 +136,8 @@ def test_garbage_scenarios(capsys, tmp_path, text):
 spec_dicts = st.dictionaries(st.sampled_from(["numeric", "diffusion", "smooth", "direct_first", "speed", "smooth_rounds"]),
                              st.one_of(json_values, st.dictionaries(st.sampled_from(
                                  ["time_budget", "seed", "steps", "batch_size", "sampler", "tme", "check_student",
-                                  "student_checks", "retreat", "retreat_where", "retreat_first", "first_batch"]), json_values, max_size=2)), max_size=3)
+                                  "student_checks", "retreat", "retreat_where", "retreat_first", "first_batch",
+                                  "attempts"]), json_values, max_size=2)), max_size=3)
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -196,3 +197,18 @@ def test_distill_names_a_bad_init(capsys, tmp_path):
     code, err = run(capsys, ["distill", "--teacher", "keypoints", "--init", str(tmp_path / "no_student"),
                              "--data", str(tmp_path), "--out", str(tmp_path / "out")])
     assert code == 2 and "no_student" in err
+
+
+@settings(max_examples=40, deadline=None)
+@given(value=st.one_of(json_values, spec_dicts.map(lambda d: {"name": "hybrid", **d})),
+       weights=st.one_of(st.none(), json_values))
+def test_garbage_label_planners(value, weights):
+    """``DatasetConfig.label_planner`` / ``label_weights``: a config or a ConfigError, nothing else."""
+    from nicol_drake.data.config import DatasetConfig
+    from nicol_drake.errors import ConfigError
+
+    try:
+        config = DatasetConfig.from_dict({"label_planner": value, "label_weights": weights})
+    except ConfigError:
+        return
+    assert (config.label_planner is None) == (config.label_weights is None)

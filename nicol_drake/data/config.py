@@ -78,6 +78,10 @@ class DatasetConfig:
             object.__setattr__(self, "label_planner", _label_spec(self.label_planner))
             if self.label_weights is None:
                 object.__setattr__(self, "label_weights", label_weights(self.label_planner))
+            w = self.label_weights
+            if not (isinstance(w, dict) and w and all(isinstance(k, str) and isinstance(v, str) and len(v) == 64
+                                                      and all(c in "0123456789abcdef" for c in v) for k, v in w.items())):
+                raise ConfigError(f"label_weights: expected {{checkpoint name: SHA-256 (64 hex digits)}}, got {w!r}")
         elif self.label_weights is not None:
             raise ConfigError(f"label_weights: given without a label_planner ({self.label_weights!r})")
         for name, cls in (("numeric", PlannerSettings), ("scene", SceneSamplingConfig), ("ik", SideGraspConfig)):
