@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Labels from the hybrid (reports/learned_planner.md, section 11), step by step:
+#   bash tools/labels_experiment.sh data|train|variants|bench [SHARDS]
+# data:     the third family dataset, its blocked queries labelled by the default hybrid
+#           (DatasetConfig.label_planner; resumable, two Ray workers)
+# train:    `keypoints_families` fine-tuned STEPS steps on the shards written so far (--partial)
+# variants: the paper's loop on the family test split, the shipped model beside the new one
+# bench:    the diffusion planner alone, both teachers without a student, interleaved per query
+set -euo pipefail
+WHICH=${1:?which step: data, train, variants or bench}
+DATA=data/families_short_6000x3
+RUN=runs/labels/keypoints_short
+STEPS=${STEPS:-4000}
+export OMP_NUM_THREADS=1
+case "$WHICH" in
+  data) nicol-drake generate-data --scenes 6000 --plans-per-scene 3 --seed 3 --out "$DATA" --workers 2 --no-progress \
+          --config '{"scenes_per_shard": 30, "families": {"tabletop": 0.25, "clutter": 0.25, "shelf": 0.25, "bin": 0.25}, "label_planner": {"name": "hybrid"}}' ;;
+  train) nicol-drake train --data "$DATA" --partial --out "$RUN" --steps "$STEPS" --threads 1 --no-point-cloud \
+           --init keypoints_families ;;
+  variants) nicol-drake evaluate --data data/families_2400x3 --out reports/labels/variants --variants \
+              ft3=keypoints_families "short=$RUN/final" --shootout rrtconnect --config '{"shootout_queries": 1}' ;;
+  bench) python tools/bench_hybrid.py --data data/families_2400x3 --queries 211 --json reports/labels/bench_alone.json \
+           --spec 'alone-ft3={"name": "diffusion", "diffusion": {"student": null}}' \
+           --spec "alone-short={\"name\": \"diffusion\", \"checkpoint\": \"$RUN/final\", \"diffusion\": {\"student\": null}}" ;;
+  *) echo "which step: data, train, variants or bench, got $WHICH" >&2; exit 2 ;;
+esac
