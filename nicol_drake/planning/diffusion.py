@@ -100,9 +100,9 @@ class DiffusionSettings:
     (default): the planner's own choice.
     attempts: how many times at most a query is planned: while it finds no plan
     (``no_plan_found``), the whole query again (retreats and repair included) with noise of its
-    own: attempt ``k``
-    draws from :func:`query_seed` (``seed``, start, goal, ``k``), so the first attempt is the
-    planner's plan whatever ``attempts`` is, and a query solved by it costs no more. The result
+    own: attempt ``k`` draws from :func:`query_seed` (``seed``, start, goal, ``k``), so the first
+    attempt is the planner's plan whatever ``attempts`` is, and a query solved by it costs no
+    more (the retreats' IK is solved again in each attempt: about 0.04 s). The result
     carries every attempt's times and candidates, ``statistics["attempts"]`` the attempts made.
     ``None`` (default): the planner's own choice, as for ``batch_size``.
     first_batch: with ``selection="first"``, the first round samples only this many of the
