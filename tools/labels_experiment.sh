@@ -6,8 +6,10 @@
 # train:    `keypoints_families` fine-tuned STEPS steps on the shards written so far (--partial)
 # variants: the paper's loop on the family test split, the shipped model beside the new one
 # bench:    the diffusion planner alone, both teachers without a student, interleaved per query
+# mixed:    `mixed` (numeric and hybrid labels) fine-tuned, its student distilled, and both default
+#           planners with the pair beside the shipped pair, interleaved per query
 set -euo pipefail
-WHICH=${1:?which step: data, train, variants or bench}
+WHICH=${1:?which step: data, train, variants, bench or mixed}
 DATA=data/families_short_6000x3
 RUN=runs/labels/keypoints_short
 STEPS=${STEPS:-4000}
@@ -22,5 +24,16 @@ case "$WHICH" in
   bench) python tools/bench_hybrid.py --data data/families_2400x3 --queries 211 --json reports/labels/bench_alone.json \
            --spec 'alone-ft3={"name": "diffusion", "diffusion": {"student": null}}' \
            --spec "alone-short={\"name\": \"diffusion\", \"checkpoint\": \"$RUN/final\", \"diffusion\": {\"student\": null}}" ;;
-  *) echo "which step: data, train, variants or bench, got $WHICH" >&2; exit 2 ;;
+  mixed)
+    MIX=runs/labels/keypoints_mixed
+    nicol-drake train --data data/families_12000x3 "$DATA" --partial --out "$MIX" --steps 3000 --threads 1 \
+      --no-point-cloud --init keypoints_families
+    [ -f "${MIX}_1step/config.json" ] || nicol-drake distill --teacher "$MIX/final" --init keypoints_families_1step \
+      --data data/families_12000x3 "$DATA" --partial --out "${MIX}_1step" --grasp-pairs 10000 \
+      --config '{"pool": 40000, "steps": 2000, "batch_size": 256, "seed": 1, "lr": 0.00015, "warmup_steps": 50}'
+    PAIR="\"checkpoint\": \"$MIX/final\", \"diffusion\": {\"student\": \"${MIX}_1step\"}"
+    python tools/bench_hybrid.py --data data/families_2400x3 --queries 211 --json reports/labels/bench_mixed.json \
+      --spec 'alone={"name": "diffusion"}' --spec "alone-mixed={\"name\": \"diffusion\", $PAIR}" \
+      --spec 'hybrid={"name": "hybrid"}' --spec "hybrid-mixed={\"name\": \"hybrid\", $PAIR}" ;;
+  *) echo "which step: data, train, variants, bench or mixed, got $WHICH" >&2; exit 2 ;;
 esac
