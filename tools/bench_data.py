@@ -28,7 +28,9 @@ from nicol_drake.data.generate import DatasetConfig, generate_shard
 
 def measure(config: DatasetConfig, screen: bool = True) -> tuple[float, dict]:
     CollisionChecker.SCREEN_EDGES = screen
-    generate_shard(DatasetConfig.from_dict({**config.to_dict(), "scenes": 1, "scenes_per_shard": 1}), 0)  # warm-up
+    # warm-up on this config's first shard: the worker's tools (and a label planner) are built
+    # per config, so a warm-up on another config would leave their building in the timed part
+    generate_shard(config, 0)
     t = time.perf_counter()
     plans = failures = 0
     paths, blocked = [], {}
