@@ -8,8 +8,9 @@
 # bench:    the diffusion planner alone, both teachers without a student, interleaved per query
 # mixed:    `mixed` (numeric and hybrid labels) fine-tuned, its student distilled, and both default
 #           planners with the pair beside the shipped pair, interleaved per query
+# control:  the same fine-tune on the numeric labels alone (the second dataset), and the paper's loop
 set -euo pipefail
-WHICH=${1:?which step: data, train, variants, bench or mixed}
+WHICH=${1:?which step: data, train, variants, bench, mixed or control}
 DATA=data/families_short_6000x3
 RUN=runs/labels/keypoints_short
 STEPS=${STEPS:-4000}
@@ -35,5 +36,11 @@ case "$WHICH" in
     python tools/bench_hybrid.py --data data/families_2400x3 --queries 211 --json reports/labels/bench_mixed.json \
       --spec 'alone={"name": "diffusion"}' --spec "alone-mixed={\"name\": \"diffusion\", $PAIR}" \
       --spec 'hybrid={"name": "hybrid"}' --spec "hybrid-mixed={\"name\": \"hybrid\", $PAIR}" ;;
-  *) echo "which step: data, train, variants, bench or mixed, got $WHICH" >&2; exit 2 ;;
+  control)
+    CTRL=runs/labels/keypoints_numeric_control
+    nicol-drake train --data data/families_12000x3 --partial --out "$CTRL" --steps 3000 --threads 1 --no-point-cloud \
+      --init keypoints_families
+    nicol-drake evaluate --data data/families_2400x3 --out reports/labels/variants_control --variants \
+      "control=$CTRL/final" --shootout rrtconnect --config '{"shootout_queries": 1}' ;;
+  *) echo "which step: data, train, variants, bench, mixed or control, got $WHICH" >&2; exit 2 ;;
 esac
