@@ -7,6 +7,10 @@ family, and (for hybrids) how many blocked queries the backup answered. The quer
 evaluation's own selection (``EvalConfig(seed=...)``) of the dataset the report names.
 
     python tools/shootout_table.py reports/smoothing/shootout/report.json
+
+``--compare A B`` adds, for two rows: the queries A solves and B does not (with A's times), the
+queries neither solves (both times), and the median of A's per-query time over B's on the queries
+both solve.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("report", help="an evaluation's report.json (with a shoot-out of rrtconnect and aorrtc)")
     ap.add_argument("--seed", type=int, default=0, help="the evaluation's query seed")
+    ap.add_argument("--compare", nargs=2, metavar=("A", "B"), help="two shoot-out rows compared query by query")
     args = ap.parse_args(argv)
 
     from nicol_drake.evaluation.config import EvalConfig
@@ -53,6 +58,21 @@ def main(argv=None) -> None:
         print(f"| {name} | {100 * ok.mean():.1f}% | {np.median(t[blocked]):.3f} | {np.median(t[blocked]) / np.median(base[blocked]):.2f} "
               f"| {t.mean():.3f} | {np.percentile(t, 90):.3f} | {np.median(ratio):.3f} | {per} "
               f"| {backups if name.startswith('hybrid') else ''} |")
+    if args.compare:
+        a_name, b_name = args.compare
+        missing = [x for x in args.compare if x not in shoot]
+        if missing:
+            raise SystemExit(f"--compare: no shoot-out row {missing[0]!r}; rows: {sorted(shoot)}")
+        a, b = shoot[a_name]["queries"], shoot[b_name]["queries"]
+        only = [(i, x["time"]) for i, (x, y) in enumerate(zip(a, b)) if x["success"] and not y["success"]]
+        neither = [(i, x["time"], y["time"]) for i, (x, y) in enumerate(zip(a, b)) if not x["success"] and not y["success"]]
+        both = [x["time"] / y["time"] for x, y in zip(a, b) if x["success"] and y["success"]]
+        print(f"\n{a_name} against {b_name}: solved by {a_name} only (query: time s): "
+              + (", ".join(f"{i}: {t:.2f}" for i, t in only) or "none")
+              + f"; solved by neither (query: {a_name} / {b_name} s): "
+              + (", ".join(f"{i}: {t:.2f} / {u:.2f}" for i, t, u in neither) or "none")
+              + f"; per-query time {a_name} / {b_name}, median over the {len(both)} both solve: "
+              + (f"{np.median(both):.2f}" if both else "n/a"))
 
 
 if __name__ == "__main__":
