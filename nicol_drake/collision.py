@@ -26,7 +26,8 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
+from contextlib import contextmanager
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -800,6 +801,23 @@ class CollisionChecker:
             return False
         self.num_checks += 1 + int(np.ceil(np.linalg.norm(q2 - q1) / self.edge_step))
         return bool(self._checker.CheckEdgeCollisionFree(q1, q2))
+
+    @contextmanager
+    def raised_floor(self, floor: float):
+        """Within the block every certificate of this checker (and of the planners on it) keeps
+        a clearance >= ``floor`` (m) instead of :attr:`clearance_floor`; restored on leaving,
+        also after an exception. ``floor`` must be finite and at least the checker's own floor,
+        so what is certified inside is certified outside too."""
+        if isinstance(floor, bool) or not isinstance(floor, (int, float)) or not math.isfinite(floor) \
+                or floor < self.clearance_floor:
+            raise ConfigError(f"floor: expected a finite number >= the checker's clearance_floor "
+                              f"({self.clearance_floor}), got {floor!r}")
+        own, settings = self.clearance_floor, self.settings
+        self.clearance_floor, self.settings = float(floor), replace(settings, clearance_floor=float(floor))
+        try:
+            yield self
+        finally:
+            self.clearance_floor, self.settings = own, settings
 
     # --- diagnostics ---------------------------------------------------------------------
     def clearance(self, q, influence_distance: float = 1.0) -> float:

@@ -201,14 +201,17 @@ def test_distill_names_a_bad_init(capsys, tmp_path):
 
 @settings(max_examples=40, deadline=None)
 @given(value=st.one_of(json_values, spec_dicts.map(lambda d: {"name": "hybrid", **d})),
-       weights=st.one_of(st.none(), json_values))
-def test_garbage_label_planners(value, weights):
-    """``DatasetConfig.label_planner`` / ``label_weights``: a config or a ConfigError, nothing else."""
+       weights=st.one_of(st.none(), json_values), clearance=st.one_of(st.none(), st.floats(), json_values))
+def test_garbage_label_planners(value, weights, clearance):
+    """``DatasetConfig.label_planner`` / ``label_weights`` / ``label_clearance``: a config or a
+    ConfigError, nothing else."""
     from nicol_drake.data.config import DatasetConfig
     from nicol_drake.errors import ConfigError
 
     try:
-        config = DatasetConfig.from_dict({"label_planner": value, "label_weights": weights})
+        config = DatasetConfig.from_dict({"label_planner": value, "label_weights": weights,
+                                          "label_clearance": clearance})
     except ConfigError:
         return
     assert (config.label_planner is None) == (config.label_weights is None)
+    assert config.label_clearance is None or config.label_clearance > config.clearance_floor

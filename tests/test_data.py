@@ -225,3 +225,58 @@ def test_a_learned_label_planner_labels_the_blocked_queries(tmp_path):
                           label_weights={**weights, "keypoints_families": "0" * 64})
     with pytest.raises(ConfigError, match="label_weights"):
         generate_shard(other, 0)
+
+
+def test_labels_kept_clear_where_they_can(tmp_path):
+    """``label_clearance``: a blocked query is labelled at the raised floor (at most 0.8x its
+    nearer end's clearance), certified at it; the floor each plan kept is stored; a query whose
+    ends leave no room is planned at ``clearance_floor``; bad values are named."""
+    pytest.importorskip("torch")
+    from nicol_drake.data.reader import iter_shards
+    from nicol_drake.data.shards import label_floors
+
+    config = DatasetConfig(**{**TINY, "scenes": 2, "mix": "blocked"}, label_planner={"name": "hybrid"},
+                           label_clearance=0.006)
+    out = tmp_path / "clear"
+    manifest = generate_dataset(config, out, workers=0, progress=False)
+    assert manifest["config"]["label_clearance"] == 0.006
+    assert "label_clearance" not in DatasetConfig(**TINY, label_planner={"name": "hybrid"}).to_dict()
+    floors = np.concatenate([a["plans/label_floor"] for a, _ in iter_shards(out)])
+    plans = load_plans(out)
+    assert len(floors) == len(plans["path"]) == 4
+    assert (floors >= config.clearance_floor).all() and (floors <= 0.006 + 1e-12).all()
+    assert (floors[plans["blocked"]] > config.clearance_floor).any()
+    checker = CollisionChecker(threads=1)
+    for path, scene_index, floor in zip(plans["path"], plans["scene_index"], floors):
+        checker.set_scene(plans["scenes"][int(scene_index)])
+        with checker.raised_floor(float(floor)):
+            assert checker.certify_path(path).certified
+        assert checker.clearance_floor == config.clearance_floor  # restored
+        ends = min(checker.clearance(path[0]), checker.clearance(path[-1]))
+        assert floor == config.clearance_floor or floor <= 0.8 * ends + 1e-12
+    # a start 2 mm from an obstacle: raised to 0.8 x 2 mm; one closer than 1.25 mm: not raised
+    start, goal = plans["start"][0], plans["goal"][0]
+    checker.clearance = lambda q, cap=1.0: 0.002 if q is start else 0.05
+    assert label_floors(checker, config, start, goal) == pytest.approx([0.0016, config.clearance_floor])
+    checker.clearance = lambda q, cap=1.0: 0.0012 if q is start else 0.05
+    assert label_floors(checker, config, start, goal) == [config.clearance_floor]
+    assert label_floors(checker, DatasetConfig(**TINY), start, goal) == [config.clearance_floor]
+    for bad in (0.0005, 0.001, float("nan"), "x", True, -1.0):
+        with pytest.raises(ConfigError, match="label_clearance"):
+            DatasetConfig(label_planner={"name": "hybrid"}, label_clearance=bad)
+    with pytest.raises(ConfigError, match="label_clearance: given without"):
+        DatasetConfig(label_clearance=0.005)
+
+
+def test_raised_floor_is_restored_and_never_lowered():
+    checker = CollisionChecker(threads=1)
+    own = checker.clearance_floor
+    with pytest.raises(RuntimeError):
+        with checker.raised_floor(0.01):
+            assert checker.clearance_floor == 0.01 == checker.settings.clearance_floor
+            raise RuntimeError
+    assert checker.clearance_floor == own == checker.settings.clearance_floor
+    for bad in (own / 2, float("inf"), "1", None):
+        with pytest.raises(ConfigError, match="floor"):
+            with checker.raised_floor(bad):
+                pass

@@ -24,26 +24,41 @@ import numpy as np
 
 from nicol_drake.collision import CollisionChecker
 from nicol_drake.data.generate import DatasetConfig, generate_shard
+from nicol_drake.data.dataset import scene_from_arrays
 
 
-def measure(config: DatasetConfig, screen: bool = True) -> tuple[float, dict]:
+def smallest_clearance(arrays, k: int, checker: CollisionChecker) -> float:
+    """The smallest clearance (m) along plan ``k``'s dense path of a shard (ends excluded)."""
+    from nicol_drake.data.storage import unragged
+
+    checker.set_scene(scene_from_arrays(arrays, int(arrays["plans/scene"][k])))
+    dense = unragged(arrays["plans/dense"], arrays["plans/dense_offsets"])[k]
+    return min(checker.clearance(q, 0.2) for q in dense[1:-1]) if len(dense) > 2 else float("nan")
+
+
+def measure(config: DatasetConfig, screen: bool = True, checker: CollisionChecker | None = None) -> tuple[float, dict]:
     CollisionChecker.SCREEN_EDGES = screen
     # warm-up on this config's first shard: the worker's tools (and a label planner) are built
     # per config, so a warm-up on another config would leave their building in the timed part
     generate_shard(config, 0)
     t = time.perf_counter()
     plans = failures = 0
-    paths, blocked = [], {}
+    paths, blocked, shards = [], {}, []
     for shard in range(config.num_shards):
         arrays, summary = generate_shard(config, shard)
         plans += summary["plans"]
         failures += summary["failures"]
         paths.append(arrays["plans/path"])
+        shards.append(arrays)
         for k in np.flatnonzero(arrays["plans/blocked"]):  # blocked plans' lengths by their query
             query = (arrays["plans/start"][k].tobytes(), arrays["plans/goal"][k].tobytes())
             blocked[query] = float(arrays["plans/length"][k])
-    return plans / (time.perf_counter() - t), {"plans": plans, "failures": failures, "paths": paths,
-                                               "blocked": blocked}
+    rate = plans / (time.perf_counter() - t)
+    clearance = []
+    if checker is not None:  # outside the timed part
+        for arrays in shards:
+            clearance += [smallest_clearance(arrays, k, checker) for k in np.flatnonzero(arrays["plans/blocked"])]
+    return rate, {"plans": plans, "failures": failures, "paths": paths, "blocked": blocked, "clearance": clearance}
 
 
 def main() -> None:
@@ -58,6 +73,8 @@ def main() -> None:
     ap.add_argument("--family", default=None, help="every scene of this family (default: tabletop)")
     ap.add_argument("--label-planner", type=json.loads, default=None,
                     help="a learned planner's spec (JSON) labelling the blocked queries, against the default")
+    ap.add_argument("--label-clearance", type=float, default=None,
+                    help="with --label-planner: a third row, that planner with this DatasetConfig.label_clearance (m)")
     args = ap.parse_args()
     base = dict(scenes=args.scenes, plans_per_scene=args.plans_per_scene, scenes_per_shard=1,
                 seed=args.seed, mix=args.mix)
@@ -67,6 +84,10 @@ def main() -> None:
         runs = (("default config (baseline)", DatasetConfig(**base), True),
                 (f"label planner {json.dumps(args.label_planner)}", DatasetConfig(**base, label_planner=args.label_planner),
                  True))
+        if args.label_clearance is not None:
+            runs += ((f"label planner, label_clearance {args.label_clearance}",
+                      DatasetConfig(**base, label_planner=args.label_planner, label_clearance=args.label_clearance),
+                      True),)
     elif args.screen:
         runs = (("no edge screening (baseline)", DatasetConfig(**base), False),
                 ("default config", DatasetConfig(**base), True))
@@ -75,14 +96,15 @@ def main() -> None:
                 ("default config", DatasetConfig(**base), True))
     rows = []
     for name, cfg, screen in runs:
-        rate, info = measure(cfg, screen)
+        rate, info = measure(cfg, screen, CollisionChecker(threads=1) if args.label_planner is not None else None)
         rows.append((name, cfg.restarts, rate, info))
     CollisionChecker.SCREEN_EDGES = True
     print(f"mix {args.mix}, family {args.family or 'tabletop'}, {args.scenes} scenes x "
           f"{args.plans_per_scene} plans, one core")
     print("| config | restarts | plans/s/core | x baseline | paper scale (100,000 plans) on "
-          f"{args.cores} cores | blocked plans | median blocked length (rad) | per-query length x baseline |")
-    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+          f"{args.cores} cores | blocked plans | median blocked length (rad) | per-query length x baseline |"
+          + (" blocked plans' smallest clearance, median / 25th pct. (mm) |" if args.label_planner is not None else ""))
+    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |" + (" ---: |" if args.label_planner is not None else ""))
     base_blocked = rows[0][3]["blocked"]
     for name, restarts, rate, info in rows:
         hours = 100_000 / (rate * args.cores) / 3600
@@ -90,7 +112,9 @@ def main() -> None:
         both = [info["blocked"][q] / base_blocked[q] for q in info["blocked"] if q in base_blocked]
         print(f"| {name} | {restarts} | {rate:.2f} | {rate / rows[0][2]:.2f} | {hours:.2f} h | {len(lengths)} "
               f"| {np.median(lengths) if lengths else float('nan'):.3f} "
-              f"| {np.median(both) if both else float('nan'):.3f} (n={len(both)}) |")
+              f"| {np.median(both) if both else float('nan'):.3f} (n={len(both)}) |"
+              + (f" {1e3 * np.nanmedian(info['clearance']):.1f} / {1e3 * np.nanpercentile(info['clearance'], 25):.1f} |"
+                 if info["clearance"] else ""))
     if args.screen:
         a, b = rows[0][3]["paths"], rows[1][3]["paths"]
         same = len(a) == len(b) and all(x.shape == y.shape and (x == y).all() for x, y in zip(a, b))

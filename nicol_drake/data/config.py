@@ -19,6 +19,9 @@ MIXES = {"paper": 0.0, "mixed": 0.5, "blocked": 1.0}
 SPLITS = ("train", "val", "test")
 #: Scene arrays are padded to at least this many cuboids (more where a shard's scenes have more).
 MAX_CUBOIDS = 4
+#: ``DatasetConfig.label_clearance``: a query's raised floor is at most this share of the
+#: clearance of its nearer end (so a grasp close to a wall is still planned at a raised floor).
+LABEL_END_SHARE = 0.8
 #: The default family weights: tabletop scenes only, stored as before families existed.
 DEFAULT_FAMILIES = {"tabletop": 1.0}
 
@@ -69,6 +72,11 @@ class DatasetConfig:
     # the SHA-256 of the label planner's weights (its checkpoint and student by name), read from
     # their checkpoints when the config is made; a worker whose checkpoints differ refuses to plan
     label_weights: dict | None = None
+    # with a label_planner: the clearance (m) its labels keep where they can. A blocked query is
+    # first planned at min(label_clearance, LABEL_END_SHARE x the nearer end's clearance) when
+    # that is above clearance_floor, then (nothing found) at clearance_floor. None (the default,
+    # left out of to_dict): clearance_floor only.
+    label_clearance: float | None = None
 
     def __post_init__(self):
         from ..families import validate_family_weights
@@ -107,6 +115,13 @@ class DatasetConfig:
         cf = self.clearance_floor
         if isinstance(cf, bool) or not isinstance(cf, (int, float)) or not (math.isfinite(cf) and cf > 0):
             raise ConfigError(f"clearance_floor: expected a finite number > 0 (m), got {cf!r}")
+        lc = self.label_clearance
+        if lc is not None:
+            if isinstance(lc, bool) or not isinstance(lc, (int, float)) or not (math.isfinite(lc) and lc > cf):
+                raise ConfigError(f"label_clearance: expected a finite number > clearance_floor ({cf}) (m), "
+                                  f"got {lc!r}")
+            if self.label_planner is None:
+                raise ConfigError(f"label_clearance: given without a label_planner ({lc!r})")
 
     @property
     def effective_blocked_fraction(self) -> float:
@@ -122,6 +137,8 @@ class DatasetConfig:
             del d["families"]  # the default: manifests stay as before families existed
         if d["label_planner"] is None:
             del d["label_planner"], d["label_weights"]  # the numeric planner: manifests stay as before
+        if d["label_clearance"] is None:
+            del d["label_clearance"]
         return d
 
     @classmethod

@@ -70,10 +70,18 @@ def plan_query(checker, config: DatasetConfig, q_start, q_goal, direct: bool, se
         backup = getattr(planner, "numeric", None)
         if backup is not None:
             backup.settings = replace(backup.settings, seed=int(seeds[0]))
-        res = planner.plan(q_start, q_goal)
-        stats.update(attempts=1, total_time=res.times["total"], simplification_time=res.times.get("smoothing", 0.0),
-                     num_collision_checks=int(res.statistics.get("num_collision_checks", 0)))
+        res = None
+        for floor in label_floors(checker, config, q_start, q_goal):
+            with checker.raised_floor(floor):
+                res = planner.plan(q_start, q_goal)
+            stats["attempts"] += 1
+            stats["total_time"] += res.times["total"]
+            stats["simplification_time"] += res.times.get("smoothing", 0.0)
+            stats["num_collision_checks"] += int(res.statistics.get("num_collision_checks", 0))
+            if res.success and res.certified:
+                break
         stats["planning_time"] = stats["total_time"] - stats["simplification_time"]
+        stats["label_floor"] = res.clearance_floor
         return (res if res.success and res.certified else None), stats
     found = []
     for seed in seeds:
@@ -89,6 +97,22 @@ def plan_query(checker, config: DatasetConfig, q_start, q_goal, direct: bool, se
         found.append(res)
     # every success of the numeric planner is certified already
     return (min(found, key=lambda r: r.length) if found else None), stats
+
+
+def label_floors(checker, config: DatasetConfig, q_start, q_goal) -> list[float]:
+    """The clearances (m) a label planner's plan of a blocked query is tried at, in order: with
+    ``config.label_clearance``, first ``min(label_clearance, LABEL_END_SHARE x the nearer end's
+    clearance)`` where that is above ``config.clearance_floor``; then ``clearance_floor``."""
+    from .config import LABEL_END_SHARE
+
+    floors = [float(config.clearance_floor)]
+    if config.label_clearance is not None:
+        cap = 2.0 * config.label_clearance
+        ends = min(checker.clearance(q_start, cap), checker.clearance(q_goal, cap))
+        raised = min(float(config.label_clearance), LABEL_END_SHARE * ends)
+        if raised > config.clearance_floor:
+            floors.insert(0, raised)
+    return floors
 
 
 def straight_line_free(checker, q_a, q_b) -> bool:
@@ -173,6 +197,8 @@ def _shard_arrays(config: DatasetConfig, scenes, plans) -> dict[str, np.ndarray]
         "plans/start": np.array([p["start"] for p in plans]).reshape(-1, 8),
         "plans/goal": np.array([p["goal"] for p in plans]).reshape(-1, 8),
         "plans/blocked": np.array([p["blocked"] for p in plans], bool),
+        **({} if config.label_clearance is None else  # the clearance each plan was certified at (m)
+           {"plans/label_floor": np.array([p.get("label_floor", config.clearance_floor) for p in plans])}),
         "plans/num_keypoints": np.array([len(k) for k in keys], np.int32),
         "plans/length": np.array([float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) for p in paths]),
         "plans/angular_distance": np.array([rep.angular_distance(p) for p in paths]),
