@@ -110,7 +110,7 @@ def cmd_train(args) -> int:
                           point_cloud=args.point_cloud, config_file=args.config, encoder_dir=args.encoder,
                           command="nicol-drake " + " ".join(args.argv), overrides=overrides,
                           refined_min_keypoints=args.refined_min_keypoints, init_from=args.init,
-                          partial=args.partial)
+                          partial=args.partial, line_points=args.line_points)
     print(f"trained steps {result.start_step}..{result.end_step}; final checkpoint: {result.final_dir}")
     return 0
 
@@ -344,6 +344,9 @@ def build_parser() -> argparse.ArgumentParser:
                                   "e.g. keypoints; its model config must be the recipe's; a point-cloud model "
                                   "keeps its encoder; a start/goal model grows into a --point-cloud model that "
                                   "starts as it, with --encoder)")
+    p.add_argument("--line-points", type=int, help="condition on the query's straight line: ModelConfig.line_points "
+                                                   "(configurations from start to goal; with --init a start/goal "
+                                                   "model grows into one that starts as it)")
     p.add_argument("--config", default="cpu_small",
                    help="JSON file {\"model\": {ModelConfig fields}, \"train\": {TrainConfig fields}}, or the name "
                         "of a shipped recipe (models/configs/: cpu_small is the shipped checkpoints')")

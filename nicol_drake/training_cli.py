@@ -80,7 +80,7 @@ def _encoder(source):
 
 def run_training(data_dir, out_dir, *, representation: str, refined: bool, point_cloud: bool,
                  config_file=None, encoder_dir=None, command: str = "", overrides: dict | None = None,
-                 refined_min_keypoints: int = 5, init_from=None, partial: bool = False):
+                 refined_min_keypoints: int = 5, init_from=None, partial: bool = False, line_points: int | None = None):
     import torch
 
     from .data.dataset import PlanDataset
@@ -89,7 +89,8 @@ def run_training(data_dir, out_dir, *, representation: str, refined: bool, point
     from .learning.train import TrainConfig, train
 
     cfg = read_config_file(config_file)
-    model_cfg = ModelConfig.from_dict({**cfg.get("model", {}), "use_point_cloud": point_cloud})
+    model_cfg = ModelConfig.from_dict({**cfg.get("model", {}), "use_point_cloud": point_cloud,
+                                       **({} if line_points is None else {"line_points": line_points})})
     train_cfg = TrainConfig.from_dict({**cfg.get("train", {}), **(overrides or {})})
     from .learning.checkpoint import load_checkpoint, read_checkpoint_config, resolve_checkpoint
 
@@ -113,7 +114,8 @@ def run_training(data_dir, out_dir, *, representation: str, refined: bool, point
 
     embed = embed_frozen if point_cloud and model_cfg.freeze_encoder else None
     kw = dict(representation=representation, refined=refined, refined_min_keypoints=refined_min_keypoints,
-              point_cloud=point_cloud, num_points=model_cfg.num_points, embed=embed, partial=partial)
+              point_cloud=point_cloud, num_points=model_cfg.num_points, embed=embed, partial=partial,
+              line_points=model_cfg.line_points, line_cap=model_cfg.line_cap)
     from .errors import InputError
 
     train_ds = PlanDataset(data_dir, "train", **kw)

@@ -215,3 +215,11 @@ def test_garbage_label_planners(value, weights, clearance):
         return
     assert (config.label_planner is None) == (config.label_weights is None)
     assert config.label_clearance is None or config.label_clearance > config.clearance_floor
+
+
+def test_a_bad_line_points_is_named(capsys, tmp_path):
+    for bad in ("1", "-3"):
+        code, err = run(capsys, ["train", "--data", str(tmp_path), "--out", str(tmp_path / "r"), "--line-points", bad])
+        assert code == 2 and "line_points: expected 0 (off) or an integer >= 2" in err
+    code, err = run(capsys, ["train", "--data", str(tmp_path), "--out", str(tmp_path / "r"), "--line-points", "x"])
+    assert code == 2 and "--line-points" in err

@@ -9,9 +9,12 @@ answers are the same). ``--family`` draws every scene from one scene family. Wit
 ``--label-planner JSON`` (a learned planner's spec, ``DatasetConfig.label_planner``) the baseline
 is the default config and the second row labels the blocked queries with that planner; the
 table then adds the median length of the blocked plans and, over the queries both rows drew,
-the median of the per-query length ratios against the baseline.
-Run: ``python tools/bench_data.py [--scenes 6] [--plans-per-scene 10] [--cores 2] [--screen]
-[--family shelf] [--label-planner '{"name": "hybrid"}']``.
+the median of the per-query length ratios against the baseline, and the median and 25th
+percentile over the blocked plans of their smallest clearance along the dense path (measured
+outside the timed part); ``--label-clearance M`` adds a third row, the label planner with
+``DatasetConfig.label_clearance`` M. Run: ``python tools/bench_data.py [--scenes 6]
+[--plans-per-scene 10] [--cores 2] [--screen] [--family shelf] [--label-planner '{"name":
+"hybrid"}' [--label-clearance 0.008]]``.
 """
 
 from __future__ import annotations
@@ -23,8 +26,8 @@ import time
 import numpy as np
 
 from nicol_drake.collision import CollisionChecker
-from nicol_drake.data.generate import DatasetConfig, generate_shard
 from nicol_drake.data.dataset import scene_from_arrays
+from nicol_drake.data.generate import DatasetConfig, generate_shard
 
 
 def smallest_clearance(arrays, k: int, checker: CollisionChecker) -> float:

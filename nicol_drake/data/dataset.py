@@ -81,12 +81,15 @@ class PlanDataset:
             instead of the cloud.
         partial: read the shards written so far of a dataset that is not complete (its manifest
             as read then is what :attr:`manifest_hash` covers).
+        line_points, line_cap: with ``line_points`` > 0 items carry ``line_features``, those of
+            the sample's start and goal in its scene (:func:`nicol_drake.line_features.line_features`;
+            computed for every sample here, about 1 ms each).
     """
 
     def __init__(self, data_dir, split: str = "train", *, representation: str = "keypoints",
                  refined: bool = False, refined_min_keypoints: int = rep.HARD_MIN_KEYPOINTS,
                  point_cloud: bool = False, num_points: int = 4096, horizon: int = rep.HORIZON,
-                 embed=None, partial: bool = False):
+                 embed=None, partial: bool = False, line_points: int = 0, line_cap: float = 0.1):
         if representation not in REPRESENTATIONS:
             raise InputError(f"representation: expected one of {list(REPRESENTATIONS)}, got {representation!r}")
         try:
@@ -145,6 +148,20 @@ class PlanDataset:
             for k in np.unique(self.scene_index):
                 self._embeddings[int(k)] = np.asarray(embed(self.cloud(int(k))), np.float32)
             self._clouds.clear()
+        self.line_features = self._line_features(line_points, line_cap) if line_points else None
+
+    def _line_features(self, points: int, cap: float) -> np.ndarray:
+        from ..line_features import feature_dim, line_features
+        from ..spheres import SphereTier
+
+        tier = SphereTier(threads=1)
+        out = np.empty((len(self.start), feature_dim(points)), np.float32)
+        order = np.argsort(self.scene_index, kind="stable")
+        bounds = np.flatnonzero(np.diff(self.scene_index[order])) + 1
+        for rows in np.split(order, bounds):
+            tier.set_scene(self.scenes[int(self.scene_index[rows[0]])])
+            out[rows] = line_features(tier, self.start[rows], self.goal[rows], points, cap)
+        return out
 
     @property
     def manifest(self) -> dict:
@@ -178,6 +195,8 @@ class PlanDataset:
         item = {"start": torch.from_numpy(self.start[i]), "goal": torch.from_numpy(self.goal[i]),
                 "target": torch.from_numpy(self.target[i]),
                 "scene_index": torch.tensor(self.scene_index[i])}
+        if self.line_features is not None:
+            item["line_features"] = torch.from_numpy(self.line_features[i])
         if self.point_cloud and self._embeddings:
             item["scene_embedding"] = torch.from_numpy(self._embeddings[int(self.scene_index[i])])
         elif self.point_cloud:

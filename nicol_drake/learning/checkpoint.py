@@ -173,6 +173,16 @@ def _reference_query(model: KeypointDiffusionModel):
     return torch.stack([start, goal]).float(), torch.stack([goal, start]).float(), cloud
 
 
+def _reference_lines(model: KeypointDiffusionModel):
+    """Fixed line features (2, line_feature_dim) for models conditioned on them, else None."""
+    import numpy as np
+
+    if not model.config.line_points:
+        return None
+    rng = np.random.default_rng(1)
+    return torch.from_numpy(rng.uniform(-0.5, 1.0, size=(2, model.config.line_feature_dim))).float()
+
+
 def reference_sample(model: KeypointDiffusionModel) -> dict:
     """DDIM-2 plans (2, horizon, D) for a fixed query from seed 0: the model's fingerprint."""
     import copy
@@ -181,7 +191,8 @@ def reference_sample(model: KeypointDiffusionModel) -> dict:
     starts, goals, cloud = _reference_query(model)
     generator = torch.Generator().manual_seed(0)
     with torch.no_grad():
-        out = model.sample(starts, goals, cloud, sampler="ddim", steps=2, generator=generator)
+        out = model.sample(starts, goals, cloud, sampler="ddim", steps=2, generator=generator,
+                           line_features=_reference_lines(model))
     return {"seed": 0, "sampler": "ddim", "steps": 2, "plans": [[[round(float(v), 6) for v in row] for row in plan]
                                                                 for plan in out.tolist()]}
 

@@ -6,6 +6,7 @@ network code. ``to_dict``/``from_dict`` give the JSON form stored in a checkpoin
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, fields
 
 from ..errors import ConfigError
@@ -26,7 +27,8 @@ class ModelConfig:
 
     The network denoises a plan of ``horizon`` joint configurations, ``(B, horizon, action_dim)``,
     conditioned on the normalised start and goal configurations and, optionally, a point-cloud
-    embedding: ``global_cond_dim = 2 * action_dim (+ point_cloud_embed_dim)``.
+    embedding and the embedding of the query's line features:
+    ``global_cond_dim = 2 * action_dim (+ point_cloud_embed_dim) (+ line_embed_dim)``.
     """
 
     # -- Plan shape -------------------------------------------------------------------------------
@@ -58,6 +60,16 @@ class ModelConfig:
     #: (:mod:`nicol_drake.learning.voxel`: an occupancy grid and a 3-D CNN trained end to end,
     #: so ``freeze_encoder`` must be false).
     scene_encoder: str = "pointnet"
+
+    # -- The query's straight line (nicol_drake.line_features) -------------------------------------
+    #: Configurations on the straight line from start to goal whose per-body proximity to the
+    #: scene (and its joint gradient) condition the model through a small MLP trained with it;
+    #: 0 (the default): off.
+    line_points: int = 0
+    #: Distance (m) beyond which a body counts as clear (proximity 0).
+    line_cap: float = 0.1
+    #: Width of the line features' embedding (the MLP's output, appended to the global condition).
+    line_embed_dim: int = 64
 
     # -- Diffusion process ------------------------------------------------------------------------
     #: Steps of the forward (noising) process; DDPM sampling runs all of them.
@@ -103,6 +115,13 @@ class ModelConfig:
         if self.scene_encoder == "voxel" and self.freeze_encoder:
             raise ConfigError("freeze_encoder: the voxel scene encoder is trained end to end (nothing pre-trains "
                               "it); set freeze_encoder to false")
+        if isinstance(self.line_points, bool) or not isinstance(self.line_points, int) or \
+                not (self.line_points == 0 or self.line_points >= 2):
+            raise ConfigError(f"line_points: expected 0 (off) or an integer >= 2, got {self.line_points!r}")
+        if isinstance(self.line_cap, bool) or not isinstance(self.line_cap, (int, float)) or \
+                not (math.isfinite(self.line_cap) and self.line_cap > 0):
+            raise ConfigError(f"line_cap: expected a finite number > 0 (m), got {self.line_cap!r}")
+        _positive_int(self.line_embed_dim, "line_embed_dim")
         _positive_int(self.point_cloud_embed_dim, "point_cloud_embed_dim")
         _positive_int(self.num_points, "num_points")
         _positive_int(self.num_train_timesteps, "num_train_timesteps")
@@ -122,7 +141,15 @@ class ModelConfig:
     @property
     def global_cond_dim(self) -> int:
         """Width of the U-Net's global condition: start + goal (+ point-cloud embedding)."""
-        return 2 * self.action_dim + (self.point_cloud_embed_dim if self.use_point_cloud else 0)
+        return (2 * self.action_dim + (self.point_cloud_embed_dim if self.use_point_cloud else 0)
+                + (self.line_embed_dim if self.line_points else 0))
+
+    @property
+    def line_feature_dim(self) -> int:
+        """Width of one query's line features (0 when ``line_points`` is 0)."""
+        from ..line_features import feature_dim
+
+        return feature_dim(self.line_points) if self.line_points else 0
 
     def to_dict(self) -> dict:
         """JSON-ready dict (tuples become lists)."""
@@ -130,6 +157,9 @@ class ModelConfig:
         d["down_dims"] = list(self.down_dims)
         if d["scene_encoder"] == "pointnet":
             del d["scene_encoder"]  # the default: configs (and checkpoints) stay as before it existed
+        if not d["line_points"]:
+            for key in ("line_points", "line_cap", "line_embed_dim"):
+                del d[key]  # off: configs (and checkpoints) stay as before the line features existed
         return d
 
     @classmethod

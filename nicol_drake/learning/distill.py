@@ -89,8 +89,9 @@ def make_student(teacher):
     """A copy of ``teacher`` that predicts the clean plan and is sampled in one step."""
     from .model import KeypointDiffusionModel
 
-    if teacher.config.use_point_cloud:
-        raise ConfigError("teacher: a scene-conditioned checkpoint cannot be distilled yet (use a start/goal model)")
+    if teacher.config.use_point_cloud or teacher.config.line_points:
+        raise ConfigError("teacher: a scene-conditioned checkpoint (point cloud or line features) cannot be "
+                          "distilled yet (use a start/goal model)")
     config = replace(teacher.config, prediction_type="sample", sampling_steps=1)
     student = KeypointDiffusionModel(config, normalizer=teacher.normalizer)
     student.load_state_dict(teacher.state_dict())  # same shapes: a warm start from the teacher's features

@@ -5,7 +5,8 @@ the last configuration, fall back to a numeric planner) sits on top of :meth:`sa
 
 Inputs and outputs are in radians: plans ``(B, 16, 8)``, start and goal ``(B, 8)``, optional
 point clouds ``(B, N, 3)`` (m, world frame). The global condition is
-``concat(normalise(start), normalise(goal)[, encoder(point_cloud)])``.
+``concat(normalise(start), normalise(goal)[, encoder(point_cloud)][, line_encoder(line_features)])``
+(line features: :mod:`nicol_drake.line_features`, per query, ``(B, line_feature_dim)``).
 """
 
 from __future__ import annotations
@@ -99,6 +100,9 @@ class KeypointDiffusionModel(nn.Module):
             raise InputError("encoder: given, but config.use_point_cloud is false")
         else:
             self.encoder = None
+        # the query's line features (nicol_drake.line_features) -> line_embed_dim, trained with the model
+        self.line_encoder = None if not config.line_points else nn.Sequential(
+            nn.Linear(config.line_feature_dim, 256), nn.Mish(), nn.Linear(256, config.line_embed_dim))
 
     @property
     def device(self) -> torch.device:
@@ -202,21 +206,37 @@ class KeypointDiffusionModel(nn.Module):
             emb = self.embed_scene(cloud)
         return emb.expand(batch, -1) if emb.shape[0] == 1 else emb
 
+    def _line_embedding(self, line_features, batch: int) -> torch.Tensor | None:
+        """(B, line_embed_dim) of the queries' line features (B, line_feature_dim), validated."""
+        if self.line_encoder is None:
+            if line_features is not None:
+                raise InputError("line_features: given, but the model was configured without them (line_points 0)")
+            return None
+        if line_features is None:
+            raise InputError("line_features: required, the model is conditioned on its queries' straight lines "
+                             "(nicol_drake.line_features)")
+        x = self._as_tensor(line_features, "line_features", (self.config.line_feature_dim,), batch)
+        return self.line_encoder(x)
+
     def global_condition(self, start: torch.Tensor, goal: torch.Tensor,
                          point_cloud: torch.Tensor | None = None, *,
-                         scene_embedding: torch.Tensor | None = None) -> torch.Tensor:
-        """``(B, global_cond_dim)`` from radians ``start``, ``goal`` (B, D) and a cloud (B or 1, N, 3)
-        or its embedding (B or 1, E)."""
+                         scene_embedding: torch.Tensor | None = None, line_features=None) -> torch.Tensor:
+        """``(B, global_cond_dim)`` from radians ``start``, ``goal`` (B, D), a cloud (B or 1, N, 3)
+        or its embedding (B or 1, E), and the queries' line features (B, F)."""
         parts = [self.normalizer.normalize(start), self.normalizer.normalize(goal)]
         emb = self._embedding(point_cloud, scene_embedding, start.shape[0])
         if emb is not None:
             parts.append(emb)
+        line = self._line_embedding(line_features, start.shape[0])
+        if line is not None:
+            parts.append(line)  # last: a model grown with it keeps its other columns (train.grow_scene_model)
         return torch.cat(parts, dim=-1)
 
     # -- training -------------------------------------------------------------------------------------
     def compute_loss(self, start, goal, target, point_cloud=None, *, scene_embedding=None,
                      generator: torch.Generator | None = None, collision=None, scene_index=None,
-                     collision_weight: float = 0.0, collision_samples: int = 32) -> torch.Tensor:
+                     collision_weight: float = 0.0, collision_samples: int = 32,
+                     line_features=None) -> torch.Tensor:
         """Denoising loss (scalar): MSE between the network output and the noise (or the plan).
 
         ``start``, ``goal`` (B, D), ``target`` (B, horizon, D) in radians, ``point_cloud``
@@ -233,7 +253,8 @@ class KeypointDiffusionModel(nn.Module):
         batch = start.shape[0]
         goal = self._as_tensor(goal, "goal", (cfg.action_dim,), batch)
         target = self._as_tensor(target, "target", (cfg.horizon, cfg.action_dim), batch)
-        cond = self.global_condition(start, goal, point_cloud, scene_embedding=scene_embedding)
+        cond = self.global_condition(start, goal, point_cloud, scene_embedding=scene_embedding,
+                                     line_features=line_features)
         x0 = self.normalizer.normalize(target)
         gen_device = generator.device if generator is not None else x0.device
         timesteps = torch.randint(0, cfg.num_train_timesteps, (batch,), generator=generator,
@@ -253,15 +274,16 @@ class KeypointDiffusionModel(nn.Module):
         return loss
 
     def forward(self, start, goal, target, point_cloud=None, *, scene_embedding=None, generator=None,
-                **collision) -> torch.Tensor:
+                line_features=None, **collision) -> torch.Tensor:
         """Same as :meth:`compute_loss` (``collision``: its collision-term arguments)."""
         return self.compute_loss(start, goal, target, point_cloud, scene_embedding=scene_embedding,
-                                 generator=generator, **collision)
+                                 generator=generator, line_features=line_features, **collision)
 
     # -- inference ------------------------------------------------------------------------------------
     @torch.no_grad()
     def refine(self, plans, start, goal, point_cloud=None, *, t_start: int = 20, steps: int = 1,
-               generator: torch.Generator | None = None, scene_embedding=None, traced: bool = False) -> torch.Tensor:
+               generator: torch.Generator | None = None, scene_embedding=None, traced: bool = False,
+               line_features=None) -> torch.Tensor:
         """Plans ``(B, horizon, D)`` (rad) noised to step ``t_start`` of the schedule and denoised
         again by ``steps`` DDIM steps of this model (SDEdit): how a one-step student's coarse plans
         are finished by their teacher. ``t_start`` in [0, num_train_timesteps). ``traced``: as in
@@ -275,7 +297,8 @@ class KeypointDiffusionModel(nn.Module):
             raise InputError(f"t_start: expected an integer in [0, {cfg.num_train_timesteps}), got {t_start!r}")
         if isinstance(steps, bool) or not isinstance(steps, int) or not 1 <= steps <= t_start + 1:
             raise InputError(f"steps: expected an integer in [1, {t_start + 1}], got {steps!r}")
-        cond = self.global_condition(start, goal, point_cloud, scene_embedding=scene_embedding)
+        cond = self.global_condition(start, goal, point_cloud, scene_embedding=scene_embedding,
+                                     line_features=line_features)
         x0 = self.normalizer.normalize(plans)
         abar = self.scheduler.alphas_cumprod[t_start].to(x0.device)
         x = abar.sqrt() * x0 + (1 - abar).sqrt() * randn_like(x0, generator)
@@ -289,7 +312,7 @@ class KeypointDiffusionModel(nn.Module):
     @torch.no_grad()
     def sample(self, start, goal, point_cloud=None, *, sampler: str = "ddim", steps: int | None = None,
                generator: torch.Generator | None = None, scene_embedding=None, noise=None,
-               traced: bool = False) -> torch.Tensor:
+               traced: bool = False, line_features=None) -> torch.Tensor:
         """Plans ``(B, horizon, D)`` in radians for ``start``, ``goal`` (B, D) [and clouds (B or 1,
         N, 3), or their embedding (B or 1, E) from :meth:`embed_scene`].
 
@@ -314,7 +337,8 @@ class KeypointDiffusionModel(nn.Module):
             steps = (cfg.sampling_steps or DEFAULT_DDIM_STEPS) if sampler == "ddim" else cfg.num_train_timesteps
         timesteps = self.scheduler.timesteps(steps)
 
-        cond = self.global_condition(start, goal, point_cloud, scene_embedding=scene_embedding)
+        cond = self.global_condition(start, goal, point_cloud, scene_embedding=scene_embedding,
+                                     line_features=line_features)
         if noise is not None:
             x = self._as_tensor(noise, "noise", (cfg.horizon, cfg.action_dim), batch).clone()
         else:

@@ -84,7 +84,8 @@ def evaluate(model: KeypointDiffusionModel, dataset, *, batch_size: int, seed: i
         batch = to_device(batch, device)
         n = batch["start"].shape[0]
         loss = model.compute_loss(batch["start"], batch["goal"], batch["target"], batch.get("point_cloud"),
-                                  scene_embedding=batch.get("scene_embedding"), generator=generator)
+                                  scene_embedding=batch.get("scene_embedding"), generator=generator,
+                                  line_features=batch.get("line_features"))
         total += float(loss) * n
         count += n
     return total / max(count, 1)
@@ -109,9 +110,11 @@ def _init_weights(model: KeypointDiffusionModel, model_config: ModelConfig, init
     source = load_checkpoint(init_from)
     mine, theirs = model_config.to_dict(), source.config.to_dict()
     differ = sorted(k for k in set(mine) | set(theirs) if mine.get(k) != theirs.get(k))
-    if differ == ["use_point_cloud"] and model_config.use_point_cloud:
+    added = set(differ) - set(_CONDITION_KEYS)
+    if differ and not added and _conditions(source.config) < _conditions(model_config) \
+            and all(theirs.get(k) is None for k in _LINE_KEYS if k in differ):
         grow_scene_model(model, source)
-        return {**_init_record(init_from), "grown": "scene embedding's FiLM weights zero"}
+        return {**_init_record(init_from), "grown": "the added conditions' FiLM weights zero"}
     if differ:
         raise ConfigError(f"init_from: {init_from!r} has another model config (differs in "
                           + ", ".join(f"{k}: {theirs.get(k)!r} vs {mine.get(k)!r}" for k in differ) + ")")
@@ -119,14 +122,26 @@ def _init_weights(model: KeypointDiffusionModel, model_config: ModelConfig, init
     return _init_record(init_from)
 
 
+#: Model-config keys of the optional conditions (point cloud, line features).
+_LINE_KEYS = ("line_points", "line_cap", "line_embed_dim")
+_CONDITION_KEYS = ("use_point_cloud",) + _LINE_KEYS
+
+
+def _conditions(config: ModelConfig) -> set:
+    """The optional conditions a model config has: ``{"point_cloud", "line"}`` or a subset."""
+    return {name for name, on in (("point_cloud", config.use_point_cloud), ("line", bool(config.line_points))) if on}
+
+
 def grow_scene_model(model: KeypointDiffusionModel, source: KeypointDiffusionModel) -> None:
-    """Initialise the scene-conditioned ``model`` from the start/goal model ``source`` (the same
-    architecture without the point cloud): every weight copied, and in each FiLM layer's linear
-    map the columns that read the scene embedding set to zero, so that ``model`` predicts what
-    ``source`` predicts whatever the scene, and training starts from the start/goal model rather
-    than below it. ``model``'s encoder is left as it is."""
-    if source.config.use_point_cloud or not model.config.use_point_cloud:
-        raise ConfigError("init_from: growing a scene model needs a start/goal source and a point-cloud model")
+    """Initialise ``model`` from ``source``, the same architecture with fewer conditions (a
+    start/goal model grown into a point-cloud model, or into one conditioned on its queries' line
+    features, :mod:`nicol_drake.line_features`): every weight copied, and in each FiLM layer's
+    linear map the columns that read the added embeddings set to zero, so that ``model`` predicts
+    what ``source`` predicts whatever the scene, and training starts from the source rather than
+    below it. ``model``'s new encoders are left as they are."""
+    if not _conditions(source.config) < _conditions(model.config):
+        raise ConfigError("init_from: growing a scene model needs a start/goal source (or one without the "
+                          "conditions it adds) and a model with a point cloud or line features")
     theirs = source.state_dict()
     mine = model.state_dict()  # the model's own tensors: copied into in place
     grown = 0
@@ -138,14 +153,14 @@ def grow_scene_model(model: KeypointDiffusionModel, source: KeypointDiffusionMod
             if target.shape == value.shape:
                 target.copy_(value)
             elif target.dim() == 2 and target.shape[0] == value.shape[0] and target.shape[1] > value.shape[1]:
-                target.zero_()  # the global condition is [step, start, goal, embedding]: the embedding's columns last
+                target.zero_()  # the global condition is [step, start, goal, embeddings]: the added columns last
                 target[:, : value.shape[1]] = value
                 grown += 1
             else:
                 raise ConfigError(f"init_from: weight {name!r} is {tuple(value.shape)}, the scene model's "
                                   f"{tuple(target.shape)}")
     if not grown:
-        raise ConfigError("init_from: no FiLM layer reads the scene embedding")
+        raise ConfigError("init_from: no FiLM layer reads the added condition")
 
 
 # -- the loop -----------------------------------------------------------------------------------------
@@ -267,7 +282,8 @@ def _train(model_config, cfg, train_dataset, val_dataset, out_dir, command, extr
                 term = dict(collision=collision, scene_index=batch["scene_index"],
                             collision_weight=cfg.collision_weight, collision_samples=cfg.collision_samples)
             loss = network(batch["start"], batch["goal"], batch["target"], batch.get("point_cloud"),
-                           scene_embedding=batch.get("scene_embedding"), generator=generator, **term)
+                           scene_embedding=batch.get("scene_embedding"), generator=generator,
+                           line_features=batch.get("line_features"), **term)
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             optimizer.step()

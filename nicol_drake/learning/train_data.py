@@ -7,9 +7,9 @@ from __future__ import annotations
 
 import torch
 
-#: The keys of a collated batch that the model takes (``point_cloud`` and ``scene_embedding``
-#: only when the dataset yields them).
-BATCH_KEYS = ("start", "goal", "target", "point_cloud", "scene_embedding")
+#: The keys of a collated batch that the model takes (``point_cloud``, ``scene_embedding`` and
+#: ``line_features`` only when the dataset yields them).
+BATCH_KEYS = ("start", "goal", "target", "point_cloud", "scene_embedding", "line_features")
 
 
 def to_device(batch: dict, device: torch.device) -> dict:

@@ -264,14 +264,16 @@ class DiffusionPlanner:
         self._repair_cost = None
         self._repair_scene = None
         self._hand_context = None  # (plant, a context of it) for the retreat's hand_covered
+        self._line_tier = None  # a sphere tier for line features where the checker has none
         self.student = None
         if self.settings.student not in (None, "auto"):  # "auto" is resolved by make_planner
             from ..learning.checkpoint import load_checkpoint
 
             self.student = load_checkpoint(self.settings.student)
             c, t = self.student.config, model.config
-            if t.use_point_cloud or c.use_point_cloud:
-                raise ConfigError("student: students of scene-conditioned models are not supported")
+            if t.use_point_cloud or c.use_point_cloud or t.line_points or c.line_points:
+                raise ConfigError("student: students of scene-conditioned models (point cloud or line features) "
+                                  "are not supported")
             if (c.horizon, c.action_dim) != (t.horizon, t.action_dim):
                 raise ConfigError(f"student: its plans are {c.horizon} x {c.action_dim}, the model's "
                                   f"{t.horizon} x {t.action_dim}")
@@ -296,10 +298,12 @@ class DiffusionPlanner:
             start = torch.zeros(s.batch_size, self.model.config.action_dim)
             goal = torch.full_like(start, 0.1)
             g = torch.Generator().manual_seed(0)
+            width = self.model.config.line_feature_dim
+            lines = torch.zeros(s.batch_size, width) if width else None
             with torch.no_grad():
                 for _ in range(2):  # the networks _plan runs: the student (refined by the model), or the model
                     if self.student is None:
-                        self.model.sample(start, goal, steps=1, generator=g, traced=True)
+                        self.model.sample(start, goal, steps=1, generator=g, traced=True, line_features=lines)
                         continue
                     out = self.student.sample(start, goal, generator=g, traced=True)
                     if s.refine_steps:
@@ -323,6 +327,31 @@ class DiffusionPlanner:
                 self._cloud = self.model.embed_scene(torch.from_numpy(cloud)[None])
             self._cloud_scene = scene
         return self._cloud
+
+    def _line_features(self, starts, q_goal):
+        """(B, F) line features of the round's queries (:mod:`nicol_drake.line_features`) in the
+        checker's scene, or None for models without them; one computation per distinct start."""
+        import torch
+
+        config = self.model.config
+        if not config.line_points:
+            return None
+        from ..line_features import line_features
+
+        tier = self.checker.spheres
+        if tier is None:  # a Drake-only checker: a sphere tier of its own, on the checker's scene
+            from ..spheres import SphereTier
+
+            if self._line_tier is None:
+                self._line_tier = SphereTier(threads=1)
+            tier = self._line_tier
+            if tier.scene is not self.checker.scene:
+                tier.set_scene(self.checker.scene)
+        starts = np.asarray(starts, float)
+        unique, inverse = np.unique(starts, axis=0, return_inverse=True)
+        feats = line_features(tier, unique, np.repeat(np.asarray(q_goal, float)[None], len(unique), axis=0),
+                              config.line_points, config.line_cap)
+        return torch.from_numpy(feats[np.asarray(inverse).reshape(-1)])
 
     def plan(self, q_start, q_goal) -> PlanResult:
         import torch
@@ -466,6 +495,7 @@ class DiffusionPlanner:
             t = time.perf_counter()
             with torch.no_grad():
                 emb = self._scene_embedding()
+                lines = self._line_features(starts.numpy(), q_goal)
                 if self.student is not None:
                     out = self.student.sample(starts, goal_b, generator=generator, traced=s.traced)
                     if s.refine_steps and s.check_student and s.selection == "first":
@@ -478,11 +508,12 @@ class DiffusionPlanner:
                         t = time.perf_counter()
                     if s.refine_steps:
                         out = self.model.refine(out, starts, goal_b, t_start=s.refine_from,
-                                                steps=s.refine_steps, generator=generator, traced=s.traced)
+                                                steps=s.refine_steps, generator=generator, traced=s.traced,
+                                                line_features=lines)
                 else:
                     out = self.model.sample(starts, goal_b, sampler=s.sampler, scene_embedding=emb,
                                             steps=s.steps if s.sampler == "ddim" else None, generator=generator,
-                                            traced=s.traced)
+                                            traced=s.traced, line_features=lines)
             times["inference"] += time.perf_counter() - t
             segments, reach = self._cut(out, prefixes, active, q_goal)
             reached[active[reach]] = True
