@@ -108,3 +108,39 @@ def test_distillation_goes_on_from_a_student(teacher, tmp_path):
     other = make_student(KeypointDiffusionModel(ModelConfig(down_dims=(8, 16), step_embed_dim=16)))
     with pytest.raises(ConfigError, match="another architecture"):
         distill(teacher, starts, goals, tmp_path / "e", again, init=other, log=lambda *_: None)
+
+
+def test_a_line_teacher_is_distilled_with_its_conditions_features(tmp_path):
+    """A teacher conditioned on line features: the pool carries each condition's features, the
+    student reads them (its plans move with them), the planner gives them to both; a teacher
+    without them refuses features, one with them needs them."""
+    from nicol_drake.collision import CollisionChecker
+    from nicol_drake.learning.checkpoint import load_checkpoint
+    from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
+
+    torch.manual_seed(0)
+    line = KeypointDiffusionModel(ModelConfig(down_dims=(16, 32), step_embed_dim=16, line_points=2)).eval()
+    starts, goals = _conditions(32)
+    lines = np.random.default_rng(1).uniform(0, 1, (32, line.config.line_feature_dim))
+    config = DistillConfig(pool=64, steps=5, batch_size=16, warmup_steps=1)
+    distill(line, starts, goals, tmp_path / "student", config, log=lambda *_: None, lines=lines)
+    student = load_checkpoint(tmp_path / "student")
+    assert student.config.line_points == 2 and student.line_encoder is not None
+    s, g = torch.tensor(starts[:2]).float(), torch.tensor(goals[:2]).float()
+    a = student.sample(s, g, generator=torch.Generator().manual_seed(0), line_features=torch.tensor(lines[:2]).float())
+    b = student.sample(s, g, generator=torch.Generator().manual_seed(0), line_features=torch.zeros(2, 144))
+    assert not torch.allclose(a, b)
+    with pytest.raises(ConfigError, match="lines: required"):
+        distill(line, starts, goals, tmp_path / "x", config, log=lambda *_: None)
+    with pytest.raises(ConfigError, match="lines: expected shape"):
+        distill(line, starts, goals, tmp_path / "x", config, log=lambda *_: None, lines=lines[:3])
+    plain = KeypointDiffusionModel(ModelConfig(down_dims=(16, 32), step_embed_dim=16)).eval()
+    with pytest.raises(ConfigError, match="lines: given"):
+        distill(plain, starts, goals, tmp_path / "x", config, log=lambda *_: None, lines=lines)
+    planner = DiffusionPlanner(line, CollisionChecker(threads=1), DiffusionSettings(
+        batch_size=4, max_rounds=1, student=str(tmp_path / "student"), refine_from=10, refine_steps=1,
+        retreat=0.0, attempts=1))
+    res = planner.plan(HOME, HOME + np.r_[0.3, 0, 0, 0, 0, 0, 0, 0])
+    assert res.status in ("success", "no_plan_found")
+    with pytest.raises(ConfigError, match="student: it reads line features"):
+        DiffusionPlanner(plain, CollisionChecker(threads=1), DiffusionSettings(student=str(tmp_path / "student")))

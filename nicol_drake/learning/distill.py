@@ -10,8 +10,9 @@ checkpoint whose ``sampling_steps`` is 1, so every planner samples it in one ste
 
 Conditions are the (start, goal) pairs of a dataset's training samples (starts include the
 keypoints a continuation round starts from), so the student sees the teacher's own input
-distribution. Scene-conditioned teachers are not distilled (yet): their embedding would have to
-be part of each triple.
+distribution. A teacher conditioned on its queries' line features (``ModelConfig.line_points``,
+:mod:`nicol_drake.line_features`) is distilled with each condition's features in its triple; the
+student reads them as the teacher does. Point-cloud teachers are not distilled (yet).
 """
 
 from __future__ import annotations
@@ -62,9 +63,10 @@ class DistillConfig:
 
 
 def teacher_pool(teacher, starts: np.ndarray, goals: np.ndarray, config: DistillConfig, *, chunk: int = 512,
-                 progress=None) -> dict:
-    """``config.pool`` triples: normalised noise (P, H, D), start and goal (P, D), and the
-    teacher's DDIM plan, normalised (P, H, D)."""
+                 progress=None, lines: np.ndarray | None = None) -> dict:
+    """``config.pool`` triples: normalised noise (P, H, D), start and goal (P, D) (and with
+    ``lines``, the conditions' line features (P, F)), and the teacher's DDIM plan, normalised
+    (P, H, D)."""
     cfg = teacher.config
     rng = np.random.default_rng(config.seed)
     idx = rng.integers(0, len(starts), size=config.pool)
@@ -72,26 +74,27 @@ def teacher_pool(teacher, starts: np.ndarray, goals: np.ndarray, config: Distill
     noise = torch.randn(config.pool, cfg.horizon, cfg.action_dim, generator=gen)
     start = torch.from_numpy(np.asarray(starts, np.float32)[idx])
     goal = torch.from_numpy(np.asarray(goals, np.float32)[idx])
+    line = None if lines is None else torch.from_numpy(np.asarray(lines, np.float32)[idx])
     target = torch.empty_like(noise)
     teacher.eval()
     with torch.no_grad():
         for a in range(0, config.pool, chunk):
             b = min(config.pool, a + chunk)
             plan = teacher.sample(start[a:b], goal[a:b], sampler="ddim", steps=config.teacher_steps,
-                                  noise=noise[a:b])
+                                  noise=noise[a:b], line_features=None if line is None else line[a:b])
             target[a:b] = teacher.normalizer.normalize(plan)
             if progress is not None:
                 progress(b, config.pool)
-    return {"noise": noise, "start": start, "goal": goal, "target": target}
+    return {"noise": noise, "start": start, "goal": goal, "target": target, "line": line}
 
 
 def make_student(teacher):
     """A copy of ``teacher`` that predicts the clean plan and is sampled in one step."""
     from .model import KeypointDiffusionModel
 
-    if teacher.config.use_point_cloud or teacher.config.line_points:
-        raise ConfigError("teacher: a scene-conditioned checkpoint (point cloud or line features) cannot be "
-                          "distilled yet (use a start/goal model)")
+    if teacher.config.use_point_cloud:
+        raise ConfigError("teacher: a scene-conditioned checkpoint with a point cloud cannot be distilled yet "
+                          "(use a start/goal model, or one conditioned on line features)")
     config = replace(teacher.config, prediction_type="sample", sampling_steps=1)
     student = KeypointDiffusionModel(config, normalizer=teacher.normalizer)
     student.load_state_dict(teacher.state_dict())  # same shapes: a warm start from the teacher's features
@@ -114,11 +117,12 @@ def _check_init(student, teacher):
 
 
 def distill(teacher, starts, goals, out_dir, config: DistillConfig | None = None, *, extra: dict | None = None,
-            log=print, init=None) -> dict:
+            log=print, init=None, lines=None) -> dict:
     """Train a one-step student of ``teacher`` on (start, goal) conditions; save it to
     ``out_dir`` (a checkpoint) and return a summary (pool time, losses, final loss). ``init``: a
     student of ``teacher`` (a loaded checkpoint) to go on training from, instead of the teacher's
-    weights (a new pool: give it another ``seed``)."""
+    weights (a new pool: give it another ``seed``). ``lines`` (N, F): each condition's line
+    features, required for (and only for) a teacher conditioned on them."""
     from .checkpoint import save_checkpoint
 
     config = config or DistillConfig()
@@ -126,9 +130,17 @@ def distill(teacher, starts, goals, out_dir, config: DistillConfig | None = None
     if starts.ndim != 2 or starts.shape != goals.shape or starts.shape[1] != teacher.config.action_dim or not len(starts):
         raise ConfigError(f"starts/goals: expected two (N, {teacher.config.action_dim}) arrays of the same shape, "
                           f"got {starts.shape} and {goals.shape}")
+    width = teacher.config.line_feature_dim
+    if (lines is None) != (width == 0):
+        raise ConfigError(f"lines: {'required' if width else 'given'}: the teacher is "
+                          f"{'' if width else 'not '}conditioned on line features")
+    if lines is not None:
+        lines = np.asarray(lines, np.float32)
+        if lines.shape != (len(starts), width):
+            raise ConfigError(f"lines: expected shape ({len(starts)}, {width}), got {lines.shape}")
     student = make_student(teacher) if init is None else _check_init(init, teacher)
     t0 = time.perf_counter()
-    pool = teacher_pool(teacher, starts, goals, config)
+    pool = teacher_pool(teacher, starts, goals, config, lines=lines)
     pool_seconds = time.perf_counter() - t0
     log(f"[distill] pool of {config.pool} teacher plans (DDIM-{config.teacher_steps}) in {pool_seconds:.0f} s")
     t_first = student.scheduler.timesteps(1)[0]
@@ -144,7 +156,8 @@ def distill(teacher, starts, goals, out_dir, config: DistillConfig | None = None
         for group in opt.param_groups:
             group["lr"] = config.lr * warm * 0.5 * (1 + math.cos(math.pi * frac))
         i = torch.randint(0, config.pool, (config.batch_size,), generator=gen)
-        cond = student.global_condition(pool["start"][i], pool["goal"][i], None)
+        cond = student.global_condition(pool["start"][i], pool["goal"][i], None,
+                                        line_features=None if pool["line"] is None else pool["line"][i])
         t = torch.full((config.batch_size,), t_first, dtype=torch.long)
         prediction = student.unet(pool["noise"][i], t, cond)
         loss = torch.nn.functional.mse_loss(prediction, pool["target"][i])

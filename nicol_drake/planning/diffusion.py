@@ -271,9 +271,11 @@ class DiffusionPlanner:
 
             self.student = load_checkpoint(self.settings.student)
             c, t = self.student.config, model.config
-            if t.use_point_cloud or c.use_point_cloud or t.line_points or c.line_points:
-                raise ConfigError("student: students of scene-conditioned models (point cloud or line features) "
-                                  "are not supported")
+            if t.use_point_cloud or c.use_point_cloud:
+                raise ConfigError("student: students of point-cloud models are not supported")
+            if (c.line_points, c.line_cap) != (t.line_points, t.line_cap):
+                raise ConfigError(f"student: it reads line features of {c.line_points} points (cap {c.line_cap}), "
+                                  f"the model {t.line_points} (cap {t.line_cap}): a student of another model")
             if (c.horizon, c.action_dim) != (t.horizon, t.action_dim):
                 raise ConfigError(f"student: its plans are {c.horizon} x {c.action_dim}, the model's "
                                   f"{t.horizon} x {t.action_dim}")
@@ -305,9 +307,10 @@ class DiffusionPlanner:
                     if self.student is None:
                         self.model.sample(start, goal, steps=1, generator=g, traced=True, line_features=lines)
                         continue
-                    out = self.student.sample(start, goal, generator=g, traced=True)
+                    out = self.student.sample(start, goal, generator=g, traced=True, line_features=lines)
                     if s.refine_steps:
-                        self.model.refine(out, start, goal, t_start=s.refine_from, steps=1, generator=g, traced=True)
+                        self.model.refine(out, start, goal, t_start=s.refine_from, steps=1, generator=g, traced=True,
+                                          line_features=lines)
         finally:
             torch.set_num_threads(previous)
 
@@ -497,7 +500,8 @@ class DiffusionPlanner:
                 emb = self._scene_embedding()
                 lines = self._line_features(starts.numpy(), q_goal)
                 if self.student is not None:
-                    out = self.student.sample(starts, goal_b, generator=generator, traced=s.traced)
+                    out = self.student.sample(starts, goal_b, generator=generator, traced=s.traced,
+                                              line_features=lines)
                     if s.refine_steps and s.check_student and s.selection == "first":
                         times["inference"] += time.perf_counter() - t
                         won = self._accept_student(out, prefixes, active, q_goal, rounds, candidates, times)
