@@ -181,9 +181,8 @@ def run_distill(teacher: str, data_dir, out_dir, overrides: dict, *, grasp_pairs
     model = load_checkpoint(teacher)
     start_from = load_checkpoint(init) if init else None  # a bad --init fails before the data is read
     mc = model.config
-    train = PlanDataset(data_dir, "train", representation="keypoints", partial=partial,
-                        line_points=mc.line_points, line_cap=mc.line_cap)
-    starts, goals, lines = train.start, train.goal, train.line_features
+    train = PlanDataset(data_dir, "train", representation="keypoints", partial=partial)
+    starts, goals = train.start, train.goal
     if grasp_pairs:
         from .collision import CollisionChecker
         from .ik import SideGraspSampler
@@ -192,12 +191,20 @@ def run_distill(teacher: str, data_dir, out_dir, overrides: dict, *, grasp_pairs
         q = np.array([s.q for s in sampler.sample(np.random.default_rng(config.seed), 2 * grasp_pairs)])
         starts = np.concatenate([starts, q[0::2]]).astype(np.float32)
         goals = np.concatenate([goals, q[1::2]]).astype(np.float32)
-        if lines is not None:  # the pairs are drawn without a scene: their features in the robot-only scene
-            from .line_features import line_features
+    lines = None
+    if mc.line_points:
+        def lines(idx):  # the pool's conditions only; the grasp pairs, drawn without a scene, in the robot-only scene
+            from .line_features import feature_dim, line_features
             from .spheres import SphereTier
 
-            lines = np.concatenate([lines, line_features(SphereTier(threads=1), q[0::2], q[1::2], mc.line_points,
-                                                         mc.line_cap)])
+            idx = np.asarray(idx)
+            out = np.empty((len(idx), feature_dim(mc.line_points)), np.float32)
+            mine = idx < len(train)
+            out[mine] = train.line_features_of(idx[mine], mc.line_points, mc.line_cap)
+            if (~mine).any():
+                out[~mine] = line_features(SphereTier(threads=1), starts[idx[~mine]], goals[idx[~mine]],
+                                           mc.line_points, mc.line_cap)
+            return out
     torch.manual_seed(config.seed)
     summary = distill(model, starts, goals, out_dir, config, init=start_from, lines=lines,
                       extra={"teacher": str(resolve_checkpoint(teacher)), "init": str(resolve_checkpoint(init)) if init else None, "dataset": _dataset_names(train),

@@ -174,10 +174,15 @@ def test_a_line_model_grown_from_a_start_goal_model_starts_as_it(tmp_path):
 
 
 def test_the_dataset_gives_each_sample_its_features(tmp_path):
-    pytest.importorskip("torch")
+    """Each training sample's features are those of its start, goal and scene; the distillation
+    of a line teacher computes them for its pool (and the grasp pairs' in the robot-only scene)."""
+    torch = pytest.importorskip("torch")
     from nicol_drake.data.dataset import PlanDataset
     from nicol_drake.data.generate import DatasetConfig, generate_dataset
+    from nicol_drake.learning.checkpoint import load_checkpoint, save_checkpoint
+    from nicol_drake.learning.model import KeypointDiffusionModel
     from nicol_drake.spheres import SphereTier
+    from nicol_drake.training_cli import run_distill
 
     out = tmp_path / "d"
     generate_dataset(DatasetConfig(scenes=2, plans_per_scene=2, scenes_per_shard=1, seed=3, restarts=1,
@@ -190,6 +195,13 @@ def test_the_dataset_gives_each_sample_its_features(tmp_path):
         tier.set_scene(ds.scenes[int(ds.scene_index[i])])
         want = line_features(tier, ds.start[i][None], ds.goal[i][None], 3, 0.1)[0]
         np.testing.assert_allclose(item["line_features"].numpy(), want, atol=1e-6)
+    picked = [len(ds) - 1, 0]
+    np.testing.assert_allclose(ds.line_features_of(picked, 3, 0.1), ds.line_features[picked], atol=1e-6)
+    torch.manual_seed(0)
+    save_checkpoint(KeypointDiffusionModel(_tiny(line_points=3)).eval(), tmp_path / "teacher")
+    summary = run_distill(str(tmp_path / "teacher"), out, tmp_path / "student",
+                          {"pool": 16, "steps": 2, "batch_size": 8, "warmup_steps": 1}, grasp_pairs=4)
+    assert summary["final_loss"] >= 0 and load_checkpoint(tmp_path / "student").config.line_points == 3
 
 
 def test_the_planner_gives_a_line_model_its_queries_features():

@@ -148,19 +148,24 @@ class PlanDataset:
             for k in np.unique(self.scene_index):
                 self._embeddings[int(k)] = np.asarray(embed(self.cloud(int(k))), np.float32)
             self._clouds.clear()
-        self.line_features = self._line_features(line_points, line_cap) if line_points else None
+        self.line_features = self.line_features_of(np.arange(len(self.start)), line_points, line_cap) \
+            if line_points else None
 
-    def _line_features(self, points: int, cap: float) -> np.ndarray:
+    def line_features_of(self, indices, points: int, cap: float) -> np.ndarray:
+        """(len(indices), F) line features of those samples (their start, goal and scene;
+        :func:`nicol_drake.line_features.line_features`), computed scene by scene."""
         from ..line_features import feature_dim, line_features
         from ..spheres import SphereTier
 
+        indices = np.asarray(indices, np.int64)
         tier = SphereTier(threads=1)
-        out = np.empty((len(self.start), feature_dim(points)), np.float32)
-        order = np.argsort(self.scene_index, kind="stable")
-        bounds = np.flatnonzero(np.diff(self.scene_index[order])) + 1
-        for rows in np.split(order, bounds):
-            tier.set_scene(self.scenes[int(self.scene_index[rows[0]])])
-            out[rows] = line_features(tier, self.start[rows], self.goal[rows], points, cap)
+        out = np.empty((len(indices), feature_dim(points)), np.float32)
+        scene = self.scene_index[indices]
+        order = np.argsort(scene, kind="stable")
+        bounds = np.flatnonzero(np.diff(scene[order])) + 1
+        for rows in np.split(order, bounds) if len(order) else []:
+            tier.set_scene(self.scenes[int(scene[rows[0]])])
+            out[rows] = line_features(tier, self.start[indices[rows]], self.goal[indices[rows]], points, cap)
         return out
 
     @property

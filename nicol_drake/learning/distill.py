@@ -65,7 +65,8 @@ class DistillConfig:
 def teacher_pool(teacher, starts: np.ndarray, goals: np.ndarray, config: DistillConfig, *, chunk: int = 512,
                  progress=None, lines: np.ndarray | None = None) -> dict:
     """``config.pool`` triples: normalised noise (P, H, D), start and goal (P, D) (and with
-    ``lines``, the conditions' line features (P, F)), and the teacher's DDIM plan, normalised
+    ``lines`` -- the conditions' line features (N, F), or a function of an index array giving
+    those conditions' features -- the pool's (P, F)), and the teacher's DDIM plan, normalised
     (P, H, D)."""
     cfg = teacher.config
     rng = np.random.default_rng(config.seed)
@@ -74,7 +75,11 @@ def teacher_pool(teacher, starts: np.ndarray, goals: np.ndarray, config: Distill
     noise = torch.randn(config.pool, cfg.horizon, cfg.action_dim, generator=gen)
     start = torch.from_numpy(np.asarray(starts, np.float32)[idx])
     goal = torch.from_numpy(np.asarray(goals, np.float32)[idx])
-    line = None if lines is None else torch.from_numpy(np.asarray(lines, np.float32)[idx])
+    line = None
+    if callable(lines):  # features computed for the pool's conditions only
+        line = torch.from_numpy(np.asarray(lines(idx), np.float32))
+    elif lines is not None:
+        line = torch.from_numpy(np.asarray(lines, np.float32)[idx])
     target = torch.empty_like(noise)
     teacher.eval()
     with torch.no_grad():
@@ -121,8 +126,9 @@ def distill(teacher, starts, goals, out_dir, config: DistillConfig | None = None
     """Train a one-step student of ``teacher`` on (start, goal) conditions; save it to
     ``out_dir`` (a checkpoint) and return a summary (pool time, losses, final loss). ``init``: a
     student of ``teacher`` (a loaded checkpoint) to go on training from, instead of the teacher's
-    weights (a new pool: give it another ``seed``). ``lines`` (N, F): each condition's line
-    features, required for (and only for) a teacher conditioned on them."""
+    weights (a new pool: give it another ``seed``). ``lines``: each condition's line features
+    (N, F), or a function of an index array giving them (only the pool's conditions are then
+    computed), required for (and only for) a teacher conditioned on them."""
     from .checkpoint import save_checkpoint
 
     config = config or DistillConfig()
@@ -134,10 +140,17 @@ def distill(teacher, starts, goals, out_dir, config: DistillConfig | None = None
     if (lines is None) != (width == 0):
         raise ConfigError(f"lines: {'required' if width else 'given'}: the teacher is "
                           f"{'' if width else 'not '}conditioned on line features")
-    if lines is not None:
+    if lines is not None and not callable(lines):
         lines = np.asarray(lines, np.float32)
         if lines.shape != (len(starts), width):
             raise ConfigError(f"lines: expected shape ({len(starts)}, {width}), got {lines.shape}")
+    elif callable(lines):
+        given = lines
+        def lines(idx):  # noqa: E306 -- checked like an array
+            out = np.asarray(given(idx), np.float32)
+            if out.shape != (len(idx), width):
+                raise ConfigError(f"lines: the function gave shape {out.shape}, expected ({len(idx)}, {width})")
+            return out
     student = make_student(teacher) if init is None else _check_init(init, teacher)
     t0 = time.perf_counter()
     pool = teacher_pool(teacher, starts, goals, config, lines=lines)
