@@ -48,7 +48,8 @@ def test_a_good_checkpoint_loads_and_the_shipped_ones_verify(good):
     from nicol_drake.resources import models_dir
 
     names = sorted(p.name for p in (models_dir() / "checkpoints").iterdir() if (p / "config.json").is_file())
-    assert {"keypoints", "keypoints_pc", "keypoints_1step", "keypoints_families", "keypoints_families_1step"} <= set(names)
+    assert {"keypoints", "keypoints_pc", "keypoints_1step", "keypoints_families", "keypoints_families_1step",
+            "keypoints_line", "keypoints_line_1step"} <= set(names)
     for name in names:  # every shipped checkpoint is sealed and verifies
         load_checkpoint(name)
 

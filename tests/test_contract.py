@@ -98,6 +98,7 @@ def test_the_shipped_checkpoint_plans_with_its_shipped_student_by_default(checke
     assert resolve_student("keypoints_pc", DiffusionSettings()).student is None
     assert resolve_student("keypoints", DiffusionSettings()).student == "keypoints_1step"
     assert resolve_student("keypoints_families", DiffusionSettings()).student == "keypoints_families_1step"
+    assert resolve_student("keypoints_line", DiffusionSettings()).student == "keypoints_line_1step"
 
 
 def test_the_hybrids_backup_gets_its_own_budget(checker):

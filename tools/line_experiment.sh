@@ -6,8 +6,8 @@
 # variants:     the paper's loop on the family test split, both
 # sensitivity:  how far `line`'s samples move between scenes (tools/bench_scene_sensitivity.py)
 # all:          the same pair on every family dataset written so far (--partial), 4,000 steps
-# variants_all: the paper's loop, that pair
-# distill:      the one-step student of the all-data line model
+# variants_all: the paper's loop, that pair (one evaluation each)
+# distill:      the one-step student of the all-data line model (two phases)
 # bench:        both default planners with the line pair beside the shipped pair, interleaved per query
 # Each step reads the shards written when it runs: a rerun while a dataset grows trains on more.
 set -euo pipefail
@@ -31,15 +31,22 @@ case "$WHICH" in
               --config '{"shootout_queries": 1}' ;;
   sensitivity) python tools/bench_scene_sensitivity.py --checkpoint "$R/keypoints_line/final" --queries 6 --scenes 4 ;;
   all) pair _all 4000 $ALL ;;
-  variants_all) nicol-drake evaluate --data data/families_2400x3 --out reports/line/variants_all --variants \
-                  "line_all=$R/keypoints_line_all/final" "control_all=$R/keypoints_control_all/final" \
-                  --shootout rrtconnect --config '{"shootout_queries": 1}' ;;
-  distill) nicol-drake distill --teacher "$R/keypoints_line_all/final" --data $ALL --partial \
-             --out "$R/keypoints_line_all_1step" --grasp-pairs 10000 \
-             --config '{"pool": 40000, "steps": 3000, "batch_size": 256}' ;;
-  bench)
-    PAIR="\"checkpoint\": \"$R/keypoints_line_all/final\", \"diffusion\": {\"student\": \"$R/keypoints_line_all_1step\"}"
-    python tools/bench_hybrid.py --data data/families_2400x3 --queries 211 --json reports/line/bench_line.json \
+  variants_all)  # one run each (the variants are seeded: the rows compare)
+    for v in control line; do
+      nicol-drake evaluate --data data/families_2400x3 --out "reports/line/variants_all_$v" --variants \
+        "${v}_all=$R/keypoints_${v}_all/final" --shootout rrtconnect --config '{"shootout_queries": 1}'
+    done ;;
+  distill)  # from the teacher's weights, then on from there with a new pool (the shipped student: _b)
+    [ -f "$R/keypoints_line_all_1step/config.json" ] || nicol-drake distill --teacher "$R/keypoints_line_all/final" \
+      --data $ALL --partial --out "$R/keypoints_line_all_1step" --grasp-pairs 10000 \
+      --config '{"pool": 40000, "steps": 3000, "batch_size": 256}'
+    nicol-drake distill --teacher "$R/keypoints_line_all/final" --init "$R/keypoints_line_all_1step" --data $ALL \
+      --partial --out "$R/keypoints_line_all_1step_b" --grasp-pairs 10000 \
+      --config '{"pool": 40000, "steps": 2000, "batch_size": 256, "seed": 1, "lr": 0.00015, "warmup_steps": 50}' ;;
+  bench)  # STUDENT=_1step for the first student (reports/line/bench_line.md), _1step_b (bench_line_b.md)
+    STUDENT=${STUDENT:-_1step_b}
+    PAIR="\"checkpoint\": \"$R/keypoints_line_all/final\", \"diffusion\": {\"student\": \"$R/keypoints_line_all$STUDENT\"}"
+    python tools/bench_hybrid.py --data data/families_2400x3 --queries 211 --json "reports/line/bench_line${STUDENT#_1step}.json" \
       --spec 'alone={"name": "diffusion"}' --spec "alone-line={\"name\": \"diffusion\", $PAIR}" \
       --spec 'hybrid={"name": "hybrid"}' --spec "hybrid-line={\"name\": \"hybrid\", $PAIR}" ;;
   *) echo "which step: train, variants, sensitivity, all, variants_all, distill or bench, got $WHICH" >&2; exit 2 ;;

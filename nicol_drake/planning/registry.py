@@ -28,7 +28,8 @@ from .numeric import PlannerSettings
 #: The checkpoint a learned planner uses when its spec names none (shipped with the package).
 DEFAULT_CHECKPOINT = "keypoints_families"
 #: Shipped checkpoints and their shipped one-step students (``DiffusionSettings.student="auto"``).
-SHIPPED_STUDENTS = {"keypoints": "keypoints_1step", "keypoints_families": "keypoints_families_1step"}
+SHIPPED_STUDENTS = {"keypoints": "keypoints_1step", "keypoints_families": "keypoints_families_1step",
+                    "keypoints_line": "keypoints_line_1step"}
 
 
 @dataclass(frozen=True)
