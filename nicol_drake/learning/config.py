@@ -140,7 +140,8 @@ class ModelConfig:
 
     @property
     def global_cond_dim(self) -> int:
-        """Width of the U-Net's global condition: start + goal (+ point-cloud embedding)."""
+        """Width of the U-Net's global condition: start + goal (+ point-cloud embedding) (+ the
+        line features' embedding)."""
         return (2 * self.action_dim + (self.point_cloud_embed_dim if self.use_point_cloud else 0)
                 + (self.line_embed_dim if self.line_points else 0))
 
