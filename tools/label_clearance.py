@@ -2,6 +2,10 @@
 (m, ``CollisionChecker.clearance``) along each of the first ``--plans`` blocked training plans'
 dense paths (0.05 rad samples, ends excluded), median and 25th percentile over the plans.
 
+For a dataset made with ``DatasetConfig.label_clearance`` a second table gives, per family, the
+share of its blocked plans certified at the full ``label_clearance``, at a floor lowered for a
+near end, and at ``clearance_floor`` (``plans/label_floor``; all the shards written so far).
+
     python tools/label_clearance.py data/families_12000x3 data/families_short_6000x3 --plans 25
 """
 
@@ -40,6 +44,34 @@ def main(argv=None) -> None:
             if smallest:
                 print(f"| {data} | {name} | {len(smallest)} | {np.median(smallest):.4f} | "
                       f"{np.percentile(smallest, 25):.4f} |")
+    for data in args.data:
+        floors(data)
+
+
+def floors(data) -> None:
+    """The shares of each family's blocked plans by the floor they were certified at."""
+    from nicol_drake.data.reader import iter_shards, load_manifest
+    from nicol_drake.families import FAMILY_BLOCKED_FRACTION as FAMILIES
+    from nicol_drake.families import shard_families
+
+    config = load_manifest(data)["config"]
+    if config.get("label_clearance") is None:
+        return
+    top, base = float(config["label_clearance"]), float(config["clearance_floor"])
+    f, fam = [], []
+    for arrays, _ in iter_shards(data, partial=True):
+        blocked = arrays["plans/blocked"]
+        f.append(arrays["plans/label_floor"][blocked])
+        fam.append(np.array(shard_families(arrays))[arrays["plans/scene"][blocked]])
+    f, fam = np.concatenate(f), np.concatenate(fam)
+    print(f"\n{data}: blocked plans by the floor they were certified at (label_clearance {top}, clearance_floor {base})")
+    print("| family | blocked plans | at label_clearance | lowered for a near end | at clearance_floor |")
+    print("| --- | ---: | ---: | ---: | ---: |")
+    for name in ("all", *FAMILIES):
+        x = f if name == "all" else f[fam == name]
+        if len(x):
+            full, low = np.isclose(x, top), np.isclose(x, base)
+            print(f"| {name} | {len(x)} | {full.mean():.1%} | {(~full & ~low).mean():.1%} | {low.mean():.1%} |")
 
 
 if __name__ == "__main__":
