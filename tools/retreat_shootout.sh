@@ -16,10 +16,12 @@
 #   bash tools/retreat_shootout.sh 11 [OUT]   section 11's defaults (the diffusion planner alone makes up
 #       to three attempts): the hybrid and the diffusion planner alone, beside section 10's planner
 #       alone (one attempt)                                 (about 13 min)
+#   bash tools/retreat_shootout.sh 12 [OUT]   section 12: the hybrid and the diffusion planner alone with
+#       today's defaults and with `keypoints_line` and its student        (about 15 min)
 # The rows of 9c-9g pin the pair and the smoothing they were made with (section 10 changed both),
 # and every row before section 11 one attempt.
 set -euo pipefail
-WHICH=${1:?which shoot-out: 9c, 9f, 9g, 10 or 11}
+WHICH=${1:?which shoot-out: 9c, 9f, 9g, 10, 11 or 12}
 SEED='"numeric": {"seed": 0}'
 # 9c-9g ran the pair shipped before section 10 (ft2 and its student; their run directories) and,
 # in the hybrid, one round of shortcuts inside segments without corner cuts: their rows pin both
@@ -52,7 +54,11 @@ case "$WHICH" in
   11) OUT=${2:-reports/attempts/shootout}
       ROWS=("hybrid={\"name\": \"hybrid\", $SEED}" 'diffusion={"name": "diffusion"}'
             "diffusion-10={\"name\": \"diffusion\", \"diffusion\": {$ONE}}") ;;
-  *) echo "which shoot-out: 9c, 9f, 9g, 10 or 11, got $WHICH" >&2; exit 2 ;;
+  12) OUT=${2:-reports/line/shootout}  # today's defaults and the same planners with keypoints_line's pair
+      LINE='"checkpoint": "keypoints_line"'
+      ROWS=("hybrid={\"name\": \"hybrid\", $SEED}" "hybrid-line={\"name\": \"hybrid\", $LINE, $SEED}"
+            'diffusion={"name": "diffusion"}' "diffusion-line={\"name\": \"diffusion\", $LINE}") ;;
+  *) echo "which shoot-out: 9c, 9f, 9g, 10, 11 or 12, got $WHICH" >&2; exit 2 ;;
 esac
 export OMP_NUM_THREADS=1
 nicol-drake evaluate --data data/families_2400x3 --out "$OUT" --variants --shootout rrtconnect,aorrtc \
