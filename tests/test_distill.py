@@ -134,6 +134,8 @@ def test_a_line_teacher_is_distilled_with_its_conditions_features(tmp_path):
         distill(line, starts, goals, tmp_path / "x", config, log=lambda *_: None)
     with pytest.raises(ConfigError, match="lines: expected shape"):
         distill(line, starts, goals, tmp_path / "x", config, log=lambda *_: None, lines=lines[:3])
+    with pytest.raises(ConfigError, match="pool's features have shape"):
+        distill(line, starts, goals, tmp_path / "x", config, log=lambda *_: None, lines=lambda idx: lines[:3])
     plain = KeypointDiffusionModel(ModelConfig(down_dims=(16, 32), step_embed_dim=16)).eval()
     with pytest.raises(ConfigError, match="lines: given"):
         distill(plain, starts, goals, tmp_path / "x", config, log=lambda *_: None, lines=lines)

@@ -76,10 +76,11 @@ def teacher_pool(teacher, starts: np.ndarray, goals: np.ndarray, config: Distill
     start = torch.from_numpy(np.asarray(starts, np.float32)[idx])
     goal = torch.from_numpy(np.asarray(goals, np.float32)[idx])
     line = None
-    if callable(lines):  # features computed for the pool's conditions only
-        line = torch.from_numpy(np.asarray(lines(idx), np.float32))
-    elif lines is not None:
-        line = torch.from_numpy(np.asarray(lines, np.float32)[idx])
+    if lines is not None:  # a function: the features computed for the pool's conditions only
+        line = torch.from_numpy(np.asarray(lines(idx) if callable(lines) else np.asarray(lines)[idx], np.float32))
+        if tuple(line.shape) != (config.pool, cfg.line_feature_dim):
+            raise ConfigError(f"lines: the pool's features have shape {tuple(line.shape)}, expected "
+                              f"({config.pool}, {cfg.line_feature_dim})")
     target = torch.empty_like(noise)
     teacher.eval()
     with torch.no_grad():
@@ -144,13 +145,6 @@ def distill(teacher, starts, goals, out_dir, config: DistillConfig | None = None
         lines = np.asarray(lines, np.float32)
         if lines.shape != (len(starts), width):
             raise ConfigError(f"lines: expected shape ({len(starts)}, {width}), got {lines.shape}")
-    elif callable(lines):
-        given = lines
-        def lines(idx):  # noqa: E306 -- checked like an array
-            out = np.asarray(given(idx), np.float32)
-            if out.shape != (len(idx), width):
-                raise ConfigError(f"lines: the function gave shape {out.shape}, expected ({len(idx)}, {width})")
-            return out
     student = make_student(teacher) if init is None else _check_init(init, teacher)
     t0 = time.perf_counter()
     pool = teacher_pool(teacher, starts, goals, config, lines=lines)
