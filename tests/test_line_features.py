@@ -223,12 +223,13 @@ def test_the_planner_gives_a_line_model_its_queries_features():
     a, b = HOME.copy(), HOME.copy()
     a[0] = b[0] = 1.4
     a[2], b[2] = -0.2, 0.8
-    for tier in ("two-tier", "drake"):
-        checker = CollisionChecker(WALL, threads=1, tier=tier)
+    for tier, padding in (("two-tier", 0.0), ("drake", 0.0), ("two-tier", 0.02)):
+        checker = CollisionChecker(WALL, threads=1, tier=tier, padding=padding)
         res = DiffusionPlanner(model, checker, DiffusionSettings(batch_size=4, steps=2, max_rounds=1, student=None,
                                                                  retreat=0.0, repair_steps=0, attempts=1)).plan(a, b)
         assert res.status in ("success", "no_plan_found")
-        want = line_features(checker.spheres if checker.spheres is not None else _tier(), a[None], b[None], 3, 0.1)
+        want = line_features(_tier(), a[None], b[None], 3, 0.1)  # a padded checker's too: the unpadded spheres'
+
         np.testing.assert_allclose(seen[-1].numpy(), np.repeat(want, 4, axis=0), atol=1e-6)
     with pytest.raises(ConfigError, match="student"):
         DiffusionPlanner(model, checker, DiffusionSettings(student="keypoints_families_1step"))

@@ -264,7 +264,7 @@ class DiffusionPlanner:
         self._repair_cost = None
         self._repair_scene = None
         self._hand_context = None  # (plant, a context of it) for the retreat's hand_covered
-        self._line_tier = None  # a sphere tier for line features where the checker has none
+        self._line_tier = None  # a sphere tier for line features where the checker's is absent or padded
         self.student = None
         if self.settings.student not in (None, "auto"):  # "auto" is resolved by make_planner
             from ..learning.checkpoint import load_checkpoint
@@ -342,7 +342,9 @@ class DiffusionPlanner:
         from ..line_features import line_features
 
         tier = self.checker.spheres
-        if tier is None:  # a Drake-only checker: a sphere tier of its own, on the checker's scene
+        if tier is None or tier.padding != 0.0:
+            # a Drake-only checker, or one whose spheres are padded (the features of training are
+            # the unpadded model's): a sphere tier of its own, on the checker's scene
             from ..spheres import SphereTier
 
             if self._line_tier is None:
