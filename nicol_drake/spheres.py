@@ -189,19 +189,58 @@ def _bounding_sphere(centres, radii) -> tuple[np.ndarray, float]:
 def _clusters(centres, radii, max_radius: float = 0.3):
     """Group obstacles (bounding spheres) greedily into clusters of radius <= ``max_radius``
     (an obstacle larger than that is a cluster of its own). Returns the item order, the
-    clusters' centres (C, 3) and radii (C,), and their item ranges (C + 1,) in that order."""
-    groups: list[list[int]] = []
-    spheres: list[tuple[np.ndarray, float]] = []
+    clusters' centres (C, 3) and radii (C,), and their item ranges (C + 1,) in that order.
+
+    Largest first, each obstacle joins the first cluster whose bounding sphere
+    (:func:`_bounding_sphere` of its members and the obstacle) stays within ``max_radius``; the
+    candidate spheres of all clusters are computed at once (the same arithmetic as
+    :func:`_bounding_sphere`, so the same clusters, bit for bit: tested), which makes a scene's
+    clusters ~10x cheaper than one cluster at a time (``SphereTier.set_scene``)."""
+    centres = np.asarray(centres, float)
+    radii = np.asarray(radii, float)
+    n = len(radii)
+    lo_i, hi_i = centres - radii[:, None], centres + radii[:, None]
+    members = np.full((n, n), -1, np.int64)  # cluster x its items (-1: none)
+    size = np.zeros(n, np.int64)
+    lo, hi = np.empty((n, 3)), np.empty((n, 3))
+    cc, cr = np.empty((n, 3)), np.empty(n)
+    count = 0
     for i in np.argsort(-radii, kind="stable"):
-        placed = False
-        for g, (c, r) in enumerate(spheres):
-            members = groups[g] + [int(i)]
-            nc, nr = _bounding_sphere(centres[members], radii[members])
-            if nr <= max_radius:
-                groups[g], spheres[g] = members, (nc, nr)
-                placed = True
+        g = -1
+        if count:
+            nlo, nhi = np.minimum(lo[:count], lo_i[i]), np.maximum(hi[:count], hi_i[i])
+            centre = (nlo + nhi) / 2
+            m = members[:count, : size[:count].max() + 1].copy()
+            m[np.arange(count), size[:count]] = i
+            d = np.linalg.norm(centres[m] - centre[:, None, :], axis=2) + radii[m]
+            r = np.where(m >= 0, d, -np.inf).max(axis=1) * (1 + 1e-12) + 1e-12
+            fits = np.flatnonzero(r <= max_radius)
+            if len(fits):
+                g = int(fits[0])
+                lo[g], hi[g], cc[g], cr[g] = nlo[g], nhi[g], centre[g], r[g]
+        if g < 0:
+            g = count
+            count += 1
+            lo[g], hi[g] = lo_i[i], hi_i[i]
+            cc[g], cr[g] = centres[i], float(radii[i]) * (1 + 1e-12) + 1e-12
+        members[g, size[g]] = i
+        size[g] += 1
+    order = np.concatenate([members[g, : size[g]] for g in range(count)]) if count else np.zeros(0, np.int64)
+    start = np.concatenate([[0], np.cumsum(size[:count])]).astype(np.int64)
+    return order.astype(np.int64), cc[:count].reshape(-1, 3), cr[:count].copy(), start
+
+
+def _clusters_one_at_a_time(centres, radii, max_radius=0.3):
+    """:func:`_clusters` as defined, one cluster at a time (its reference: the tests compare the
+    two, ``tools/bench_set_scene.py`` times them)."""
+    groups, spheres = [], []
+    for i in np.argsort(-radii, kind="stable"):
+        for g in range(len(groups)):
+            c, r = _bounding_sphere(centres[groups[g] + [i]], radii[groups[g] + [i]])
+            if r <= max_radius:
+                groups[g], spheres[g] = groups[g] + [int(i)], (c, r)
                 break
-        if not placed:
+        else:
             groups.append([int(i)])
             spheres.append((centres[i].copy(), float(radii[i]) * (1 + 1e-12) + 1e-12))
     order = np.array([i for g in groups for i in g], np.int64)

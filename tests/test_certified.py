@@ -331,3 +331,23 @@ def test_certify_paths_with_fewer_drake_steps_certifies_a_subset(rng):
     for bad in (0, -2, 1.5, True, "2"):
         with pytest.raises(ConfigError, match="drake_steps"):
             checker.certify_paths(paths[:1], drake_steps=bad)
+
+
+def test_obstacle_clusters_are_the_greedy_definitions_and_contain_their_members(rng):
+    from nicol_drake.spheres import _clusters, _clusters_one_at_a_time
+
+    for case in range(200):
+        n = int(rng.integers(0, 60))
+        centres = rng.uniform(-1, 1, (n, 3))
+        radii = rng.uniform(0.001, 0.4, n)
+        if case % 3 == 0 and n:
+            radii[rng.integers(0, n, n // 2)] = 0.05  # equal radii: the stable order decides
+        got = _clusters(centres, radii)
+        for a, b in zip(got, _clusters_one_at_a_time(centres, radii)):
+            assert a.shape == b.shape and np.array_equal(a, b)
+        order, cc, cr, start = got
+        assert sorted(order.tolist()) == list(range(n))
+        for g in range(len(cc)):
+            items = order[start[g]:start[g + 1]]
+            assert np.all(np.linalg.norm(centres[items] - cc[g], axis=1) + radii[items] <= cr[g])
+            assert cr[g] <= 0.3 or len(items) == 1
