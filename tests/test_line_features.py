@@ -51,6 +51,18 @@ def test_features_say_which_body_is_blocked_and_which_way_is_out(wall):
     e = np.zeros(8)
     e[j] = FD_STEP
     assert out[j] == pytest.approx(-(d(q + e) - d(q)) / FD_STEP, rel=1e-4, abs=1e-4)
+    # every number as defined
+    Q = a + np.linspace(0, 1, 5)[:, None] * (b - a)
+    caps = np.full((5, 8), 0.1)
+    d0 = tier.body_clearance(Q, caps)
+    assert (d0 < 0.1).any() and (d0 >= 0.1).any()  # near and clear bodies on this line
+    want = np.zeros((5, 8, 9))
+    want[..., 0] = (0.1 - np.minimum(d0, 0.1)) / 0.1
+    for j in range(8):
+        e = np.zeros(8)
+        e[j] = FD_STEP
+        want[..., 1 + j] = np.where(d0 < 0.1, -(tier.body_clearance(Q + e, caps) - d0) / FD_STEP, 0.0)
+    np.testing.assert_allclose(per, want, rtol=1e-5, atol=1e-6)
 
 
 def test_bad_inputs_are_named(wall):

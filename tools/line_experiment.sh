@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The query's straight line as the scene condition (reports/learned_planner.md, section 12):
 #   bash tools/line_experiment.sh train|variants|sensitivity|all|variants_all|distill|bench
+#   bash tools/line_experiment.sh full|variants_full|sensitivity_full|distill_full|bench_full|tabletop_hard
 # train:        `line` (ModelConfig.line_points 8) and `control` (without), the same fine-tune of
 #               `keypoints_families`, the same data and steps, side by side (one thread each)
 # variants:     the paper's loop on the family test split, both
@@ -9,28 +10,38 @@
 # variants_all: the paper's loop, that pair (one evaluation each)
 # distill:      the one-step student of the all-data line model (two phases)
 # bench:        both default planners with the line pair beside the shipped pair, interleaved per query
+# full:         the `all` pair trained on, 3,000 steps each, on the four family datasets complete
+#               (section 13: about 100,900 plans generated in all)
+# variants_full, sensitivity_full: as variants_all and sensitivity, that pair
+# distill_full: its line model's student, from the shipped line student's weights, a new pool
+# bench_full:   as bench, the full pair's line model and student beside the shipped default pair
+# tabletop_hard: the planner alone's settings in the paper's loop on a tabletop-only test set with
+#               ~50 hard plans (data/tabletop_test_800x3), both shipped pairs
 # Each step reads the shards written when it runs: a rerun while a dataset grows trains on more.
 set -euo pipefail
-WHICH=${1:?which step: train, variants, sensitivity, all, variants_all, distill or bench}
+WHICH=${1:?which step: see the header}
 export OMP_NUM_THREADS=1
 R=runs/line
 ALL="data/families_2400x3 data/families_12000x3 data/families_short_6000x3 data/families_clear_8200x3"
-pair() {  # pair NAME_SUFFIX STEPS DATA...: line and control side by side
-  local suffix=$1 steps=$2; shift 2
+pair() {  # pair NAME_SUFFIX STEPS INIT_LINE INIT_CONTROL DATA...: line and control side by side
+  local suffix=$1 steps=$2 init_line=$3 init_control=$4; shift 4
   nicol-drake train --data "$@" --partial --out "$R/keypoints_line$suffix" --steps "$steps" --threads 1 \
-    --no-point-cloud --line-points 8 --init keypoints_families > "$R/keypoints_line$suffix.log" 2>&1 &
+    --no-point-cloud --line-points 8 --init "$init_line" > "$R/keypoints_line$suffix.log" 2>&1 &
   nicol-drake train --data "$@" --partial --out "$R/keypoints_control$suffix" --steps "$steps" --threads 1 \
-    --no-point-cloud --init keypoints_families > "$R/keypoints_control$suffix.log" 2>&1 &
+    --no-point-cloud --init "$init_control" > "$R/keypoints_control$suffix.log" 2>&1 &
   wait
 }
+# the planner alone's settings in the paper's loop (reports/learned_planner.md section 11a)
+ALONE='"batch_size": 32, "selection": "shortest", "retreat": 0.2, "retreat_where": "always", "retreat_first": true, "repair_steps": 20, "student": "auto", "attempts": 3'
 mkdir -p "$R"
 case "$WHICH" in
-  train) pair "" 3000 data/families_2400x3 data/families_12000x3 ;;
+  train) pair "" 3000 keypoints_families keypoints_families data/families_2400x3 data/families_12000x3 ;;
   variants) nicol-drake evaluate --data data/families_2400x3 --out reports/line/variants --variants \
               "line=$R/keypoints_line/final" "control=$R/keypoints_control/final" --shootout rrtconnect \
               --config '{"shootout_queries": 1}' ;;
   sensitivity) python tools/bench_scene_sensitivity.py --checkpoint "$R/keypoints_line/final" --queries 6 --scenes 4 ;;
-  all) pair _all 4000 $ALL ;;
+  all) pair _all 4000 keypoints_families keypoints_families $ALL ;;
+  full) pair _full 3000 "$R/keypoints_line_all/final" "$R/keypoints_control_all/final" $ALL ;;
   variants_all)  # one run each (the variants are seeded: the rows compare)
     for v in control line; do
       nicol-drake evaluate --data data/families_2400x3 --out "reports/line/variants_all_$v" --variants \
@@ -49,5 +60,27 @@ case "$WHICH" in
     python tools/bench_hybrid.py --data data/families_2400x3 --queries 211 --json "reports/line/bench_line${STUDENT#_1step}.json" \
       --spec 'alone={"name": "diffusion"}' --spec "alone-line={\"name\": \"diffusion\", $PAIR}" \
       --spec 'hybrid={"name": "hybrid"}' --spec "hybrid-line={\"name\": \"hybrid\", $PAIR}" ;;
-  *) echo "which step: train, variants, sensitivity, all, variants_all, distill or bench, got $WHICH" >&2; exit 2 ;;
+  variants_full)
+    for v in control line; do
+      nicol-drake evaluate --data data/families_2400x3 --out "reports/line/variants_full_$v" --variants \
+        "${v}_full=$R/keypoints_${v}_full/final" --shootout rrtconnect --config '{"shootout_queries": 1}'
+    done ;;
+  sensitivity_full) python tools/bench_scene_sensitivity.py --checkpoint "$R/keypoints_line_full/final" --queries 6 \
+              --scenes 4 ;;
+  distill_full)  # one phase from the shipped line student (itself distilled twice), a pool of the new teacher
+    nicol-drake distill --teacher "$R/keypoints_line_full/final" --init keypoints_line_1step --data $ALL --partial \
+      --out "$R/keypoints_line_full_1step" --grasp-pairs 10000 \
+      --config '{"pool": 40000, "steps": 2000, "batch_size": 256, "seed": 2, "lr": 0.00015, "warmup_steps": 50}' ;;
+  bench_full)
+    PAIR="\"checkpoint\": \"$R/keypoints_line_full/final\", \"diffusion\": {\"student\": \"$R/keypoints_line_full_1step\"}"
+    python tools/bench_hybrid.py --data data/families_2400x3 --queries 211 --json reports/line/bench_line_full.json \
+      --spec 'alone={"name": "diffusion"}' --spec "alone-line={\"name\": \"diffusion\", $PAIR}" \
+      --spec 'hybrid={"name": "hybrid"}' --spec "hybrid-line={\"name\": \"hybrid\", $PAIR}" ;;
+  tabletop_hard)  # the test set: nicol-drake generate-data --scenes 800 --plans-per-scene 3 --seed 5 --out
+    # data/tabletop_test_800x3 --config '{"scenes_per_shard": 20, "families": {"tabletop": 1.0}, "test_fraction": 0.95, "val_fraction": 0.0}'
+    nicol-drake evaluate --data data/tabletop_test_800x3 --out reports/line/tabletop_hard --variants \
+      families=keypoints_families line=keypoints_line --shootout rrtconnect \
+      --config "{\"max_queries\": 100, \"shootout_queries\": 1, \"diffusion\": {$ALONE}}" ;;
+  *) echo "which step: train, variants, sensitivity, all, variants_all, distill, bench, full, variants_full," \
+          "sensitivity_full, distill_full, bench_full or tabletop_hard, got $WHICH" >&2; exit 2 ;;
 esac
