@@ -15,8 +15,8 @@
 # variants_full, sensitivity_full: as variants_all and sensitivity, that pair
 # distill_full: its line model's student, from the shipped line student's weights, a new pool
 # bench_full:   as bench, the full pair's line model and student beside the shipped default pair
-# tabletop_hard: the planner alone's settings in the paper's loop on a tabletop-only test set with
-#               ~50 hard plans (data/tabletop_test_800x3), both shipped pairs
+# tabletop_hard families|line: the planner alone's settings in the paper's loop on a tabletop-only
+#               test set with 52 hard plans (data/tabletop_test_800x3), one shipped pair
 # Each step reads the shards written when it runs: a rerun while a dataset grows trains on more.
 set -euo pipefail
 WHICH=${1:?which step: see the header}
@@ -78,8 +78,10 @@ case "$WHICH" in
       --spec 'hybrid={"name": "hybrid"}' --spec "hybrid-line={\"name\": \"hybrid\", $PAIR}" ;;
   tabletop_hard)  # the test set: nicol-drake generate-data --scenes 800 --plans-per-scene 3 --seed 5 --out
     # data/tabletop_test_800x3 --config '{"scenes_per_shard": 20, "families": {"tabletop": 1.0}, "test_fraction": 0.95, "val_fraction": 0.0}'
-    nicol-drake evaluate --data data/tabletop_test_800x3 --out reports/line/tabletop_hard --variants \
-      families=keypoints_families line=keypoints_line --shootout rrtconnect \
+    # one shipped pair a run (the variants are seeded: the rows compare): tabletop_hard families|line
+    V=${2:?tabletop_hard: families or line}
+    nicol-drake evaluate --data data/tabletop_test_800x3 --out "reports/line/tabletop_hard_$V" --variants \
+      "$V=keypoints_$V" --shootout rrtconnect \
       --config "{\"max_queries\": 100, \"shootout_queries\": 1, \"diffusion\": {$ALONE}}" ;;
   *) echo "which step: train, variants, sensitivity, all, variants_all, distill, bench, full, variants_full," \
           "sensitivity_full, distill_full, bench_full or tabletop_hard, got $WHICH" >&2; exit 2 ;;
