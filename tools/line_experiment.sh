@@ -67,8 +67,9 @@ case "$WHICH" in
     done ;;
   sensitivity_full) python tools/bench_scene_sensitivity.py --checkpoint "$R/keypoints_line_full/final" --queries 6 \
               --scenes 4 ;;
-  distill_full)  # one phase from the shipped line student (itself distilled twice), a pool of the new teacher
-    nicol-drake distill --teacher "$R/keypoints_line_full/final" --init keypoints_line_1step --data $ALL --partial \
+  distill_full)  # one phase from the line student of section 12 (distilled twice, `distill`; it was shipped as
+    # keypoints_line_1step when this ran: the run's config.json records its name and weights), a pool of the new teacher
+    nicol-drake distill --teacher "$R/keypoints_line_full/final" --init "$R/keypoints_line_all_1step_b" --data $ALL --partial \
       --out "$R/keypoints_line_full_1step" --grasp-pairs 10000 \
       --config '{"pool": 40000, "steps": 2000, "batch_size": 256, "seed": 2, "lr": 0.00015, "warmup_steps": 50}' ;;
   bench_full)
@@ -82,7 +83,7 @@ case "$WHICH" in
     V=${2:?tabletop_hard: families or line}
     nicol-drake evaluate --data data/tabletop_test_800x3 --out "reports/line/tabletop_hard_$V" --variants \
       "$V=keypoints_$V" --shootout rrtconnect \
-      --config "{\"max_queries\": 100, \"shootout_queries\": 1, \"diffusion\": {$ALONE}}" ;;
+      --config "{\"max_queries\": 400, \"shootout_queries\": 1, \"diffusion\": {$ALONE}}" ;;
   *) echo "which step: train, variants, sensitivity, all, variants_all, distill, bench, full, variants_full," \
           "sensitivity_full, distill_full, bench_full or tabletop_hard, got $WHICH" >&2; exit 2 ;;
 esac
