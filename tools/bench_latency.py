@@ -2,7 +2,7 @@
 alone (shipped ``keypoints`` checkpoint, batch 32, DDIM-10) with torch's default intra-op threads
 and with ``DiffusionSettings(threads=1)``, with the shipped one-step student (2 network
 evaluations a round) on a one-thread collision checker, the planners' defaults
-(``PlannerSpec("diffusion")`` and ``PlannerSpec("hybrid")``: ``keypoints_families`` with its
+(``PlannerSpec("diffusion")`` and ``PlannerSpec("hybrid")``: the default checkpoint with its
 student) on a one-thread checker, and a floor: a fixed pure-Python loop of about the hybrid's
 quiet time (no torch, no Drake, one thread), whose loaded / quiet ratio is what the machine's
 scheduler leaves any one-thread computation with the busy processes beside it. Each of ``--rounds`` rounds plans every query with every planner

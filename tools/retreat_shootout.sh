@@ -18,10 +18,13 @@
 #       alone (one attempt)                                 (about 13 min)
 #   bash tools/retreat_shootout.sh 12 [OUT]   section 12: the hybrid and the diffusion planner alone with
 #       today's defaults and with `keypoints_line` and its student        (about 15 min)
+#   bash tools/retreat_shootout.sh 13 [OUT]   section 13: the hybrid and the diffusion planner alone with the
+#       default pair (`keypoints_line` since section 13) and with `keypoints_families`, the previous default
+#                                                          (about 15 min)
 # The rows of 9c-9g pin the pair and the smoothing they were made with (section 10 changed both),
 # and every row before section 11 one attempt.
 set -euo pipefail
-WHICH=${1:?which shoot-out: 9c, 9f, 9g, 10, 11 or 12}
+WHICH=${1:?which shoot-out: 9c, 9f, 9g, 10, 11, 12 or 13}
 SEED='"numeric": {"seed": 0}'
 # 9c-9g ran the pair shipped before section 10 (ft2 and its student; their run directories) and,
 # in the hybrid, one round of shortcuts inside segments without corner cuts: their rows pin both
@@ -58,7 +61,11 @@ case "$WHICH" in
       LINE='"checkpoint": "keypoints_line"'
       ROWS=("hybrid={\"name\": \"hybrid\", $SEED}" "hybrid-line={\"name\": \"hybrid\", $LINE, $SEED}"
             'diffusion={"name": "diffusion"}' "diffusion-line={\"name\": \"diffusion\", $LINE}") ;;
-  *) echo "which shoot-out: 9c, 9f, 9g, 10, 11 or 12, got $WHICH" >&2; exit 2 ;;
+  13) OUT=${2:-reports/shipped/shootout}  # the default pair and the previous default pair
+      FAM='"checkpoint": "keypoints_families"'
+      ROWS=("hybrid={\"name\": \"hybrid\", $SEED}" "hybrid-families={\"name\": \"hybrid\", $FAM, $SEED}"
+            'diffusion={"name": "diffusion"}' "diffusion-families={\"name\": \"diffusion\", $FAM}") ;;
+  *) echo "which shoot-out: 9c, 9f, 9g, 10, 11, 12 or 13, got $WHICH" >&2; exit 2 ;;
 esac
 export OMP_NUM_THREADS=1
 nicol-drake evaluate --data data/families_2400x3 --out "$OUT" --variants --shootout rrtconnect,aorrtc \
