@@ -278,7 +278,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="demo", help="folder for demo.html, joints.png, summary.json")
     p.add_argument("--planner", default="hybrid", help="planner name")
     p.add_argument("--checkpoint", default=None, help="checkpoint name or directory (default: the planners' "
-                                                      "default, keypoints_families)")
+                                                      "default, keypoints_line)")
     p.set_defaults(func=cmd_demo)
 
     p = add("show", help="write a Meshcat HTML of NICOL in a scene")
@@ -365,7 +365,7 @@ def build_parser() -> argparse.ArgumentParser:
                                      "(a malformed one the status invalid_input)")
     p.add_argument("--planner", default="hybrid", help="planner name: " + ", ".join(_planner_names()))
     p.add_argument("--checkpoint", default=None, help="checkpoint of a learned planner: a shipped name or a directory "
-                                                      "(default: keypoints_families, with its one-step student)")
+                                                      "(default: keypoints_line, with its one-step student)")
     p.add_argument("--planner-config", help='JSON object of the other PlannerSpec fields, e.g. '
                                             '\'{"diffusion": {"steps": 4}, "numeric": {"time_budget": 2}}\'')
     p.add_argument("--out", required=True, help="results file: JSON (rewritten atomically as each query "

@@ -65,8 +65,8 @@ class DatasetConfig:
     # manifests) are those of before families existed.
     families: dict = field(default_factory=lambda: dict(DEFAULT_FAMILIES))
     # a learned planner that labels the blocked queries instead of the numeric planner's
-    # restarts: a PlannerSpec mapping ({"name": "hybrid"}), its checkpoint named (the default
-    # checkpoint's name is written in), its numeric backup seeded with the plan's first seed.
+    # restarts: a PlannerSpec mapping ({"name": "hybrid"}), its checkpoint named (LABEL_CHECKPOINT
+    # is written in where it names none), its numeric backup seeded with the plan's first seed.
     # None (the default, left out of to_dict): the numeric planner.
     label_planner: dict | None = None
     # the SHA-256 of the label planner's weights (its checkpoint and student by name), read from
@@ -159,10 +159,16 @@ class DatasetConfig:
         return dataclass_from_dict(cls, d, "dataset config")
 
 
+#: The label planner's checkpoint when its spec names none: the one the hybrid-labelled datasets
+#: were made with (README, Data), so that their commands make them again; the planners' default
+#: (``DEFAULT_CHECKPOINT``) has since moved on to ``keypoints_line``.
+LABEL_CHECKPOINT = "keypoints_families"
+
+
 def _label_spec(spec) -> dict:
     """``DatasetConfig.label_planner`` validated: a learned planner's spec as a mapping, with its
     checkpoint named."""
-    from ..planning.registry import DEFAULT_CHECKPOINT, PlannerSpec
+    from ..planning.registry import PlannerSpec
 
     if not isinstance(spec, dict):
         raise ConfigError(f"label_planner: expected a planner spec mapping such as {{'name': 'hybrid'}}, got {spec!r}")
@@ -170,7 +176,7 @@ def _label_spec(spec) -> dict:
     if not parsed.learned:
         raise ConfigError(f"label_planner: expected a learned planner (hybrid or diffusion), got {parsed.name!r}; "
                           f"numeric plans are the default (leave label_planner out, set 'numeric')")
-    return {**spec, "checkpoint": parsed.checkpoint or DEFAULT_CHECKPOINT}
+    return {**spec, "checkpoint": parsed.checkpoint or LABEL_CHECKPOINT}
 
 
 def label_weights(spec: dict) -> dict:

@@ -25,8 +25,10 @@ from .diffusion import DiffusionSettings
 from .numeric import PLANNERS as NUMERIC_PLANNERS
 from .numeric import PlannerSettings
 
-#: The checkpoint a learned planner uses when its spec names none (shipped with the package).
-DEFAULT_CHECKPOINT = "keypoints_families"
+#: The checkpoint a learned planner uses when its spec names none (shipped with the package): the
+#: model conditioned on the query's straight line (``reports/learned_planner.md`` section 13;
+#: ``keypoints_families``, the start/goal model, before).
+DEFAULT_CHECKPOINT = "keypoints_line"
 #: Shipped checkpoints and their shipped one-step students (``DiffusionSettings.student="auto"``).
 SHIPPED_STUDENTS = {"keypoints": "keypoints_1step", "keypoints_families": "keypoints_families_1step",
                     "keypoints_line": "keypoints_line_1step"}
