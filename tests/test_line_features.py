@@ -241,7 +241,6 @@ def test_the_planner_gives_a_line_model_its_queries_features():
                                                                  retreat=0.0, repair_steps=0, attempts=1)).plan(a, b)
         assert res.status in ("success", "no_plan_found")
         want = line_features(_tier(), a[None], b[None], 3, 0.1)  # a padded checker's too: the unpadded spheres'
-
         np.testing.assert_allclose(seen[-1].numpy(), np.repeat(want, 4, axis=0), atol=1e-6)
     with pytest.raises(ConfigError, match="student"):
         DiffusionPlanner(model, checker, DiffusionSettings(student="keypoints_families_1step"))

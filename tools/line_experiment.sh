@@ -10,10 +10,11 @@
 # variants_all: the paper's loop, that pair (one evaluation each)
 # distill:      the one-step student of the all-data line model (two phases)
 # bench:        both default planners with the line pair beside the shipped pair, interleaved per query
+#               (the rows `alone` and `hybrid`: `keypoints_families`, the default when they ran)
 # full:         the `all` pair trained on, 3,000 steps each, on the four family datasets complete
 #               (section 13: about 100,900 plans generated in all)
 # variants_full, sensitivity_full: as variants_all and sensitivity, that pair
-# distill_full: its line model's student, from the shipped line student's weights, a new pool
+# distill_full: its line model's student, from section 12's line student's weights, a new pool
 # bench_full:   as bench, the full pair's line model and student beside the shipped default pair
 # tabletop_hard families|line: the planner alone's settings in the paper's loop on a tabletop-only
 #               test set with 52 hard plans (data/tabletop_test_800x3), one shipped pair
@@ -23,6 +24,7 @@ WHICH=${1:?which step: see the header}
 export OMP_NUM_THREADS=1
 R=runs/line
 ALL="data/families_2400x3 data/families_12000x3 data/families_short_6000x3 data/families_clear_8200x3"
+FAM='"checkpoint": "keypoints_families"'  # the default pair until section 13 (its student by "auto")
 pair() {  # pair NAME_SUFFIX STEPS INIT_LINE INIT_CONTROL DATA...: line and control side by side
   local suffix=$1 steps=$2 init_line=$3 init_control=$4; shift 4
   nicol-drake train --data "$@" --partial --out "$R/keypoints_line$suffix" --steps "$steps" --threads 1 \
@@ -58,8 +60,8 @@ case "$WHICH" in
     STUDENT=${STUDENT:-_1step_b}
     PAIR="\"checkpoint\": \"$R/keypoints_line_all/final\", \"diffusion\": {\"student\": \"$R/keypoints_line_all$STUDENT\"}"
     python tools/bench_hybrid.py --data data/families_2400x3 --queries 211 --json "reports/line/bench_line${STUDENT#_1step}.json" \
-      --spec 'alone={"name": "diffusion"}' --spec "alone-line={\"name\": \"diffusion\", $PAIR}" \
-      --spec 'hybrid={"name": "hybrid"}' --spec "hybrid-line={\"name\": \"hybrid\", $PAIR}" ;;
+      --spec "alone={\"name\": \"diffusion\", $FAM}" --spec "alone-line={\"name\": \"diffusion\", $PAIR}" \
+      --spec "hybrid={\"name\": \"hybrid\", $FAM}" --spec "hybrid-line={\"name\": \"hybrid\", $PAIR}" ;;
   variants_full)
     for v in control line; do
       nicol-drake evaluate --data data/families_2400x3 --out "reports/line/variants_full_$v" --variants \
@@ -75,8 +77,8 @@ case "$WHICH" in
   bench_full)
     PAIR="\"checkpoint\": \"$R/keypoints_line_full/final\", \"diffusion\": {\"student\": \"$R/keypoints_line_full_1step\"}"
     python tools/bench_hybrid.py --data data/families_2400x3 --queries 211 --json reports/line/bench_line_full.json \
-      --spec 'alone={"name": "diffusion"}' --spec "alone-line={\"name\": \"diffusion\", $PAIR}" \
-      --spec 'hybrid={"name": "hybrid"}' --spec "hybrid-line={\"name\": \"hybrid\", $PAIR}" ;;
+      --spec "alone={\"name\": \"diffusion\", $FAM}" --spec "alone-line={\"name\": \"diffusion\", $PAIR}" \
+      --spec "hybrid={\"name\": \"hybrid\", $FAM}" --spec "hybrid-line={\"name\": \"hybrid\", $PAIR}" ;;
   tabletop_hard)  # the test set: nicol-drake generate-data --scenes 800 --plans-per-scene 3 --seed 5 --out
     # data/tabletop_test_800x3 --config '{"scenes_per_shard": 20, "families": {"tabletop": 1.0}, "test_fraction": 0.95, "val_fraction": 0.0}'
     # one shipped pair a run (the variants are seeded: the rows compare): tabletop_hard families|line

@@ -17,12 +17,15 @@
 #       to three attempts): the hybrid and the diffusion planner alone, beside section 10's planner
 #       alone (one attempt)                                 (about 13 min)
 #   bash tools/retreat_shootout.sh 12 [OUT]   section 12: the hybrid and the diffusion planner alone with
-#       today's defaults and with `keypoints_line` and its student        (about 15 min)
+#       section 12's defaults (`keypoints_families`) and with `keypoints_line` and its student (note: the
+#       line pair was retrained in section 13, so a rerun plans with the new one)   (about 15 min)
 #   bash tools/retreat_shootout.sh 13 [OUT]   section 13: the hybrid and the diffusion planner alone with the
 #       default pair (`keypoints_line` since section 13) and with `keypoints_families`, the previous default
 #                                                          (about 15 min)
 # The rows of 9c-9g pin the pair and the smoothing they were made with (section 10 changed both),
 # and every row before section 11 one attempt.
+# Rows without a checkpoint (10, 11, 13's "hybrid" and "diffusion") plan with today's default pair:
+# keypoints_families until section 13, keypoints_line since.
 set -euo pipefail
 WHICH=${1:?which shoot-out: 9c, 9f, 9g, 10, 11, 12 or 13}
 SEED='"numeric": {"seed": 0}'
@@ -57,10 +60,10 @@ case "$WHICH" in
   11) OUT=${2:-reports/attempts/shootout}
       ROWS=("hybrid={\"name\": \"hybrid\", $SEED}" 'diffusion={"name": "diffusion"}'
             "diffusion-10={\"name\": \"diffusion\", \"diffusion\": {$ONE}}") ;;
-  12) OUT=${2:-reports/line/shootout}  # today's defaults and the same planners with keypoints_line's pair
-      LINE='"checkpoint": "keypoints_line"'
-      ROWS=("hybrid={\"name\": \"hybrid\", $SEED}" "hybrid-line={\"name\": \"hybrid\", $LINE, $SEED}"
-            'diffusion={"name": "diffusion"}' "diffusion-line={\"name\": \"diffusion\", $LINE}") ;;
+  12) OUT=${2:-reports/line/shootout}  # section 12's defaults (keypoints_families) and keypoints_line's pair
+      LINE='"checkpoint": "keypoints_line"'; FAM='"checkpoint": "keypoints_families"'
+      ROWS=("hybrid={\"name\": \"hybrid\", $FAM, $SEED}" "hybrid-line={\"name\": \"hybrid\", $LINE, $SEED}"
+            "diffusion={\"name\": \"diffusion\", $FAM}" "diffusion-line={\"name\": \"diffusion\", $LINE}") ;;
   13) OUT=${2:-reports/shipped/shootout}  # the default pair and the previous default pair
       FAM='"checkpoint": "keypoints_families"'
       ROWS=("hybrid={\"name\": \"hybrid\", $SEED}" "hybrid-families={\"name\": \"hybrid\", $FAM, $SEED}"
