@@ -194,8 +194,8 @@ def _clusters(centres, radii, max_radius: float = 0.3):
     Largest first, each obstacle joins the first cluster whose bounding sphere
     (:func:`_bounding_sphere` of its members and the obstacle) stays within ``max_radius``; the
     candidate spheres of all clusters are computed at once (the same arithmetic as
-    :func:`_bounding_sphere`, so the same clusters, bit for bit: tested), which makes a scene's
-    clusters ~10x cheaper than one cluster at a time (``SphereTier.set_scene``)."""
+    :func:`_bounding_sphere`, so the same clusters, bit for bit: tested); ``SphereTier.set_scene``
+    takes 0.21x the time it took one cluster at a time (``tools/bench_set_scene.py``)."""
     centres = np.asarray(centres, float)
     radii = np.asarray(radii, float)
     n = len(radii)
@@ -227,7 +227,7 @@ def _clusters(centres, radii, max_radius: float = 0.3):
         size[g] += 1
     order = np.concatenate([members[g, : size[g]] for g in range(count)]) if count else np.zeros(0, np.int64)
     start = np.concatenate([[0], np.cumsum(size[:count])]).astype(np.int64)
-    return order.astype(np.int64), cc[:count].reshape(-1, 3), cr[:count].copy(), start
+    return order, cc[:count].reshape(-1, 3), cr[:count].copy(), start
 
 
 def _clusters_one_at_a_time(centres, radii, max_radius=0.3):

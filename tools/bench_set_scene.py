@@ -23,8 +23,8 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
 
     from nicol_drake import spheres
-    from nicol_drake.families import SCENE_FAMILIES, sample_family_scene
-    from nicol_drake.scene import SceneSamplingConfig
+    from nicol_drake.families import sample_family_scene
+    from nicol_drake.scene import SCENE_FAMILIES, SceneSamplingConfig
     from nicol_drake.spheres import SphereTier
 
     FAMILIES = list(SCENE_FAMILIES)

@@ -51,8 +51,8 @@ def main(argv=None) -> None:
 def floors(data) -> None:
     """The shares of each family's blocked plans by the floor they were certified at."""
     from nicol_drake.data.reader import iter_shards, load_manifest
-    from nicol_drake.families import FAMILY_BLOCKED_FRACTION as FAMILIES
     from nicol_drake.families import shard_families
+    from nicol_drake.scene import SCENE_FAMILIES
 
     config = load_manifest(data)["config"]
     if config.get("label_clearance") is None:
@@ -67,7 +67,7 @@ def floors(data) -> None:
     print(f"\n{data}: blocked plans by the floor they were certified at (label_clearance {top}, clearance_floor {base})")
     print("| family | blocked plans | at label_clearance | lowered for a near end | at clearance_floor |")
     print("| --- | ---: | ---: | ---: | ---: |")
-    for name in ("all", *FAMILIES):
+    for name in ("all", *SCENE_FAMILIES):
         x = f if name == "all" else f[fam == name]
         if len(x):
             full, low = np.isclose(x, top), np.isclose(x, base)
