@@ -59,7 +59,29 @@ $(STAMP): pyproject.toml
 		$(PIP) install --quiet "$(TORCH_PIN)"; \
 	fi
 	$(PIP) install --quiet -e ".[test]"
+	@# numba compiles the sphere tier's kernels on their first use (about a minute on a new
+	@# machine, cached beside them): once here, not inside the first plan
+	@echo "compiling the sphere tier's kernels (numba, once)"
+	$(VENV_PYTHON) -c "from nicol_drake.collision import CollisionChecker; CollisionChecker(threads=1)"
 	@touch "$@"
 
 clean-venv:
 	rm -rf "$(VENV)"
+
+# docs/results.md, regenerated from the commands of experiments/results.py (its registry of result
+# sections; each writes docs/results/<section>.md, then docs/results.md is assembled from them):
+#   make results                              every section (a missing dataset is generated first)
+#   make results SECTIONS=collision,model     some sections (`experiments/results.py --list`)
+#   make results NO_DATA=1                    skip a section whose dataset is missing
+#   make results MISSING=1                    only the sections not regenerated yet
+SECTIONS ?=
+NO_DATA ?=
+MISSING ?=
+_TRUE := 1 yes true
+
+.PHONY: results
+results: $(STAMP)
+	$(VENV_PYTHON) experiments/results.py $(RESULTS_ARGS)
+
+RESULTS_ARGS = $(strip $(if $(SECTIONS),--sections "$(SECTIONS)") $(if $(filter $(_TRUE),$(NO_DATA)),--no-data) \
+	$(if $(filter $(_TRUE),$(MISSING)),--missing))

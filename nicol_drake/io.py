@@ -13,6 +13,8 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
+from .errors import ConfigError, FormatError
+
 
 def _umask_mode() -> int:
     mask = os.umask(0)
@@ -59,7 +61,6 @@ def atomic_write_json(path, obj, *, sort_keys: bool = True) -> None:
 def read_text(path, what: str = "file") -> str:
     """The UTF-8 text of ``path``; a missing file, a directory or bytes that are not UTF-8 raise
     :class:`~nicol_drake.errors.FormatError` naming ``what`` and the path."""
-    from .errors import FormatError
 
     path = Path(path)
     if path.is_dir():
@@ -76,7 +77,6 @@ def read_text(path, what: str = "file") -> str:
 
 def read_json(path, what: str = "file", *, expect=dict):
     """JSON from ``path`` (see :func:`read_text`), of type ``expect`` (``None``: any)."""
-    from .errors import FormatError
 
     try:
         data = json.loads(read_text(path, what))
@@ -90,7 +90,6 @@ def read_json(path, what: str = "file", *, expect=dict):
 
 def parse_json_option(text: str, option: str) -> dict:
     """A JSON object given on the command line (``--config '{...}'``); errors name the option."""
-    from .errors import ConfigError
 
     try:
         data = json.loads(text)

@@ -3,7 +3,7 @@
 :func:`render_plan` draws the project's Drake model (table, frame, NICOL) and a scene's cuboids
 from a camera aimed at the right arm's workspace: the arm solid at the start, tinted copies of it
 ("ghosts") at poses along the plan and at the goal, and the path of the hand (the origin of
-:data:`~nicol_drake.ik.HAND_FRAME`) as a line, all in one PNG. Every ghost is a render of the same
+:data:`~nicol_drake.robot.ik.HAND_FRAME`) as a line, all in one PNG. Every ghost is a render of the same
 model at its pose; its arm pixels (found in the label image) are blended over the start image
 where the depth image says they are in front of what the start image shows.
 """
@@ -15,7 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
-from .robot import ARM_JOINT_NAMES, validate_configs, validate_q
+from .io import atomic_path
+from .robot import ARM_JOINT_NAMES, build_robot_diagram, validate_configs, validate_q
+from .robot.ik import HAND_FRAME
 
 #: The view of the right arm's workspace (world frame, m) shared by the PNG and the Meshcat replay.
 CAMERA_EYE = (2.2, -0.7, 1.95)
@@ -54,13 +56,19 @@ class _Renderer:
     images of the model at a given arm configuration."""
 
     def __init__(self, scene, *, width: int, height: int, fov_y: float, X_WC):
-        from pydrake.geometry import (ClippingRange, ColorRenderCamera, DepthRange, DepthRenderCamera,
-                                      MakeRenderEngineVtk, RenderCameraCore, RenderEngineVtkParams)
+        from pydrake.geometry import (
+            ClippingRange,
+            ColorRenderCamera,
+            DepthRange,
+            DepthRenderCamera,
+            MakeRenderEngineVtk,
+            RenderCameraCore,
+            RenderEngineVtkParams,
+        )
         from pydrake.math import RigidTransform
         from pydrake.planning import RobotDiagramBuilder
         from pydrake.systems.sensors import CameraInfo
 
-        from .robot import build_robot_diagram
 
         builder = RobotDiagramBuilder(time_step=0.0)
         builder.scene_graph().AddRenderer("vtk", MakeRenderEngineVtk(RenderEngineVtkParams()))
@@ -92,7 +100,6 @@ class _Renderer:
 
     def hand_points(self, Q) -> np.ndarray:
         """(N, 3): the hand point in the world at each row of Q (N, 8)."""
-        from .ik import HAND_FRAME
 
         plant = self.model.plant
         context = plant.CreateDefaultContext()
@@ -197,7 +204,6 @@ def render_plan(scene, q_start, out="render.png", *, path=None, q_goal=None, gho
 
     Returns the path of the PNG (written atomically).
     """
-    from .io import atomic_path
 
     q_start = validate_q(q_start, "q_start", check_limits=True)
     if path is not None:

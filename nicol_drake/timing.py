@@ -408,7 +408,7 @@ def _polyline_ok(checker, keypoints, step: float) -> bool:
     (a checker of configurations only)."""
     if hasattr(checker, "certify_paths"):
         return bool(checker.check_path(keypoints))
-    return bool(checker.check_path(keypoints, step))
+    return bool(checker.check_path_sampled(keypoints, step))
 
 
 def time_parameterize(path, settings: TimingSettings | None = None, *, checker=None) -> TimedPlan:

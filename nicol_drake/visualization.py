@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .io import atomic_write_text
+from .render import CAMERA_EYE, CAMERA_TARGET
 from .robot import HOME, build_robot_diagram, validate_q
 
 _meshcat = None
@@ -32,7 +34,6 @@ def aim_camera(meshcat, eye=None, target=None) -> None:
     """Put Meshcat's camera at ``eye`` looking at ``target`` (world frame, m). By default it looks
     at the right arm's workspace along the view of :mod:`nicol_drake.render`'s PNG. A static HTML
     file written afterwards opens on that view; ``Delete()`` keeps it."""
-    from .render import CAMERA_EYE, CAMERA_TARGET
 
     p_WT = np.asarray(CAMERA_TARGET if target is None else target, float)
     p_WE = (p_WT + _MESHCAT_DISTANCE * (np.asarray(CAMERA_EYE, float) - p_WT) if eye is None
@@ -70,7 +71,6 @@ def write_scene_html(scene, q=None, out="scene.html", *, trajectory=None) -> Pat
     else:
         model.plant.SetPositions(plant_context, q)
         viz.ForcedPublish(viz_context)
-    from .io import atomic_write_text
 
     out = Path(out)
     atomic_write_text(out, meshcat.StaticHtml())

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from nicol_drake.collision import CollisionChecker, home_is_free
+from nicol_drake.collision.spheres import SphereModel
 from nicol_drake.errors import ConfigError
 from nicol_drake.robot import ARM_LOWER, ARM_UPPER, HOME
 from nicol_drake.scene import Cuboid, Scene, sample_scene
-from nicol_drake.spheres import SphereModel
 
 
 @pytest.fixture(scope="module")
@@ -95,7 +95,7 @@ def test_reach_matrix_bounds_every_sphere_point_from_each_joint_axis(model, rng)
 
 
 def test_two_tier_equals_drake_on_random_configurations(rng):
-    scenes = [None] + [sample_scene(np.random.default_rng(s)) for s in range(3)]
+    scenes = [None] + [sample_scene(np.random.default_rng(s), is_valid=home_is_free) for s in range(3)]
     two, drake = CollisionChecker(), CollisionChecker(tier="drake")
     decided = 0
     for scene in scenes:
@@ -109,9 +109,9 @@ def test_two_tier_equals_drake_on_random_configurations(rng):
 
 
 def test_sphere_tier_never_calls_a_colliding_configuration_free(rng):
-    from nicol_drake.spheres import COLLIDING, FREE
+    from nicol_drake.collision.spheres import COLLIDING, FREE
 
-    two = CollisionChecker(sample_scene(np.random.default_rng(7)))
+    two = CollisionChecker(sample_scene(np.random.default_rng(7), is_valid=home_is_free))
     Q = rng.uniform(ARM_LOWER, ARM_UPPER, size=(3000, 8))
     verdict = two.spheres.classify(Q)
     truth = np.asarray(two.drake_checker.CheckConfigsCollisionFree(list(Q)), bool)
@@ -166,7 +166,7 @@ def test_grazing_segment_is_rejected_by_certification_but_passes_sampled_checks(
     assert drake.check_config(qa) and drake.check_config(qb)
     assert not drake.check_config(qm)  # the middle touches the board
     path = np.array([qa, qb])
-    assert drake.check_path(path, step=0.005)  # samples every 0.005 rad: only the ends, both free
+    assert drake.check_path_sampled(path, step=0.005)  # samples every 0.005 rad: only the ends, both free
     assert not two.check_path(path)
     assert not drake.check_path(path)
     cert = two.certify_path(path)
@@ -183,7 +183,7 @@ def test_free_segment_is_certified_in_few_steps():
 
 
 def test_drake_only_switch_gives_the_same_answers(rng):
-    scene = sample_scene(np.random.default_rng(2))
+    scene = sample_scene(np.random.default_rng(2), is_valid=home_is_free)
     two, drake = CollisionChecker(scene), CollisionChecker(scene, tier="drake")
     free = [q for q in HOME + rng.normal(0, 0.25, size=(60, 8)) if two.check_config(q)]
     paths = [np.array([free[i], free[i + 1]]) for i in range(0, len(free) - 1, 2)][:15]
@@ -217,7 +217,7 @@ def test_bad_settings_are_clear_errors():
 def test_large_scenes_are_rebuilt_and_switching_back_works(rng):
     many = Scene(cuboids=tuple(Cuboid(f"c{i}", (0.03, 0.03, 0.03), tuple(rng.uniform([0.2, -0.9, 0.8], [0.85, 0.4, 1.4])))
                                for i in range(CollisionChecker.REBUILD_ABOVE + 16)))
-    small = sample_scene(np.random.default_rng(4))
+    small = sample_scene(np.random.default_rng(4), is_valid=home_is_free)
     two, drake = CollisionChecker(), CollisionChecker(tier="drake")
     for scene in (many, small, many, None):
         two.set_scene(scene)
@@ -231,9 +231,10 @@ def test_large_scenes_are_rebuilt_and_switching_back_works(rng):
 def test_check_edge_screens_first_and_answers_as_certification(rng):
     """check_edge rejects an edge the sphere tier proves colliding at a screening sample before
     advancing; its answer is certify_paths' on every edge (free, colliding, grazing)."""
-    from nicol_drake.collision import SCREEN_STEP, home_is_free, interpolate_path
-    from nicol_drake.families import sample_family_scene
+    from nicol_drake.collision import home_is_free, interpolate_path
+    from nicol_drake.collision.certify import SCREEN_STEP
     from nicol_drake.scene import SceneSamplingConfig
+    from nicol_drake.scene.families import sample_family_scene
 
     scene = sample_family_scene(np.random.default_rng([21, 2]), SceneSamplingConfig(family="shelf"),
                                 is_valid=home_is_free).scene
@@ -263,8 +264,8 @@ def test_first_certified_returns_a_certified_path_cheap_first(rng, monkeypatch):
     first pass given the full Drake budget it is exactly the first certified path in order; a
     grazing path that needs more Drake steps than the first pass gives is passed over for a
     cheaper one, and is still found when it is the only certified path."""
-    from nicol_drake.families import sample_family_scene
     from nicol_drake.scene import SceneSamplingConfig
+    from nicol_drake.scene.families import sample_family_scene
 
     scene = sample_family_scene(np.random.default_rng([21, 2]), SceneSamplingConfig(family="shelf"),
                                 is_valid=home_is_free).scene
@@ -291,8 +292,8 @@ def test_first_certified_returns_a_certified_path_cheap_first(rng, monkeypatch):
 def _shelf_segments(rng, samples: int, keep: int):
     """A shelf scene's checker and segments between consecutive free configurations near HOME
     (the first ``keep`` free of ``samples``): some free, some colliding, some grazing a board."""
-    from nicol_drake.families import sample_family_scene
     from nicol_drake.scene import SceneSamplingConfig
+    from nicol_drake.scene.families import sample_family_scene
 
     scene = sample_family_scene(np.random.default_rng([21, 2]), SceneSamplingConfig(family="shelf"),
                                 is_valid=home_is_free).scene
@@ -334,7 +335,7 @@ def test_certify_paths_with_fewer_drake_steps_certifies_a_subset(rng):
 
 
 def test_obstacle_clusters_are_the_greedy_definitions_and_contain_their_members(rng):
-    from nicol_drake.spheres import _clusters, _clusters_one_at_a_time
+    from nicol_drake.collision.spheres import _clusters, _clusters_one_at_a_time
 
     for case in range(200):
         n = int(rng.integers(0, 60))

@@ -10,10 +10,10 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from nicol_drake.errors import FormatError  # noqa: E402
-from nicol_drake.learning.checkpoint import load_checkpoint, save_checkpoint, seal_checkpoint  # noqa: E402
-from nicol_drake.learning.config import ModelConfig  # noqa: E402
-from nicol_drake.learning.model import KeypointDiffusionModel  # noqa: E402
+from nicol_drake.errors import FormatError
+from nicol_drake.learning.checkpoint import load_checkpoint, save_checkpoint, seal_checkpoint
+from nicol_drake.learning.config import ModelConfig
+from nicol_drake.learning.model import KeypointDiffusionModel
 
 torch.set_num_threads(2)
 

@@ -167,7 +167,7 @@ def test_a_paper_variant_name_says_which_variant_it_is(capsys, tmp_path):
 
 
 def test_train_defaults_to_the_shipped_recipe_and_names_unknown_ones(capsys, tmp_path):
-    from nicol_drake.training_cli import read_config_file
+    from nicol_drake.cli.train import read_config_file
 
     recipe = read_config_file("cpu_small")
     assert recipe["model"]["down_dims"] == [32, 64, 128] and recipe["train"]["steps"] == 4000

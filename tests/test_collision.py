@@ -1,9 +1,12 @@
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from nicol_drake.collision import CollisionChecker, interpolate_path, path_length
+from nicol_drake.collision import CollisionChecker, home_is_free, interpolate_path, path_length
 from nicol_drake.errors import InputError
 from nicol_drake.robot import ARM_LOWER, ARM_UPPER, HOME, build_robot_diagram
 from nicol_drake.scene import Cuboid, Scene
@@ -73,8 +76,8 @@ def test_scene_slots_answer_as_cuboids_built_into_the_diagram(rng):
     checker = CollisionChecker(threads=2, tier="drake")  # Drake answers every query
     many = Scene(tuple(Cuboid(f"c{k}", (0.06, 0.06, 0.06), (0.35 + 0.06 * (k % 5), -0.5 + 0.12 * (k // 5), 1.0),
                               (0, 0, 0.1 * k)) for k in range(11)))
-    scenes = [sample_scene(rng), Scene((Cuboid("a", (0.3, 0.3, 0.3), (0.5, -0.4, 0.95), (0, 0, 0.4)),)), None,
-              many, sample_scene(rng)]
+    scenes = [sample_scene(rng, is_valid=home_is_free), Scene((Cuboid("a", (0.3, 0.3, 0.3), (0.5, -0.4, 0.95), (0, 0, 0.4)),)), None,
+              many, sample_scene(rng, is_valid=home_is_free)]
     Q = rng.uniform(ARM_LOWER, ARM_UPPER, size=(120, 8))
     for scene in scenes + scenes[:2]:
         checker.set_scene(scene)
@@ -115,15 +118,15 @@ def test_coarse_to_fine_path_check_is_exact(checker, rng):
     try:
         paths = [rng.uniform(ARM_LOWER, ARM_UPPER, size=(int(rng.integers(2, 5)), 8)) * 0.5 for _ in range(60)]
         paths += [[HOME, HOME + 0.05], [HOME]]
-        all_at_once = checker.check_paths(paths, 0.05, strides=(1,))
+        all_at_once = checker.check_paths_sampled(paths, 0.05, strides=(1,))
         before = checker.num_checks
-        progressive = checker.check_paths(paths, 0.05)
+        progressive = checker.check_paths_sampled(paths, 0.05)
         progressive_checks = checker.num_checks - before
         np.testing.assert_array_equal(progressive, all_at_once)
         assert 0 < all_at_once.mean() < 1
         assert progressive_checks < sum(len(interpolate_path(p, 0.05)) for p in paths)
         with pytest.raises(InputError, match="strides"):
-            checker.check_paths(paths, 0.05, strides=(4, 2))
+            checker.check_paths_sampled(paths, 0.05, strides=(4, 2))
     finally:
         checker.set_scene(None)
 
@@ -148,7 +151,8 @@ def test_interpolation_spacing():
 def test_stacked_interpolation_equals_one_path_at_a_time(lengths, seed, step):
     """The screen's stacked interpolation gives the samples interpolate_path gives each path, in
     order, with repeated vertices and one-vertex paths among them."""
-    from nicol_drake.collision import _interpolate_stacked, interpolate_path
+    from nicol_drake.collision import interpolate_path
+    from nicol_drake.collision.paths import interpolate_stacked
 
     rng = np.random.default_rng(seed)
     paths = []
@@ -157,7 +161,14 @@ def test_stacked_interpolation_equals_one_path_at_a_time(lengths, seed, step):
         if k > 2:
             p[1] = p[0]  # a repeated vertex
         paths.append(p)
-    samples, offsets = _interpolate_stacked(paths, step)
+    samples, offsets = interpolate_stacked(paths, step)
     expected = [interpolate_path(p, step) for p in paths]
     assert offsets.tolist() == np.concatenate([[0], np.cumsum([len(e) for e in expected])]).tolist()
     np.testing.assert_allclose(samples, np.vstack(expected), atol=1e-12, rtol=0)
+
+
+def test_building_a_checker_prints_no_drake_info_line():
+    code = "from nicol_drake.collision import CollisionChecker; CollisionChecker(); CollisionChecker(threads=1)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert "Allocating contexts" not in out.stderr + out.stdout

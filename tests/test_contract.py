@@ -88,8 +88,8 @@ def test_a_planner_that_breaks_the_contract_is_named():
 
 
 def test_the_shipped_checkpoint_plans_with_its_shipped_student_by_default(checker):
-    from nicol_drake.planning.registry import resolve_student
     from nicol_drake.planning.diffusion import DiffusionSettings
+    from nicol_drake.planning.registry import resolve_student
 
     planner = make_planner(PlannerSpec("diffusion"), checker)
     assert planner.student is not None and planner.student.config.sampling_steps == 1
@@ -110,22 +110,28 @@ def test_the_hybrids_backup_gets_its_own_budget(checker):
         PlannerSpec(backup_time_budget=0)
 
 
-def test_the_hybrid_and_the_diffusion_planner_choose_their_own_batch_and_student_check(checker):
-    """Left None, batch_size and check_student are the hybrid's (16, the student checked first)
-    inside the hybrid and the paper's (32, every round refined) for the diffusion planner alone;
-    given, they are kept."""
-    from nicol_drake.planning.diffusion import ALONE_DEFAULTS, HYBRID_DEFAULTS, DiffusionPlanner, DiffusionSettings
+def test_the_hybrid_and_the_diffusion_planner_have_their_own_named_settings(checker):
+    """A spec without diffusion settings gets its planner's named instance (HYBRID inside the
+    hybrid, ALONE for the diffusion planner alone); a mapping overrides only the fields it names;
+    a DiffusionSettings is taken as it is."""
+    from dataclasses import asdict, replace
+
+    from nicol_drake.planning.diffusion import ALONE, HYBRID, DiffusionPlanner, DiffusionSettings
 
     hybrid = make_planner(PlannerSpec("hybrid"), checker)
     alone = make_planner(PlannerSpec("diffusion"), checker)
-    for planner, chosen in ((hybrid.diffusion, HYBRID_DEFAULTS), (alone, ALONE_DEFAULTS)):
-        assert {k: getattr(planner.settings, k) for k in chosen} == chosen
-    assert HYBRID_DEFAULTS != ALONE_DEFAULTS
+    assert replace(hybrid.diffusion.settings, student="auto") == HYBRID
+    assert replace(alone.settings, student="auto") == ALONE
+    assert HYBRID != ALONE and ALONE == DiffusionSettings()
+    assert (HYBRID.first_batch, HYBRID.check_student, HYBRID.attempts, HYBRID.repair_steps) == (8, True, 1, 0)
+    assert (ALONE.first_batch, ALONE.check_student, ALONE.attempts, ALONE.repair_steps) == (None, False, 3, 20)
     given = PlannerSpec.from_dict({"name": "hybrid", "diffusion": {"batch_size": 8, "check_student": False}})
     s = make_planner(given, checker).diffusion.settings
     assert (s.batch_size, s.check_student) == (8, False)
+    assert replace(s, student="auto", batch_size=HYBRID.batch_size, check_student=True) == HYBRID
     direct = DiffusionPlanner(alone.model, checker, DiffusionSettings(student=None))
-    assert direct.settings.batch_size == ALONE_DEFAULTS["batch_size"]
-    assert PlannerSpec("hybrid").to_dict()["diffusion"]["batch_size"] is None  # the spec keeps "the planner's choice"
+    assert direct.settings.batch_size == ALONE.batch_size
+    assert PlannerSpec("hybrid").to_dict()["diffusion"] == asdict(HYBRID)
+    assert PlannerSpec.from_dict(PlannerSpec("hybrid").to_dict()) == PlannerSpec("hybrid")
     with pytest.raises(ConfigError, match="check_student"):
         DiffusionSettings(check_student="yes")

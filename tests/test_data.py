@@ -72,7 +72,7 @@ def test_generated_paths_pass_dense_check(tiny_dataset):
     assert len(plans["path"]) == 6
     for path, scene_index in zip(plans["path"], plans["scene_index"]):
         checker.set_scene(plans["scenes"][int(scene_index)])
-        assert checker.check_path(path, 0.005)
+        assert checker.check_path_sampled(path, 0.005)
     report = json.loads((tiny_dataset / "report.json").read_text())
     assert sum(s["plans"] for s in report["splits"].values()) == 6
 

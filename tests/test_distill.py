@@ -5,11 +5,11 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from nicol_drake.errors import ConfigError  # noqa: E402
-from nicol_drake.learning.config import ModelConfig  # noqa: E402
-from nicol_drake.learning.distill import DistillConfig, distill, make_student, teacher_pool  # noqa: E402
-from nicol_drake.learning.model import KeypointDiffusionModel  # noqa: E402
-from nicol_drake.robot import ARM_LOWER, ARM_UPPER, HOME  # noqa: E402
+from nicol_drake.errors import ConfigError
+from nicol_drake.learning.config import ModelConfig
+from nicol_drake.learning.distill import DistillConfig, distill, make_student, teacher_pool
+from nicol_drake.learning.model import KeypointDiffusionModel
+from nicol_drake.robot import ARM_LOWER, ARM_UPPER, HOME
 
 
 @pytest.fixture(scope="module")

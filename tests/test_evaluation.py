@@ -5,9 +5,9 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from nicol_drake.cli import main  # noqa: E402
-from nicol_drake.data.generate import DatasetConfig, generate_dataset  # noqa: E402
-from nicol_drake.evaluation import EvalConfig, evaluate  # noqa: E402
+from nicol_drake.cli import main
+from nicol_drake.data.generate import DatasetConfig, generate_dataset
+from nicol_drake.evaluation import EvalConfig, evaluate
 
 
 @pytest.fixture(scope="module")
@@ -225,4 +225,18 @@ def test_the_default_shootout_names_every_row():
     from nicol_drake.evaluation import SHOOTOUT, shootout_specs
 
     assert list(shootout_specs(EvalConfig(), "keypoints")) == list(SHOOTOUT)
-    assert all(not spec.learned for spec in shootout_specs(EvalConfig(), None).values())
+
+
+def test_the_default_shootout_measures_the_default_planners():
+    """The ``diffusion`` and ``hybrid`` rows are the planners make_planner builds by default (the
+    default checkpoint, its student, the planners' own settings); no requested row is dropped."""
+    from nicol_drake.evaluation import shootout_specs
+    from nicol_drake.planning import DEFAULT_CHECKPOINT, PlannerSpec
+
+    specs = shootout_specs(EvalConfig())
+    assert specs["hybrid"] == PlannerSpec("hybrid", DEFAULT_CHECKPOINT, numeric=EvalConfig().numeric)
+    assert specs["diffusion"] == PlannerSpec("diffusion", DEFAULT_CHECKPOINT)
+    assert all(spec.checkpoint == DEFAULT_CHECKPOINT for spec in specs.values() if spec.learned)
+    from nicol_drake.evaluation.run import _shootout
+
+    assert list(_shootout(("rrtconnect", "hybrid"), EvalConfig(), None)) == ["rrtconnect", "hybrid"]

@@ -10,10 +10,16 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from nicol_drake.errors import ConfigError
-from nicol_drake.families import (FAMILY_BLOCKED_FRACTION, FamilyScene, QuerySampler, sample_family_scene,
-                                  scene_family, shard_families)
+from nicol_drake.queries import QuerySampler
 from nicol_drake.robot import TABLE_TOP_Z, WORKSPACE_LOWER, WORKSPACE_UPPER
 from nicol_drake.scene import SCENE_FAMILIES, SceneSamplingConfig, sample_scene
+from nicol_drake.scene.families import (
+    FAMILY_BLOCKED_FRACTION,
+    FamilyScene,
+    sample_family_scene,
+    scene_family,
+    shard_families,
+)
 
 
 @pytest.fixture(scope="module")
@@ -120,7 +126,7 @@ def test_family_queries(family, home_is_free, queries):
 def test_tabletop_is_the_former_sampler(home_is_free):
     a = sample_scene(np.random.default_rng(11), is_valid=home_is_free)
     b = sample_family_scene(np.random.default_rng(11), SceneSamplingConfig(family="tabletop"), is_valid=home_is_free)
-    assert a == b.scene == sample_scene(np.random.default_rng(11))  # the default validity test is the same
+    assert a == b.scene
 
 
 def test_validity_callback_decides():
@@ -136,8 +142,10 @@ def test_validity_callback_decides():
 
     with pytest.raises(SamplingError, match="shelf"):
         sample_scene(0, SceneSamplingConfig(family="shelf", max_attempts=5), is_valid=lambda s: False)
-    with pytest.raises(InputError, match="home_checker"):
-        sample_scene(0, is_valid=lambda s: True, home_checker=lambda s: True)
+    with pytest.raises(InputError, match="is_valid"):
+        sample_scene(0, is_valid="home")
+    with pytest.raises(TypeError, match="is_valid"):
+        sample_scene(0)  # the caller says what a valid scene is
 
 
 def test_scene_module_does_not_import_collision():

@@ -1,15 +1,15 @@
 import numpy as np
 import pytest
 
-from nicol_drake.collision import CollisionChecker
+from nicol_drake.collision import CollisionChecker, home_is_free
 from nicol_drake.errors import ConfigError
-from nicol_drake.ik import HAND_FRAME, SideGraspConfig, SideGraspSampler
 from nicol_drake.robot import ARM_LOWER, ARM_UPPER
+from nicol_drake.robot.ik import HAND_FRAME, SideGraspConfig, SideGraspSampler
 from nicol_drake.scene import sample_scene
 
 
 def test_side_grasp_solutions_meet_tolerances(rng):
-    scene = sample_scene(np.random.default_rng(1))
+    scene = sample_scene(np.random.default_rng(1), is_valid=home_is_free)
     checker = CollisionChecker(scene)
     sampler = SideGraspSampler(checker)
     sols = sampler.sample(rng, 10)

@@ -7,11 +7,11 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from nicol_drake.collision import CollisionChecker  # noqa: E402
-from nicol_drake.errors import ConfigError  # noqa: E402
-from nicol_drake.learning.checkpoint import load_checkpoint  # noqa: E402
-from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings  # noqa: E402
-from nicol_drake.robot import HOME  # noqa: E402
+from nicol_drake.collision import CollisionChecker
+from nicol_drake.errors import ConfigError
+from nicol_drake.learning.checkpoint import load_checkpoint
+from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
+from nicol_drake.robot import HOME
 
 
 @pytest.mark.parametrize("threads", [1, 2])

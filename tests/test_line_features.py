@@ -1,4 +1,4 @@
-"""The query's straight line as a model condition (nicol_drake.line_features, ModelConfig.line_points):
+"""The query's straight line as a model condition (nicol_drake.collision.line_features, ModelConfig.line_points):
 the features, the model, growing one from a start/goal model, the dataset and the planner."""
 
 from __future__ import annotations
@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from nicol_drake.collision.line_features import FD_STEP, feature_dim, line_features
 from nicol_drake.errors import ConfigError, InputError
-from nicol_drake.line_features import FD_STEP, feature_dim, line_features
 from nicol_drake.robot import HOME
 from nicol_drake.scene import Cuboid, Scene
 
@@ -18,7 +18,7 @@ WALL = Scene((Cuboid("wall", (0.3, 0.04, 0.3), (0.5, -0.3, 0.95)),))
 
 @pytest.fixture(scope="module")
 def wall():
-    from nicol_drake.spheres import SphereTier
+    from nicol_drake.collision.spheres import SphereTier
 
     tier = SphereTier(threads=1)
     tier.set_scene(WALL)
@@ -189,12 +189,12 @@ def test_the_dataset_gives_each_sample_its_features(tmp_path):
     """Each training sample's features are those of its start, goal and scene; the distillation
     of a line teacher computes them for its pool (and the grasp pairs' in the robot-only scene)."""
     torch = pytest.importorskip("torch")
+    from nicol_drake.cli.distill import run_distill
+    from nicol_drake.collision.spheres import SphereTier
     from nicol_drake.data.dataset import PlanDataset
     from nicol_drake.data.generate import DatasetConfig, generate_dataset
     from nicol_drake.learning.checkpoint import load_checkpoint, save_checkpoint
     from nicol_drake.learning.model import KeypointDiffusionModel
-    from nicol_drake.spheres import SphereTier
-    from nicol_drake.training_cli import run_distill
 
     out = tmp_path / "d"
     generate_dataset(DatasetConfig(scenes=2, plans_per_scene=2, scenes_per_shard=1, seed=3, restarts=1,
@@ -247,7 +247,7 @@ def test_the_planner_gives_a_line_model_its_queries_features():
 
 
 def _tier():
-    from nicol_drake.spheres import SphereTier
+    from nicol_drake.collision.spheres import SphereTier
 
     tier = SphereTier(threads=1)
     tier.set_scene(WALL)

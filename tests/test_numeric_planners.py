@@ -41,14 +41,14 @@ def verifier():
 @pytest.fixture(scope="module")
 def blocked_pair(checker):
     assert checker.check_config(BLOCKED_START) and checker.check_config(BLOCKED_GOAL)
-    assert not checker.check_path([BLOCKED_START, BLOCKED_GOAL], 0.005)
+    assert not checker.check_path_sampled([BLOCKED_START, BLOCKED_GOAL], 0.005)
     return BLOCKED_START.copy(), BLOCKED_GOAL.copy()
 
 
 @pytest.fixture(scope="module")
 def free_pair(checker):
     q_goal = robot.HOME + np.array([0.1, 0.1, -0.1, 0.1, 0.0, 0.1, 0.05, 0.0])
-    assert checker.check_path([robot.HOME, q_goal], 0.005)
+    assert checker.check_path_sampled([robot.HOME, q_goal], 0.005)
     return robot.HOME.copy(), q_goal
 
 
@@ -128,7 +128,7 @@ def test_blocked_query_every_planner(checker, verifier, blocked_pair, name):
     assert result.status == "success", result.status
     assert not result.statistics["straight_line"] and len(result.keypoints) >= 3
     assert_joins(result.keypoints, q_start, q_goal)
-    assert verifier.check_path(result.keypoints, 0.005)
+    assert verifier.check_path_sampled(result.keypoints, 0.005)
     assert checker.check_path(result.keypoints) and result.certified
     assert result.clearance_floor == checker.clearance_floor
     assert result.planner == name
@@ -144,7 +144,7 @@ def test_aorrtc_free_straight_line_without_shortcut(checker, free_pair):
     result = plan(checker, q_start, q_goal, settings)
     assert result.success
     assert_joins(result.keypoints, q_start, q_goal)
-    assert checker.check_path(result.keypoints, 0.005)
+    assert checker.check_path_sampled(result.keypoints, 0.005)
 
 
 def test_start_in_collision(checker, colliding_q):
@@ -189,8 +189,8 @@ class _FailingDenseCheck:
     def __getattr__(self, name):
         return getattr(self._checker, name)
 
-    def check_path(self, path, step=None):
-        return len(path) <= 2 and self._checker.check_path(path, step)
+    def check_path(self, path):
+        return len(path) <= 2 and self._checker.check_path(path)
 
 
 def test_path_failing_the_re_check_is_path_invalid(checker, blocked_pair):

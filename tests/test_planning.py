@@ -34,9 +34,9 @@ def wall_query():
 
 
 def _hybrid(model, checker, direct_first=True, **kw):
-    from nicol_drake.planning.numeric import NumericPlanner, PlannerSettings
     from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
     from nicol_drake.planning.hybrid import HybridPlanner
+    from nicol_drake.planning.numeric import NumericPlanner, PlannerSettings
 
     diffusion = DiffusionPlanner(model, checker, DiffusionSettings(batch_size=4, steps=2, max_rounds=1, **kw))
     return HybridPlanner(diffusion, NumericPlanner(checker, PlannerSettings(seed=1)), direct_first=direct_first)
@@ -51,7 +51,7 @@ def test_easy_query_succeeds(tiny_model, direct_first):
     assert res.success
     np.testing.assert_allclose(res.keypoints[0], HOME)
     np.testing.assert_allclose(res.keypoints[-1], q_goal)
-    assert checker.check_path(res.keypoints, 0.005)
+    assert checker.check_path_sampled(res.keypoints, 0.005)
     if direct_first:  # the free straight line, no network call
         assert res.planner == "direct" and len(res.keypoints) == 2
         assert res.times["inference"] == 0 and res.times["collision"] > 0
@@ -65,7 +65,7 @@ def test_blocked_query_falls_back_to_numeric(tiny_model, wall_query):
     res = planner.plan(a, b)
     assert res.success and res.planner == "rrtconnect"
     assert res.statistics["in_batch_success_rate"] == 0.0
-    assert checker.check_path(res.keypoints, 0.005)
+    assert checker.check_path_sampled(res.keypoints, 0.005)
     assert res.times["inference"] > 0 and res.times["total"] >= res.times["inference"]
 
 
@@ -93,7 +93,7 @@ def test_diffusion_alone_reports_batch_rate(tiny_model, wall_query):
     assert res.status in ("success", "no_plan_found")
     assert 0.0 <= res.statistics["in_batch_success_rate"] <= 1.0
     if res.success:
-        assert checker.check_path(res.keypoints, 0.005)
+        assert checker.check_path_sampled(res.keypoints, 0.005)
 
 
 def _straight_plans(starts, goals, horizon=16):
@@ -227,8 +227,8 @@ def test_traced_sampling_matches_eager_at_any_batch_size(tiny_model):
 
 
 def test_settings_validation():
-    from nicol_drake.planning.diffusion import DiffusionSettings
     from nicol_drake.planning import PlannerSpec, make_planner
+    from nicol_drake.planning.diffusion import DiffusionSettings
 
     with pytest.raises(ConfigError, match="sampler"):
         DiffusionSettings(sampler="euler")
@@ -262,8 +262,8 @@ def test_retreat_plans_between_the_retreat_configurations_when_the_query_fails(t
     """A board between two side grasps blocks every straight plan of the (fake) network; with
     ``retreat`` the planner plans between the grasps' retreats (the board's back edge is ahead
     of them) and returns start, retreat, plan, retreat, goal, certified."""
-    from nicol_drake.ik import SideGraspSampler
     from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
+    from nicol_drake.robot.ik import SideGraspSampler
 
     ik = SideGraspSampler(CollisionChecker())
     a, b = ik.solve(np.array([0.6, -0.45, 1.0])).q, ik.solve(np.array([0.6, -0.2, 1.0])).q
@@ -379,8 +379,9 @@ def test_attempts_plan_a_failed_query_again_with_noise_of_its_own(tiny_model):
     for bad in (0, -1, 1.5, True, "3"):
         with pytest.raises(ConfigError, match="attempts"):
             DiffusionSettings(attempts=bad)
-    assert DiffusionSettings().for_planner(hybrid=False).attempts == 3
-    assert DiffusionSettings().for_planner(hybrid=True).attempts == 1
+    from nicol_drake.planning.diffusion import ALONE, HYBRID
+
+    assert ALONE.attempts == 3 and HYBRID.attempts == 1
 
 
 def test_first_batch_samples_a_few_then_the_rest_from_the_start(tiny_model, wall_query):
@@ -459,7 +460,8 @@ def test_corner_cuts_shorten_a_certified_plan_and_keep_it_certified():
 def test_corner_cuts_keep_random_certified_polylines_certified():
     """Random certified polylines near a wall: the corner cuts' result is certified, keeps the
     ends and is never longer (hypothesis draws the polylines)."""
-    from hypothesis import given, settings, strategies as st
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
 
     from nicol_drake.planning.smoothing import corner_cuts
 

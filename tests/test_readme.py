@@ -38,3 +38,16 @@ def test_the_registry_snippet_adds_a_planner(capsys):
     finally:
         registry._BUILDERS.clear()
         registry._BUILDERS.update(before)
+
+
+def test_the_scene_snippet_builds_a_scene_and_plans(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(compile(_snippet("scene"), "README.md:scene", "exec"), namespace)
+    result = namespace["result"]
+    assert result.status == "success" and result.certified
+    assert (tmp_path / "scene.json").is_file()
+    from nicol_drake.scene import Scene
+
+    assert Scene.load(tmp_path / "scene.json") == namespace["scene"]
+    assert capsys.readouterr().out.startswith("success ")

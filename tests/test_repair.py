@@ -7,10 +7,11 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from nicol_drake.collision import CollisionChecker  # noqa: E402
-from nicol_drake.planning.repair import RepairSettings, SphereCost, repair  # noqa: E402
-from nicol_drake.robot import HOME  # noqa: E402
-from nicol_drake.scene import Cuboid, Scene  # noqa: E402
+from nicol_drake.collision import CollisionChecker
+from nicol_drake.learning.sphere_cost import SphereCost
+from nicol_drake.planning.repair import RepairSettings, repair
+from nicol_drake.robot import HOME
+from nicol_drake.scene import Cuboid, Scene
 
 WALL = Scene((Cuboid("wall", (0.2, 0.06, 0.3), (0.6, -0.3, 0.95)),))
 WALL_GOAL = np.array([1.197, 0.544, 0.214, -0.109, -0.158, -0.107, -0.286, -0.626])
@@ -72,8 +73,8 @@ def test_the_cost_over_near_pairs_equals_the_cost_over_all_pairs():
 
 
 def test_sphere_cost_needs_a_tier_or_a_model():
+    from nicol_drake.collision.spheres import SphereModel
     from nicol_drake.errors import InputError
-    from nicol_drake.spheres import SphereModel
 
     checker = CollisionChecker(WALL)
     with pytest.raises(InputError, match="sphere tier or a sphere model"):

@@ -5,9 +5,9 @@ import pytest
 
 from nicol_drake.collision import CollisionChecker
 from nicol_drake.errors import InputError
-from nicol_drake.ik import HAND_FRAME
 from nicol_drake.planning.retreat import retreat_configuration
 from nicol_drake.robot import HOME
+from nicol_drake.robot.ik import HAND_FRAME
 from nicol_drake.scene import Cuboid, Scene
 
 

@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
 
+from nicol_drake.collision import home_is_free
 from nicol_drake.errors import ConfigError, FormatError, InputError
 from nicol_drake.robot import TABLE_TOP_Z
 from nicol_drake.scene import Cuboid, Scene, SceneSamplingConfig, sample_scene
@@ -52,7 +53,7 @@ def test_sampled_scenes_meet_constraints(rng):
     from nicol_drake.collision import home_is_free
 
     for _ in range(200):
-        scene = sample_scene(rng, config)
+        scene = sample_scene(rng, config, is_valid=home_is_free)
         assert config.min_cuboids <= len(scene.cuboids) <= config.max_cuboids
         centers = np.array([c.translation for c in scene.cuboids])
         for i in range(len(centers)):
@@ -68,8 +69,8 @@ def test_sampled_scenes_meet_constraints(rng):
 
 
 def test_sampling_is_seeded():
-    a = sample_scene(np.random.default_rng(5))
-    b = sample_scene(np.random.default_rng(5))
+    a = sample_scene(np.random.default_rng(5), is_valid=home_is_free)
+    b = sample_scene(np.random.default_rng(5), is_valid=home_is_free)
     assert a == b
 
 

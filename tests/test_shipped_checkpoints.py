@@ -3,23 +3,23 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from nicol_drake.collision import CollisionChecker  # noqa: E402
-from nicol_drake.learning.checkpoint import load_checkpoint  # noqa: E402
-from nicol_drake.robot import ARM_LOWER, ARM_UPPER  # noqa: E402
-from nicol_drake.scene import Cuboid, Scene  # noqa: E402
+from nicol_drake.collision import CollisionChecker
+from nicol_drake.learning.checkpoint import load_checkpoint
+from nicol_drake.robot import ARM_LOWER, ARM_UPPER
+from nicol_drake.scene import Cuboid, Scene
 
 
 @pytest.fixture(scope="module")
 def easy_query():
     """Two side-grasp configurations (the training distribution) joined by a free straight line."""
-    from nicol_drake.ik import SideGraspSampler
+    from nicol_drake.robot.ik import SideGraspSampler
 
     checker = CollisionChecker()
     sampler = SideGraspSampler(checker)
     rng = np.random.default_rng(3)
     for _ in range(50):
         a, b = (s.q for s in sampler.sample(rng, 2))
-        if checker.check_path([a, b], 0.005):
+        if checker.check_path_sampled([a, b], 0.005):
             return checker, a, b
     raise AssertionError("no free side-grasp pair found")
 
@@ -37,7 +37,7 @@ def test_shipped_checkpoint_loads_and_samples(name, easy_query):
         scene = Scene((Cuboid("box", (0.1, 0.1, 0.2), (0.5, 0.2, 0.9)),))
         kw["point_cloud"] = torch.from_numpy(scene.point_cloud(model.config.num_points, np.random.default_rng(0)))[None]
     if model.config.line_points:
-        from nicol_drake.line_features import line_features
+        from nicol_drake.collision.line_features import line_features
 
         f = line_features(checker.spheres, a[None], b[None], model.config.line_points, model.config.line_cap)
         kw["line_features"] = torch.from_numpy(f).repeat(4, 1)
@@ -56,7 +56,7 @@ def test_easy_query_succeeds_with_the_diffusion_planner_alone(easy_query):
     res = DiffusionPlanner(load_checkpoint("keypoints"), checker, DiffusionSettings(selection="shortest")).plan(q_start, q_goal)
     assert res.success and res.planner == "diffusion"
     assert res.statistics["in_batch_success_rate"] > 0.5
-    assert checker.check_path(res.keypoints, 0.005)
+    assert checker.check_path_sampled(res.keypoints, 0.005)
 
 
 def test_the_shipped_student_plans_the_easy_query_in_two_network_evaluations(easy_query):
@@ -81,10 +81,10 @@ def test_the_shipped_line_pair_plans_a_blocked_query():
     the query's line features; a blocked side-grasp query in a cluttered scene (seed 3) is planned
     and certified by the network alone (no backup)."""
     from nicol_drake.collision import home_is_free
-    from nicol_drake.families import sample_family_scene
-    from nicol_drake.ik import SideGraspSampler
     from nicol_drake.planning.registry import PlannerSpec, make_planner
+    from nicol_drake.robot.ik import SideGraspSampler
     from nicol_drake.scene import SceneSamplingConfig
+    from nicol_drake.scene.families import sample_family_scene
 
     checker = CollisionChecker(threads=1)
     rng = np.random.default_rng(3)

@@ -6,8 +6,15 @@ import pytest
 from nicol_drake.errors import ConfigError, InputError
 from nicol_drake.robot import HOME
 from nicol_drake.scene import Cuboid, Scene
-from nicol_drake.systems import (DiffusionPlannerSystem, PlannerSystem, Planner, build_closed_loop, load_scenario,
-                                 run_closed_loop, scenario_from_yaml, simulate_closed_loop)
+from nicol_drake.systems import (
+    Planner,
+    PlannerSystem,
+    build_closed_loop,
+    load_scenario,
+    run_closed_loop,
+    scenario_from_yaml,
+    simulate_closed_loop,
+)
 from nicol_drake.timing import TimingSettings
 
 #: A short motion (about 0.45 rad, under a second at the default limits); the straight line is free.
@@ -54,7 +61,7 @@ class BlindChecker:
     def check_configs(self, Q):
         return np.ones(len(Q), bool)
 
-    def check_path(self, path, step=None):
+    def check_path(self, path):
         return True
 
     def check_config(self, q):
@@ -260,6 +267,3 @@ def test_shipped_replan_scenario_replans_once():
     assert 1.5 <= report.plan_times[1] <= 1.52
     assert report.goal_reached and not report.arm_contact
 
-
-def test_the_first_name_of_the_planner_system_still_works():
-    assert DiffusionPlannerSystem is PlannerSystem

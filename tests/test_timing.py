@@ -98,7 +98,7 @@ class _CorridorChecker:
     def check_configs(self, Q):
         return _distance_to_polyline(np.asarray(Q), self.polyline) <= self.width
 
-    def check_path(self, path, step):
+    def check_path_sampled(self, path, step):
         return bool(self.check_configs(interpolate_path(path, step)).all())
 
     def check_config(self, q):

@@ -11,9 +11,9 @@ import json
 import numpy as np
 
 from nicol_drake.collision import CollisionChecker
+from nicol_drake.collision.spheres import FREE, SphereModel
 from nicol_drake.resources import models_dir
 from nicol_drake.robot import ARM_LOWER, ARM_UPPER
-from nicol_drake.spheres import FREE, SphereModel
 
 
 def _inside_primitive(part, pts) -> np.ndarray:

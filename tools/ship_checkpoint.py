@@ -16,7 +16,7 @@ import json
 import shutil
 from pathlib import Path
 
-from nicol_drake.data.dataset import _hash  # the hash PlanDataset.manifest_hash records
+from nicol_drake.data.dataset import _hash
 
 
 def rebuilt_manifest(extra: dict) -> dict:

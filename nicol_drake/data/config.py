@@ -8,10 +8,14 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from ..collision import DEFAULT_FLOOR
+from ..configs import dataclass_from_dict
 from ..errors import ConfigError, InputError
-from ..ik import SideGraspConfig
 from ..planning.numeric import PlannerSettings
+from ..planning.registry import PlannerSpec, resolve_student
+from ..robot.ik import SideGraspConfig
 from ..scene import SceneSamplingConfig
+from ..scene.families import validate_family_weights
 from . import representations as rep
 
 DATASET_FORMAT_VERSION = 1
@@ -55,12 +59,12 @@ class DatasetConfig:
     numeric: PlannerSettings = field(default_factory=_default_numeric)
     restarts: int = 3  # best (shortest) of this many seeded plans for a non-direct query
     dense_step: float = 0.05  # step of the stored dense path
-    clearance_floor: float = 1e-3  # every stored plan (and the straight line) is certified at this clearance (m)
+    clearance_floor: float = DEFAULT_FLOOR  # every stored plan (and the straight line) is certified at this clearance (m)
     keypoint_threshold: float = rep.KEYPOINT_THRESHOLD
     fixed_step: float = rep.FIXED_STEP
     scene: SceneSamplingConfig = field(default_factory=SceneSamplingConfig)
     ik: SideGraspConfig = field(default_factory=SideGraspConfig)
-    # scene families (nicol_drake.families): weights; each scene's family is drawn from the seed
+    # scene families (nicol_drake.scene.families): weights; each scene's family is drawn from the seed
     # and the scene index. The default is left out of to_dict, so one-family datasets (and their
     # manifests) are those of before families existed.
     families: dict = field(default_factory=lambda: dict(DEFAULT_FAMILIES))
@@ -79,8 +83,6 @@ class DatasetConfig:
     label_clearance: float | None = None
 
     def __post_init__(self):
-        from ..families import validate_family_weights
-
         object.__setattr__(self, "families", validate_family_weights(self.families, "families"))
         if self.label_planner is not None:
             object.__setattr__(self, "label_planner", _label_spec(self.label_planner))
@@ -146,7 +148,6 @@ class DatasetConfig:
         """A config from a mapping (a manifest's ``config``, ``--config``); the flat keys of
         manifests written before the settings were nested (``planner``, ``time_budget``,
         ``simplify``, ``simplify_time``, ``scene_config``, ``ik_config``) are read too."""
-        from ..configs import dataclass_from_dict
 
         if isinstance(d, dict) and set(d) & (set(_LEGACY_NUMERIC) | {"scene_config", "ik_config"}):
             d = dict(d)
@@ -168,7 +169,6 @@ LABEL_CHECKPOINT = "keypoints_families"
 def _label_spec(spec) -> dict:
     """``DatasetConfig.label_planner`` validated: a learned planner's spec as a mapping, with its
     checkpoint named."""
-    from ..planning.registry import PlannerSpec
 
     if not isinstance(spec, dict):
         raise ConfigError(f"label_planner: expected a planner spec mapping such as {{'name': 'hybrid'}}, got {spec!r}")
@@ -185,7 +185,6 @@ def label_weights(spec: dict) -> dict:
     import json
 
     from ..learning.checkpoint import resolve_checkpoint
-    from ..planning.registry import PlannerSpec, resolve_student
 
     parsed = PlannerSpec.from_dict(spec, "label_planner")
     names = [parsed.checkpoint, resolve_student(parsed.checkpoint, parsed.diffusion).student]

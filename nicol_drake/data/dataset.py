@@ -12,8 +12,11 @@ import os
 
 import numpy as np
 
+from ..collision.line_features import feature_dim, line_features
+from ..collision.spheres import SphereTier
 from ..errors import InputError
 from ..scene import Cuboid, Scene
+from ..scene.families import shard_families
 from . import representations as rep
 from .config import SPLITS
 from .reader import iter_shards, load_manifest
@@ -31,11 +34,10 @@ def scene_from_arrays(arrays: dict, i: int) -> Scene:
 def load_plans(data_dir, split: str | None = None, *, verify: bool = True, partial: bool = False,
                manifest: dict | None = None) -> dict:
     """All plans of a split (or all splits) as numpy arrays and lists, scenes as :class:`Scene`
-    (``family``: each plan's scene family, see :mod:`nicol_drake.families`). ``partial`` and
+    (``family``: each plan's scene family, see :mod:`nicol_drake.scene.families`). ``partial`` and
     ``manifest``: as in :func:`~nicol_drake.data.reader.iter_shards`."""
     if split is not None and split not in SPLITS:
         raise InputError(f"split: expected one of {list(SPLITS)}, got {split!r}")
-    from ..families import shard_families
 
     out = {"scene_index": [], "split": [], "family": [], "start": [], "goal": [], "blocked": [], "num_keypoints": [],
            "length": [], "path": [], "keypoints": [], "fixed_step": [], "dense": []}
@@ -82,7 +84,7 @@ class PlanDataset:
         partial: read the shards written so far of a dataset that is not complete (its manifest
             as read then is what :attr:`manifest_hash` covers).
         line_points, line_cap: with ``line_points`` > 0 items carry ``line_features``, those of
-            the sample's start and goal in its scene (:func:`nicol_drake.line_features.line_features`;
+            the sample's start and goal in its scene (:func:`nicol_drake.collision.line_features.line_features`;
             computed for every sample here, about 1 ms each).
     """
 
@@ -153,9 +155,7 @@ class PlanDataset:
 
     def line_features_of(self, indices, points: int, cap: float) -> np.ndarray:
         """(len(indices), F) line features of those samples (their start, goal and scene;
-        :func:`nicol_drake.line_features.line_features`), computed scene by scene."""
-        from ..line_features import feature_dim, line_features
-        from ..spheres import SphereTier
+        :func:`nicol_drake.collision.line_features.line_features`), computed scene by scene."""
 
         indices = np.asarray(indices, np.int64)
         tier = SphereTier(threads=1)

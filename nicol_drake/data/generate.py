@@ -28,15 +28,17 @@ from __future__ import annotations
 import json
 import logging
 import time
+from dataclasses import fields
 from pathlib import Path
 
+from .. import __version__
 from ..errors import ConfigError
-from .config import (DATASET_FORMAT_VERSION, DEFAULT_FAMILIES, MAX_CUBOIDS, MIXES, SPLITS, DatasetConfig,
-                     scene_split)
+from ..io import atomic_write_bytes, atomic_write_json, read_json
+from .config import DATASET_FORMAT_VERSION, DEFAULT_FAMILIES, MAX_CUBOIDS, MIXES, SPLITS, DatasetConfig, scene_split
 from .reader import iter_shards, load_manifest
 from .report import dataset_report
 from .shards import generate_shard, plan_query, straight_line_free
-from .storage import atomic_write_json, content_sha256, encode_shard, sha256_bytes, sha256_file
+from .storage import content_sha256, encode_shard, sha256_bytes, sha256_file
 
 logger = logging.getLogger(__name__)
 
@@ -75,9 +77,24 @@ def _shard_is_complete(out: Path, i: int) -> dict | None:
     return record
 
 
-def _manifest(config: DatasetConfig, records: dict[int, dict], command: str) -> dict:
-    from .. import __version__
+#: Up to this many scenes, a new dataset's splits are counted before it is made.
+SPLIT_CHECK_SCENES = 100_000
 
+
+def _warn_empty_splits(config: DatasetConfig) -> None:
+    """Say at once when the dataset's scenes put none in its test (or asked-for validation)
+    split: ``evaluate`` and training's validation need their plans."""
+    if config.scenes > SPLIT_CHECK_SCENES:
+        return
+    splits = [scene_split(config.seed, i, config) for i in range(config.scenes)]
+    for name, fraction in (("test", config.test_fraction), ("val", config.val_fraction)):
+        if fraction > 0 and name not in splits:
+            logger.warning("the %d scenes of this dataset put none in the %s split (%s_fraction %s): it will "
+                           "have no %s plans; make more scenes (--scenes) or choose another --seed",
+                           config.scenes, name, name, fraction, name)
+
+
+def _manifest(config: DatasetConfig, records: dict[int, dict], command: str) -> dict:
     done = [records[i] for i in sorted(records)]
     return {
         "format_version": DATASET_FORMAT_VERSION, "nicol_drake_version": __version__,
@@ -102,18 +119,20 @@ def generate_dataset(config: DatasetConfig, out_dir, *, workers: int = 2, ray_ad
     (out / "shards").mkdir(parents=True, exist_ok=True)
     manifest_path = out / "manifest.json"
     if manifest_path.exists():
-        from ..io import read_json
-
         old = read_json(manifest_path, "manifest")
         try:  # compared as configs: older manifests store the same settings under flat keys
-            same = DatasetConfig.from_dict(old.get("config")) == config
-        except ConfigError:
-            same = False
-        if not same:
-            theirs = old.get("config") if isinstance(old.get("config"), dict) else {}
-            diff = sorted(k for k in config.to_dict() if theirs.get(k) != config.to_dict()[k])
-            raise ConfigError(f"{out}: holds a dataset made with another config (differs in {diff}); "
+            theirs, unreadable = DatasetConfig.from_dict(old.get("config")), None
+        except ConfigError as exc:
+            theirs, unreadable = None, exc
+        if theirs is None:
+            raise ConfigError(f"{out}: holds a dataset whose config this version cannot read ({unreadable}); "
+                              "use a new --out")
+        if theirs != config:
+            diff = [f"{f.name}: {getattr(theirs, f.name)!r} there, {getattr(config, f.name)!r} asked"
+                    for f in fields(DatasetConfig) if getattr(theirs, f.name) != getattr(config, f.name)]
+            raise ConfigError(f"{out}: holds a dataset made with another config ({'; '.join(diff)}); "
                               "use a new --out or the same settings")
+    _warn_empty_splits(config)
     records = {}
     for i in range(config.num_shards):
         r = _shard_is_complete(out, i)
@@ -133,7 +152,6 @@ def generate_dataset(config: DatasetConfig, out_dir, *, workers: int = 2, ray_ad
         nonlocal plans_done
         i = summary["shard"]
         path = out / "shards" / shard_name(i)
-        from .storage import atomic_write_bytes
 
         atomic_write_bytes(path, data)
         record = {**summary, "file": f"shards/{shard_name(i)}", "file_sha256": sha256_bytes(data)}

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import FormatError
+from ..io import read_json
 from .config import DATASET_FORMAT_VERSION
 from .storage import read_shard, sha256_file
 
@@ -13,7 +14,6 @@ def load_manifest(data_dir) -> dict:
     path = Path(data_dir) / "manifest.json"
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no dataset manifest (run nicol-drake generate-data first)")
-    from ..io import read_json
 
     manifest = read_json(path, "manifest")
     if manifest.get("format_version") != DATASET_FORMAT_VERSION:

@@ -17,7 +17,6 @@ def _stats(x: np.ndarray) -> dict:
 
 
 def dataset_report(data_dir) -> dict:
-
     cols = {k: [] for k in ("split", "angular", "length", "nkp", "blocked", "direct", "ptime", "ttime", "nfix")}
     for arrays, _ in iter_shards(data_dir):
         split = arrays["scenes/split"][arrays["plans/scene"]]

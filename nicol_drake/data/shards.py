@@ -8,8 +8,15 @@ from dataclasses import replace
 
 import numpy as np
 
+from ..collision import CollisionChecker, home_is_free, interpolate_path
+from ..errors import ConfigError
+from ..planning.numeric import NumericPlanner
+from ..planning.registry import PlannerSpec, make_planner
+from ..planning.result import PlanResult
+from ..robot.ik import SideGraspSampler
+from ..scene.families import FAMILY_BLOCKED_FRACTION, family_code, sample_family_scene, scene_family
 from . import representations as rep
-from .config import DEFAULT_FAMILIES, MAX_CUBOIDS, SPLITS, DatasetConfig, scene_split
+from .config import DEFAULT_FAMILIES, LABEL_END_SHARE, MAX_CUBOIDS, SPLITS, DatasetConfig, label_weights, scene_split
 from .storage import ragged
 
 _worker_cache: dict = {}
@@ -20,9 +27,6 @@ def _worker_tools(config: DatasetConfig):
     the scene validity test per process (building them costs ~0.3 s)."""
     key = json.dumps(config.to_dict(), sort_keys=True)
     if _worker_cache.get("key") != key:
-        from ..collision import CollisionChecker, home_is_free
-        from ..ik import SideGraspSampler
-
         checker = CollisionChecker(threads=1, clearance_floor=config.clearance_floor)
         base = config.scene
         _worker_cache.update(
@@ -36,13 +40,9 @@ def _worker_tools(config: DatasetConfig):
 
 def _label_planner(checker, config: DatasetConfig):
     """The learned planner of ``config.label_planner`` on ``checker``, built once per process."""
-    from ..planning.registry import PlannerSpec, make_planner
 
     key = (id(checker), json.dumps([config.label_planner, config.label_weights], sort_keys=True))
     if _worker_cache.get("label_key") != key:
-        from ..errors import ConfigError
-        from .config import label_weights
-
         here = label_weights(config.label_planner)
         if here != config.label_weights:
             raise ConfigError(f"label_weights: the label planner's checkpoints here ({here}) are not those the "
@@ -56,8 +56,6 @@ def plan_query(checker, config: DatasetConfig, q_start, q_goal, direct: bool, se
     """The straight line when it is free; else the shortest of ``len(seeds)`` seeded plans (each
     certified by the planner), or with ``config.label_planner`` that planner's plan (its numeric
     backup seeded with ``seeds[0]``; certified too)."""
-    from ..planning.numeric import NumericPlanner
-    from ..planning.result import PlanResult
 
     stats = {"planning_time": 0.0, "simplification_time": 0.0, "total_time": 0.0,
              "num_collision_checks": 0, "attempts": 0}
@@ -103,7 +101,6 @@ def label_floors(checker, config: DatasetConfig, q_start, q_goal) -> list[float]
     """The clearances (m) a label planner's plan of a blocked query is tried at, in order: with
     ``config.label_clearance``, first ``min(label_clearance, LABEL_END_SHARE x the nearer end's
     clearance)`` where that is above ``config.clearance_floor``; then ``clearance_floor``."""
-    from .config import LABEL_END_SHARE
 
     floors = [float(config.clearance_floor)]
     if config.label_clearance is not None:
@@ -123,11 +120,10 @@ def straight_line_free(checker, q_a, q_b) -> bool:
 def generate_shard(config: DatasetConfig, shard_index: int) -> tuple[dict[str, np.ndarray], dict]:
     """Arrays and a summary of one shard (pure function of config and index).
 
-    Each scene's family comes from :func:`nicol_drake.families.scene_family`; its start and goal
+    Each scene's family comes from :func:`nicol_drake.scene.families.scene_family`; its start and goal
     targets from the family's grasp regions (tabletop and clutter: the side-grasp box), and at
     least the family's share of its queries is wanted blocked
-    (:data:`~nicol_drake.families.FAMILY_BLOCKED_FRACTION`, or the mix's share when larger)."""
-    from ..families import FAMILY_BLOCKED_FRACTION, sample_family_scene, scene_family
+    (:data:`~nicol_drake.scene.families.FAMILY_BLOCKED_FRACTION`, or the mix's share when larger)."""
 
     checker, grasps, scene_configs, is_valid = _worker_tools(config)
     first = shard_index * config.scenes_per_shard
@@ -169,10 +165,6 @@ def generate_shard(config: DatasetConfig, shard_index: int) -> tuple[dict[str, n
 
 
 def _shard_arrays(config: DatasetConfig, scenes, plans) -> dict[str, np.ndarray]:
-    from ..collision import interpolate_path
-
-    from ..families import family_code
-
     S = len(scenes)
     width = max([MAX_CUBOIDS] + [len(s[2].cuboids) for s in scenes])
     size = np.zeros((S, width, 3))
@@ -191,7 +183,7 @@ def _shard_arrays(config: DatasetConfig, scenes, plans) -> dict[str, np.ndarray]
         "scenes/index": np.array([s[0] for s in scenes], np.int64),
         "scenes/split": np.array([SPLITS.index(s[1]) for s in scenes], np.int8),
         "scenes/num_cuboids": n_cub, "scenes/size": size, "scenes/translation": trans, "scenes/rpy": rpy,
-        **({} if config.families == DEFAULT_FAMILIES else  # the family codes: nicol_drake.families.shard_families
+        **({} if config.families == DEFAULT_FAMILIES else  # the family codes: nicol_drake.scene.families.shard_families
            {"scenes/family": np.array([family_code(s[3]) for s in scenes], np.int8)}),
         "plans/scene": np.array([p["scene"] for p in plans], np.int32),
         "plans/start": np.array([p["start"] for p in plans]).reshape(-1, 8),

@@ -17,7 +17,6 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import FormatError
-from ..io import atomic_write_bytes, atomic_write_json  # noqa: F401 (re-exported)
 
 SHARD_FORMAT_VERSION = 1
 

@@ -5,20 +5,23 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+from ..configs import dataclass_from_dict
 from ..errors import ConfigError
 from ..planning.diffusion import DiffusionSettings
 from ..planning.numeric import PlannerSettings
+from ..planning.registry import DEFAULT_CHECKPOINT, PlannerSpec
 
 #: The paper's Table 2 variants, named as their checkpoints (shipped or trained by
-#: ``tools/train_all.sh``): variant name -> checkpoint.
+#: ``experiments/train_all.sh``): variant name -> checkpoint.
 VARIANTS = {name: name for name in ("fixed_step", "keypoints_pc", "keypoints", "keypoints_pc_refined",
                                     "keypoints_refined")}
 #: The paper's name of each variant (its Table 2), shown beside ours in the report.
 PAPER_NAMES = {"fixed_step": "fixed-step", "keypoints_pc": "keypoints", "keypoints": "ablation",
                "keypoints_pc_refined": "keypoints-refined", "keypoints_refined": "ablation-refined"}
-#: The shoot-out's rows, run by default: every label of :func:`shootout_specs`.
-SHOOTOUT = ("diffusion-ddpm", "diffusion-ddim", "diffusion-ddim-repair", "hybrid", "hybrid-no-direct", "rrtconnect",
-            "prmstar", "aorrtc")
+#: The shoot-out's rows, run by default: every label of :func:`shootout_specs`: the paper's loop
+#: (``diffusion-*``), the default planners (``diffusion``, ``hybrid``) and the numeric ones.
+SHOOTOUT = ("diffusion-ddpm", "diffusion-ddim", "diffusion-ddim-repair", "diffusion", "hybrid", "hybrid-no-direct",
+            "rrtconnect", "prmstar", "aorrtc")
 #: Gradient steps of the ``*-repair`` rows (see :mod:`nicol_drake.planning.repair`).
 REPAIR_STEPS = 20
 
@@ -68,15 +71,17 @@ class EvalConfig:
 
     @classmethod
     def from_dict(cls, d: dict) -> "EvalConfig":
-        from ..configs import dataclass_from_dict
-
         return dataclass_from_dict(cls, d, "evaluation config")
 
 
-def shootout_specs(config: EvalConfig, checkpoint: str | None) -> dict:
+def shootout_specs(config: EvalConfig, checkpoint: str | None = None) -> dict:
     """The shoot-out's planners, by row label: :class:`~nicol_drake.planning.PlannerSpec` each.
-    Rows of learned planners are left out when ``checkpoint`` is None."""
-    from ..planning.registry import PlannerSpec
+
+    The ``diffusion-*`` rows are the paper's loop with ``config.diffusion``; ``diffusion`` and the
+    ``hybrid`` rows are the planners as ``make_planner`` builds them by default (their own
+    settings, the checkpoint's shipped student), with ``config.numeric`` for the hybrid's backup.
+    ``checkpoint``: of every learned row (default :data:`~nicol_drake.planning.DEFAULT_CHECKPOINT`)."""
+    checkpoint = checkpoint or DEFAULT_CHECKPOINT
 
     ddim = config.diffusion
     numeric = config.numeric
@@ -85,10 +90,11 @@ def shootout_specs(config: EvalConfig, checkpoint: str | None) -> dict:
                                       diffusion=replace(ddim, sampler="ddpm", steps=DiffusionSettings.steps)),
         "diffusion-ddim": PlannerSpec("diffusion", checkpoint, diffusion=ddim),
         "diffusion-ddim-repair": PlannerSpec("diffusion", checkpoint, diffusion=replace(ddim, repair_steps=REPAIR_STEPS)),
-        "hybrid": PlannerSpec("hybrid", checkpoint, numeric=numeric, diffusion=ddim),
-        "hybrid-no-direct": PlannerSpec("hybrid", checkpoint, numeric=numeric, diffusion=ddim, direct_first=False),
+        "diffusion": PlannerSpec("diffusion", checkpoint),
+        "hybrid": PlannerSpec("hybrid", checkpoint, numeric=numeric),
+        "hybrid-no-direct": PlannerSpec("hybrid", checkpoint, numeric=numeric, direct_first=False),
         "rrtconnect": PlannerSpec("rrtconnect", numeric=numeric),
         "prmstar": PlannerSpec("prmstar", numeric=numeric),
         "aorrtc": PlannerSpec("aorrtc", numeric=numeric),
     }
-    return {k: v for k, v in specs.items() if checkpoint is not None or not v.learned}
+    return specs

@@ -14,6 +14,9 @@ from typing import Callable
 
 import numpy as np
 
+from ..planning.numeric import PLANNERS
+from ..scene import SCENE_FAMILIES
+
 
 def stats(x) -> dict:
     """mean, variance, max, min, median and p90 of ``x`` (``None`` each when empty)."""
@@ -133,7 +136,6 @@ def subset(queries: dict, idx) -> dict:
 def family_indices(queries: dict, n: int) -> dict:
     """family -> indices of the first ``n`` queries in scenes of that family (families in the
     order of :data:`nicol_drake.scene.SCENE_FAMILIES`; datasets without families are tabletop)."""
-    from ..scene import SCENE_FAMILIES
 
     fam = np.asarray(queries.get("family", ["tabletop"] * n))[:n]
     if len(fam) < n:
@@ -165,7 +167,6 @@ def shootout_metrics(shoot_rows: dict, blocked, checkpoint: str | None) -> dict:
     """Per planner: success, time (all queries and the blocked ones), path length relative to the
     shortest plan any planner found; for the hybrids, how their plans were made and the issue's
     two targets (median time / RRTConnect's, median per-query length / AORRTC's)."""
-    from ..planning.numeric import PLANNERS
 
     blocked = np.asarray(blocked, bool)
     names = list(shoot_rows)

@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..data.dataset import load_plans
 from ..errors import ConfigError
 from .config import EvalConfig
 
 
 def select_queries(data_dir, config: EvalConfig) -> dict:
-    from ..data.dataset import load_plans
-
     plans = load_plans(data_dir, "test")
     n = len(plans["start"])
     if n == 0:

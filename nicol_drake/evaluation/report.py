@@ -6,6 +6,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..io import atomic_path
+from ..robot import ARM_LOWER, ARM_UPPER
+from .config import PAPER_NAMES
+
 
 def _fmt(v, pct=False):
     if v is None or v != v:  # None or NaN: not measured
@@ -22,7 +26,6 @@ def format_markdown(report: dict) -> str:
              "| variant (paper's name) | success all | success hard | success blocked | in-batch success, blocked "
              "| length diff mean | var | max | min | inference mean (s) | collision mean (s) | full mean (s) |",
              "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
-    from .config import PAPER_NAMES
 
     for name, v in report["variants"].items():
         d, t = v["length_difference"], v["times"]
@@ -75,8 +78,6 @@ def format_markdown(report: dict) -> str:
 
 
 def _save(fig, path: Path) -> None:
-    from ..io import atomic_path
-
     with atomic_path(path, ".png") as tmp:
         fig.savefig(tmp, dpi=120)
 
@@ -100,8 +101,6 @@ def _plots(report: dict, example, out: Path) -> None:
         _save(fig, out / "in_batch_success.png")
         plt.close(fig)
     if example is not None and example[2]:
-        from ..robot import ARM_LOWER, ARM_UPPER
-
         name, qi, cands = example
         fig, axes = plt.subplots(2, 4, figsize=(12, 5), sharex=True)
         for pts, rnd, ok in cands:

@@ -9,9 +9,18 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
+from ..collision import CollisionChecker
 from ..errors import ConfigError
+from ..io import atomic_write_text
+from ..planning.registry import PlannerSpec, make_planner
 from .config import SHOOTOUT, VARIANTS, EvalConfig, shootout_specs
-from .metrics import shootout_metrics, shootout_metrics_by_family, variant_metrics, variant_metrics_by_family
+from .metrics import (
+    family_indices,
+    shootout_metrics,
+    shootout_metrics_by_family,
+    variant_metrics,
+    variant_metrics_by_family,
+)
 from .queries import select_queries
 from .report import _plots, format_markdown
 
@@ -56,7 +65,7 @@ def _shootout(shootout, config: EvalConfig, checkpoint) -> dict:
     unknown = [name for name in shootout if name not in SHOOTOUT]
     if unknown:
         raise ConfigError(f"shootout: unknown planner(s) {unknown}; expected some of {list(SHOOTOUT)}")
-    return {name: specs[name] for name in shootout if name in specs}
+    return {name: specs[name] for name in shootout}
 
 
 def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shootout=SHOOTOUT,
@@ -68,13 +77,11 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
         variants: label -> checkpoint of the diffusion variants (default :data:`VARIANTS`).
         shootout: labels of :func:`shootout_specs` (default :data:`SHOOTOUT`), or a dict of
             label -> :class:`~nicol_drake.planning.PlannerSpec` to compare any planners.
-        shootout_checkpoint: checkpoint of the learned shoot-out rows (default: the first
-            variant's); without one, those rows are left out.
+        shootout_checkpoint: checkpoint of the learned shoot-out rows (default: the planners'
+            default, :data:`~nicol_drake.planning.DEFAULT_CHECKPOINT`).
         extra_shootout: label -> :class:`~nicol_drake.planning.PlannerSpec` rows added after
             those of ``shootout`` (e.g. a hybrid with another checkpoint).
     """
-    from ..collision import CollisionChecker
-    from ..planning.registry import PlannerSpec, make_planner
 
     config = config or EvalConfig()
     variants = VARIANTS if variants is None else variants
@@ -87,7 +94,6 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
     recheck = _Recheck(CollisionChecker(threads=2, tier="drake"), config.recheck_step)
     ddim = config.diffusion
     rnd = queries["random"]
-    from .metrics import family_indices
 
     report = {"config": asdict(config), "data": str(data_dir), "queries": int(rnd.sum()),
               "queries_by_family": {f: int(rnd[idx].sum()) for f, idx in family_indices(queries, n).items()},
@@ -110,8 +116,8 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
                   f"({time.perf_counter() - t:.0f} s)", flush=True)
 
     m = min(config.shootout_queries, int(rnd.sum()))
-    ckpt = shootout_checkpoint or next(iter(variants.values()), None)
-    specs = {**_shootout(shootout, config, None if ckpt is None else str(ckpt)), **(extra_shootout or {})}
+    ckpt = None if shootout_checkpoint is None else str(shootout_checkpoint)
+    specs = {**_shootout(shootout, config, ckpt), **(extra_shootout or {})}
     shoot_rows = {}
     if specs and m:
         for name, spec in specs.items():
@@ -125,7 +131,6 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
         report["shootout_by_family"] = shootout_metrics_by_family(shoot_rows, queries, label)
     report["dense_recheck_failures"] = recheck.failed
     report["uncertified_successes"] = recheck.uncertified
-    from ..io import atomic_write_text
 
     atomic_write_text(out / "report.json", json.dumps(report, indent=1))
     atomic_write_text(out / "report.md", format_markdown(report))

@@ -31,6 +31,8 @@ from pathlib import Path
 import torch
 
 from ..errors import ConfigError, FormatError, InputError
+from ..io import atomic_path, atomic_write_text
+from ..resources import models_dir
 from .config import ModelConfig
 from .model import KeypointDiffusionModel
 from .normalizer import NORMALIZER_KINDS, JointNormalizer
@@ -53,7 +55,6 @@ def write_tensors(path: Path, tensors: dict[str, torch.Tensor]) -> None:
     """Write ``tensors`` to ``path`` (safetensors) through a temporary file and ``os.replace``."""
     from safetensors.torch import save_file
 
-    from ..io import atomic_path
 
     with atomic_path(path) as tmp:
         save_file(tensors_for_saving(tensors), str(tmp), metadata={"format": "pt"})
@@ -61,7 +62,6 @@ def write_tensors(path: Path, tensors: dict[str, torch.Tensor]) -> None:
 
 def write_json(path: Path, data: dict) -> None:
     """Write ``data`` to ``path`` as indented JSON, atomically."""
-    from ..io import atomic_write_text
 
     atomic_write_text(path, json.dumps(data, indent=2, sort_keys=True, allow_nan=False) + "\n")
 
@@ -269,7 +269,6 @@ def resolve_checkpoint(path_or_name) -> Path:
         raise InputError("checkpoint: expected a path or a name, got ''")
     if os.sep in text or (os.altsep and os.altsep in text) or Path(text).exists():
         return Path(text)
-    from ..resources import models_dir
 
     try:
         return models_dir() / "checkpoints" / text

@@ -1,10 +1,10 @@
 """A collision term for training: the predicted clean plan's penetration into its own scene.
 
-The denoising loss alone lets a scene-conditioned model ignore the scene (reports/learned_planner.md,
-sections 1 and 5): the average plan of a start and goal lowers it almost as well. This term asks
+The denoising loss alone lets a scene-conditioned model ignore the scene (docs/decisions.md): the
+average plan of a start and goal lowers it almost as well. This term asks
 the model's clean-plan estimate ``x0_hat`` (from its output at step ``t``) to stay out of the
 sample's cuboids, which only a model that reads the scene can do. Per sample, the inner spheres
-of the sphere model (:mod:`nicol_drake.spheres`: inside the links, so a sphere in a cuboid is a
+of the sphere model (:mod:`nicol_drake.collision.spheres`: inside the links, so a sphere in a cuboid is a
 collision, and the dataset's own plans cost nothing) at the start and the 16 predicted
 configurations, and optionally at points in between, are tested against the scene's cuboids
 (padded per scene to the most cuboids of any): the mean over those configurations of
@@ -17,7 +17,9 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from ..collision.spheres import SphereModel
 from ..errors import InputError
+from .sphere_cost import SphereCost
 
 
 class SceneCollisionLoss:
@@ -27,8 +29,6 @@ class SceneCollisionLoss:
 
     def __init__(self, scenes: dict, *, margin: float = 0.0, samples_per_segment: int = 1, spheres: str = "inner",
                  device="cpu"):
-        from ..planning.repair import SphereCost
-        from ..spheres import SphereModel
 
         if not scenes:
             raise InputError("scenes: expected at least one scene")

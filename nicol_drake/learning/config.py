@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, fields
 
+from ..collision.line_features import feature_dim
 from ..errors import ConfigError
 
 BETA_SCHEDULES = ("squaredcos_cap_v2", "linear")
@@ -61,7 +62,7 @@ class ModelConfig:
     #: so ``freeze_encoder`` must be false).
     scene_encoder: str = "pointnet"
 
-    # -- The query's straight line (nicol_drake.line_features) -------------------------------------
+    # -- The query's straight line (nicol_drake.collision.line_features) -------------------------------------
     #: Configurations on the straight line from start to goal whose per-body proximity to the
     #: scene (and its joint gradient) condition the model through a small MLP trained with it;
     #: 0 (the default): off.
@@ -148,7 +149,6 @@ class ModelConfig:
     @property
     def line_feature_dim(self) -> int:
         """Width of one query's line features (0 when ``line_points`` is 0)."""
-        from ..line_features import feature_dim
 
         return feature_dim(self.line_points) if self.line_points else 0
 

@@ -11,7 +11,7 @@ checkpoint whose ``sampling_steps`` is 1, so every planner samples it in one ste
 Conditions are the (start, goal) pairs of a dataset's training samples (starts include the
 keypoints a continuation round starts from), so the student sees the teacher's own input
 distribution. A teacher conditioned on its queries' line features (``ModelConfig.line_points``,
-:mod:`nicol_drake.line_features`) is distilled with each condition's features in its triple; the
+:mod:`nicol_drake.collision.line_features`) is distilled with each condition's features in its triple; the
 student reads them as the teacher does. Point-cloud teachers are not distilled (yet).
 """
 
@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from ..configs import dataclass_from_dict
 from ..errors import ConfigError
 
 
@@ -57,8 +58,6 @@ class DistillConfig:
 
     @classmethod
     def from_dict(cls, d) -> "DistillConfig":
-        from ..configs import dataclass_from_dict
-
         return dataclass_from_dict(cls, d, "distill config")
 
 

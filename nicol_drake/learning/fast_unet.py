@@ -2,7 +2,7 @@
 
 The same arithmetic as the U-Net (outputs equal to float rounding, ~1e-6), arranged for small
 batches on one CPU thread, where oneDNN's convolutions spend most of a denoising step
-(``tools/bench_model.py``):
+(``experiments/bench_model.py``):
 
 - activations stay channels-last, ``(B, T, C)``, and every convolution is one matrix product
   of its shifted windows (``(B*T, k*C_in) @ (k*C_in, C_out)``), the transposed up-sampling one

@@ -6,7 +6,7 @@ the last configuration, fall back to a numeric planner) sits on top of :meth:`sa
 Inputs and outputs are in radians: plans ``(B, 16, 8)``, start and goal ``(B, 8)``, optional
 point clouds ``(B, N, 3)`` (m, world frame). The global condition is
 ``concat(normalise(start), normalise(goal)[, encoder(point_cloud)][, line_encoder(line_features)])``
-(line features: :mod:`nicol_drake.line_features`, per query, ``(B, line_feature_dim)``).
+(line features: :mod:`nicol_drake.collision.line_features`, per query, ``(B, line_feature_dim)``).
 """
 
 from __future__ import annotations
@@ -100,7 +100,7 @@ class KeypointDiffusionModel(nn.Module):
             raise InputError("encoder: given, but config.use_point_cloud is false")
         else:
             self.encoder = None
-        # the query's line features (nicol_drake.line_features) -> line_embed_dim, trained with the model
+        # the query's line features (nicol_drake.collision.line_features) -> line_embed_dim, trained with the model
         self.line_encoder = None if not config.line_points else nn.Sequential(
             nn.Linear(config.line_feature_dim, 256), nn.Mish(), nn.Linear(256, config.line_embed_dim))
 
@@ -214,7 +214,7 @@ class KeypointDiffusionModel(nn.Module):
             return None
         if line_features is None:
             raise InputError("line_features: required, the model is conditioned on its queries' straight lines "
-                             "(nicol_drake.line_features)")
+                             "(nicol_drake.collision.line_features)")
         x = self._as_tensor(line_features, "line_features", (self.config.line_feature_dim,), batch)
         return self.line_encoder(x)
 
@@ -324,7 +324,7 @@ class KeypointDiffusionModel(nn.Module):
         normaliser's bounds. ``noise`` (B, horizon, D), when given, is the starting noise.
         ``traced``: run the U-Net re-laid for CPUs (channels-last, every convolution one matrix
         product, :mod:`~nicol_drake.learning.fast_unet`) as a TorchScript trace, without Python's
-        per-module overhead (``tools/bench_model.py`` times it beside the eager U-Net); outputs
+        per-module overhead (``experiments/bench_model.py`` times it beside the eager U-Net); outputs
         equal the eager ones to float rounding.
         """
         if sampler not in SAMPLERS:

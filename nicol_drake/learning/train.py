@@ -42,8 +42,13 @@ from .model import KeypointDiffusionModel
 from .normalizer import JointNormalizer
 from .optim import lr_factor, make_optimizer, set_lr
 from .pointnet import PointNetEncoder
-from .train_checkpoint import (latest_checkpoint, load_training_checkpoint, prune_checkpoints,
-                               remove_stale_temporaries, save_training_checkpoint)
+from .train_checkpoint import (
+    latest_checkpoint,
+    load_training_checkpoint,
+    prune_checkpoints,
+    remove_stale_temporaries,
+    save_training_checkpoint,
+)
 from .train_config import TrainConfig
 from .train_data import epoch_batches, step_seed, to_device
 from .train_log import append_log, plot_losses, prepare_log, read_log
@@ -135,7 +140,7 @@ def _conditions(config: ModelConfig) -> set:
 def grow_scene_model(model: KeypointDiffusionModel, source: KeypointDiffusionModel) -> None:
     """Initialise ``model`` from ``source``, the same architecture with fewer conditions (a
     start/goal model grown into a point-cloud model, or into one conditioned on its queries' line
-    features, :mod:`nicol_drake.line_features`): every weight copied, and in each FiLM layer's
+    features, :mod:`nicol_drake.collision.line_features`): every weight copied, and in each FiLM layer's
     linear map the columns that read the added embeddings set to zero, so that ``model`` predicts
     what ``source`` predicts whatever the scene, and training starts from the source rather than
     below it. ``model``'s new encoders are left as they are."""

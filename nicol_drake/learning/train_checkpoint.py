@@ -21,8 +21,19 @@ from pathlib import Path
 import torch
 
 from ..errors import ConfigError, FormatError
-from .checkpoint import (CONFIG_FILE, WEIGHTS_FILE, checkpoint_config, load_state_strict, read_json,
-                         read_tensors, seal, verify_files, write_directory, write_json, write_tensors)
+from .checkpoint import (
+    CONFIG_FILE,
+    WEIGHTS_FILE,
+    checkpoint_config,
+    load_state_strict,
+    read_json,
+    read_tensors,
+    seal,
+    verify_files,
+    write_directory,
+    write_json,
+    write_tensors,
+)
 from .config import ModelConfig
 from .train_config import TrainConfig
 

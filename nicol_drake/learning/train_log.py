@@ -7,6 +7,8 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
+from ..io import atomic_path
+
 LOG_FIELDS = ("step", "epoch", "lr", "train_loss", "val_loss")
 
 
@@ -17,7 +19,6 @@ def prepare_log(path: Path, start_step: int) -> None:
         with path.open(newline="") as handle:
             rows = [row for row in csv.DictReader(handle) if row.get("step", "").isdigit()
                     and int(row["step"]) <= start_step]
-    from ..io import atomic_path
 
     with atomic_path(path) as tmp, tmp.open("w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=LOG_FIELDS)
@@ -64,7 +65,6 @@ def plot_losses(log_path, png_path) -> None:
         ax.legend()
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
-    from ..io import atomic_path
 
     with atomic_path(Path(png_path), ".png") as tmp:
         fig.savefig(tmp, format="png", dpi=100)

@@ -3,7 +3,7 @@ over the workspace, then a small 3-D CNN (``ModelConfig.scene_encoder = "voxel"`
 
 The PointNet of :mod:`.pointnet` is pre-trained as an autoencoder and frozen; its embedding
 describes the whole cloud, and the diffusion model learned to treat it as a constant
-(``tools/bench_scene_sensitivity.py``). This encoder has nothing to pre-train: it is cheap enough
+(``experiments/bench_scene_sensitivity.py``). This encoder has nothing to pre-train: it is cheap enough
 on a CPU (0.2 M weights on a 16 x 24 x 8 grid) to be trained with the denoising loss,
 so its features are the ones the planner needs. The input is the same point cloud, so the
 planners and the data are unchanged.

@@ -3,15 +3,16 @@ so a malformed one is a result with the status ``invalid_input`` instead of the 
 
 from __future__ import annotations
 
-from ..errors import ConfigError, NicolDrakeError
+from ..collision import CollisionChecker
+from ..errors import ConfigError, InputError, NicolDrakeError
+from ..robot import validate_q
+from ..scene import Scene
 from .registry import PlannerSpec, make_planner
 
 
 def parse_query(d: dict, where: str):
     """(scene, q_start, q_goal) of a query object ``{"scene": <scene or path>, "q_start", "q_goal"}``;
     a start or goal outside the joint limits is an error naming the joint."""
-    from ..robot import validate_q
-    from ..scene import Scene
 
     if not isinstance(d, dict):
         raise ConfigError(f"{where}: expected an object, got {type(d).__name__}")
@@ -25,6 +26,8 @@ def parse_query(d: dict, where: str):
     try:
         q_start = validate_q(d["q_start"], f"{where}.q_start", check_limits=True)
         q_goal = validate_q(d["q_goal"], f"{where}.q_goal", check_limits=True)
+    except InputError:  # a wrong shape, NaN or a joint outside its limits: its own message names it
+        raise
     except (TypeError, ValueError) as exc:  # e.g. "q_start": "abc"
         raise ConfigError(f"{where}: q_start and q_goal must be 8 numbers ({exc})") from exc
     return scene, q_start, q_goal
@@ -39,7 +42,6 @@ def run_plan_queries(queries: list, spec: PlannerSpec, *, on_result=None, strict
     (then the error is raised, as for a single query). ``on_result(index, result)`` is called as
     each query finishes, so a caller can write results out as they come.
     """
-    from ..collision import CollisionChecker
 
     checker = CollisionChecker()
     planner = make_planner(spec, checker)

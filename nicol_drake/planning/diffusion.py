@@ -18,43 +18,26 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
+from ..collision.line_features import line_features
+from ..collision.spheres import SphereTier
+from ..configs import dataclass_from_dict
 from ..errors import ConfigError
+from ..learning.sphere_cost import SphereCost
 from ..robot import validate_q
+from .repair import RepairSettings, repair
 from .result import PlanResult
-
+from .retreat import RETREAT_WHERE, hand_covered, retreat_configuration
 
 #: How a round's certified candidate is chosen (``DiffusionSettings.selection``).
 SELECTIONS = ("first", "shortest")
-#: ``DiffusionSettings`` fields left ``None`` inside the hybrid planner: the student's plans
-#: certified first, 8 of them in the first round and 24 more from the start when none of those
-#: survives (the fastest of the settings compared query by query in ``tools/bench_hybrid.py``,
-#: ``reports/learned_planner.md`` sections 8 and 9f); the hybrid's smoothing (vertex reduction
-#: and corner cuts, section 10a) shortens the student's plans. A query with an
-#: end under a shelf's board is planned between retreats first, the hand 0.2 m back (shelves'
-#: blocked median 0.326 -> 0.068 s, 82 -> 50 backups on the 300 family test queries with 0.15 m,
-#: section 9; 0.2 m faster still, 9g); no repair (its failures
-#: cost time the backup spends better, section 8h).
-HYBRID_DEFAULTS = {"batch_size": 32, "first_batch": 8, "check_student": True, "retreat": 0.2,
-                   "retreat_where": "covered", "retreat_first": True, "repair_steps": 0, "attempts": 1}
-#: Attempts of the diffusion planner alone (``DiffusionSettings.attempts``; section 11a of
-#: ``reports/learned_planner.md``). The hybrid makes one: its backup answers sooner.
-ALONE_ATTEMPTS = 3
-#: ... and for the diffusion planner alone (no backup, no smoothing): the paper's batch, every
-#: round refined by the model (shorter plans, and a few more queries solved), the retreat (first
-#: from covered ends, after a failure from the others) and repair: on the 300 family test queries
-#: 76.0% solved without either, 86.7% with the retreat, 93.0% with both (section 9); 0.2 m
-#: rather than 0.15 m takes the blocked shelf queries from 72% to 90% (section 9g).
-ALONE_DEFAULTS = {"batch_size": 32, "check_student": False, "retreat": 0.2, "retreat_where": "always",
-                  "retreat_first": True, "repair_steps": 20, "attempts": ALONE_ATTEMPTS}
-
-
 @dataclass(frozen=True)
 class DiffusionSettings:
     """Settings of :class:`DiffusionPlanner`.
 
-    batch_size: plans sampled per round; ``None`` (default): the planner's own choice,
-    :data:`HYBRID_DEFAULTS` inside the hybrid planner, :data:`ALONE_DEFAULTS` for the
-    diffusion planner alone (:meth:`for_planner`). sampler: ``ddim`` (``steps`` denoising steps; ``None``:
+    The defaults are the diffusion planner alone's (:data:`ALONE`); the hybrid planner's are
+    :data:`HYBRID`. A spec's ``diffusion`` mapping overrides the fields it names of its planner's.
+
+    batch_size: plans sampled per round. sampler: ``ddim`` (``steps`` denoising steps; ``None``:
     the checkpoint's own ``sampling_steps``, 10 unless it is a distilled one-step student) or
     ``ddpm`` (the training schedule's 100 steps, the paper). max_rounds: continuation rounds.
     goal_tolerance: joint-space distance (rad) at which a plan has reached the goal.
@@ -65,7 +48,7 @@ class DiffusionSettings:
     certified by the checker (its ``clearance_floor``); the shortest certified candidate wins.
     threads: torch's intra-op threads while the network runs (``None``: torch's default, one per
     core). One thread keeps the planning time flat when other processes load the machine, where
-    torch's default threads wait on each other (``tools/bench_latency.py``); the previous
+    torch's default threads wait on each other (``experiments/bench_latency.py``); the previous
     setting is restored after each query.
     student: a one-step student of the model (a checkpoint made by ``nicol-drake distill`` from
     this model; ``None``: off; ``"auto"``, the default: the shipped student of a shipped
@@ -77,11 +60,9 @@ class DiffusionSettings:
     repair_steps: when no candidate is certified, the ``repair_candidates`` shortest plans that
     reached the goal get this many gradient steps on the sphere model's penetration cost
     (:mod:`nicol_drake.planning.repair`; 0: off) and are certified again (``times["repair"]``).
-    ``None`` (default): the planner's own choice, as for ``batch_size``.
     check_student: with a student, ``refine_steps`` > 0 and ``selection="first"``, certify the
     student's own plans first and refine the round only when none of those reaching the goal is
     certified: one network evaluation instead of ``1 + refine_steps`` where the student is right.
-    ``None`` (default): the planner's own choice, as for ``batch_size``.
     student_checks: with ``check_student``, how many of the student's plans that reach the goal
     are certified (shortest first) before the round is refined.
     retreat: when a query finds no plan, plan again between retreat configurations of its start
@@ -89,22 +70,19 @@ class DiffusionSettings:
     orientation kept (:func:`~nicol_drake.planning.retreat.retreat_configuration`, each retreat
     segment certified); the plan is start, retreat, the network's plan, retreat, goal (an end
     without a retreat solution is planned from as it is; when neither end has one, the query
-    stays failed). 0: off;
-    ``None`` (default): the planner's own choice, as for ``batch_size``.
+    stays failed). 0: off.
     retreat_where: which failed queries retreat: ``always`` or ``covered`` (only a query with an
     end whose hand is under a cuboid, :func:`~nicol_drake.planning.retreat.hand_covered`: inside
-    a shelf's compartment; the others fail at once). ``None`` (default): the planner's own choice.
+    a shelf's compartment; the others fail at once).
     retreat_first: a query with a covered end is planned between the retreats first, and as it
     is only when that fails, with either ``retreat_where``: the network alone finds its way out
-    of a shelf's compartment in few queries (13.1% of the blocked shelf test queries). ``None``
-    (default): the planner's own choice.
+    of a shelf's compartment in few queries.
     attempts: how many times at most a query is planned: while it finds no plan
     (``no_plan_found``), the whole query again (retreats and repair included) with noise of its
     own: attempt ``k`` draws from :func:`query_seed` (``seed``, start, goal, ``k``), so the first
     attempt is the planner's plan whatever ``attempts`` is, and a query solved by it costs no
     more (the retreats' IK is solved again in each attempt: about 0.04 s). The result
     carries every attempt's times and candidates, ``statistics["attempts"]`` the attempts made.
-    ``None`` (default): the planner's own choice, as for ``batch_size``.
     first_batch: with ``selection="first"``, the first round samples only this many of the
     batch; when none of them survives it, the rest of the batch starts afresh from the start
     (once; it counts as a round). A cheap first try where most queries are easy. ``None``
@@ -121,32 +99,30 @@ class DiffusionSettings:
     certified; ``first`` returns the shortest certified candidate of the first round that has one.
     """
 
-    batch_size: int | None = None
+    batch_size: int = 32
     sampler: str = "ddim"
     steps: int | None = None
     max_rounds: int = 3
     goal_tolerance: float = 0.1
     seed: int | None = 0
     threads: int | None = 1
-    repair_steps: int | None = None
+    repair_steps: int = 20
     repair_candidates: int = 4
     student: str | None = "auto"
     refine_from: int = 20
     refine_steps: int = 1
     selection: str = "first"
     traced: bool = True
-    check_student: bool | None = None
+    check_student: bool = False
     student_checks: int = 16
-    retreat: float | None = None
-    retreat_where: str | None = None
-    retreat_first: bool | None = None
+    retreat: float = 0.2
+    retreat_where: str = "always"
+    retreat_first: bool = True
     first_batch: int | None = None
-    attempts: int | None = None
+    attempts: int = 3
 
     def __post_init__(self):
         for name in ("traced", "check_student", "retreat_first"):
-            if name != "traced" and getattr(self, name) is None:
-                continue
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name}: expected true or false, got {getattr(self, name)!r}")
         if self.selection not in SELECTIONS:
@@ -155,13 +131,11 @@ class DiffusionSettings:
             raise ConfigError(f"sampler: expected 'ddim' or 'ddpm', got {self.sampler!r}")
         for name in ("repair_steps", "repair_candidates"):
             v = getattr(self, name)
-            if name == "repair_steps" and v is None:
-                continue
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise ConfigError(f"{name}: expected an integer >= 0, got {v!r}")
         for name in ("batch_size", "steps", "max_rounds", "student_checks", "first_batch", "attempts"):
             v = getattr(self, name)
-            if name in ("steps", "batch_size", "first_batch", "attempts") and v is None:
+            if name in ("steps", "first_batch") and v is None:
                 continue
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ConfigError(f"{name}: expected an integer >= 1, got {v!r}")
@@ -178,31 +152,33 @@ class DiffusionSettings:
                 raise ConfigError(f"{name}: expected an integer >= {low}, got {v!r}")
         if self.refine_steps > self.refine_from + 1:
             raise ConfigError(f"refine_steps: {self.refine_steps} exceeds refine_from + 1 ({self.refine_from + 1})")
-        if self.retreat is not None and (isinstance(self.retreat, bool) or not isinstance(self.retreat, (int, float))
-                                         or not (np.isfinite(self.retreat) and self.retreat >= 0)):
+        if isinstance(self.retreat, bool) or not isinstance(self.retreat, (int, float)) \
+                or not (np.isfinite(self.retreat) and self.retreat >= 0):
             raise ConfigError(f"retreat: expected a distance >= 0 (m), got {self.retreat!r}")
-        from .retreat import RETREAT_WHERE
 
-        if self.retreat_where is not None and self.retreat_where not in RETREAT_WHERE:
+        if self.retreat_where not in RETREAT_WHERE:
             raise ConfigError(f"retreat_where: expected one of {RETREAT_WHERE}, got {self.retreat_where!r}")
         if self.threads is not None and (isinstance(self.threads, bool) or not isinstance(self.threads, int)
                                          or self.threads < 1):
             raise ConfigError(f"threads: expected an integer >= 1 or None, got {self.threads!r}")
 
-    def for_planner(self, hybrid: bool) -> "DiffusionSettings":
-        """These settings with every ``None`` of :data:`HYBRID_DEFAULTS` replaced by the hybrid
-        planner's choice (``hybrid``) or the diffusion planner's alone."""
-        chosen = HYBRID_DEFAULTS if hybrid else ALONE_DEFAULTS
-        return replace(self, **{k: v for k, v in chosen.items() if getattr(self, k) is None})
-
     @classmethod
     def from_dict(cls, d: dict) -> "DiffusionSettings":
-        from ..configs import dataclass_from_dict
-
         return dataclass_from_dict(cls, d, "diffusion settings")
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+#: The diffusion planner alone: the paper's batch, every round refined by the model, the retreat
+#: (first from covered ends, after a failure from the others) and repair, three attempts: each
+#: solves queries the others do not (docs/decisions.md).
+ALONE = DiffusionSettings()
+#: Inside the hybrid planner: the student's plans certified first, 8 of them in the first round
+#: and 24 more from the start when none of those survives; the retreat only for covered ends
+#: (a hand under a shelf's board), first; no repair and one attempt, since the numeric backup
+#: answers a failed query sooner (docs/decisions.md; ``experiments/bench_hybrid.py``).
+HYBRID = replace(ALONE, first_batch=8, check_student=True, retreat_where="covered", repair_steps=0, attempts=1)
 
 
 def query_seed(seed: int, q_start, q_goal, attempt: int = 0) -> int:
@@ -258,7 +234,7 @@ class DiffusionPlanner:
     def __init__(self, model, checker, settings: DiffusionSettings | None = None):
         self.model = model
         self.checker = checker
-        self.settings = (settings or DiffusionSettings()).for_planner(hybrid=False)  # a hybrid's come resolved
+        self.settings = ALONE if settings is None else settings
         self._cloud_scene = None
         self._cloud = None
         self._repair_cost = None
@@ -332,20 +308,18 @@ class DiffusionPlanner:
         return self._cloud
 
     def _line_features(self, starts, q_goal):
-        """(B, F) line features of the round's queries (:mod:`nicol_drake.line_features`) in the
+        """(B, F) line features of the round's queries (:mod:`nicol_drake.collision.line_features`) in the
         checker's scene, or None for models without them; one computation per distinct start."""
         import torch
 
         config = self.model.config
         if not config.line_points:
             return None
-        from ..line_features import line_features
 
         tier = self.checker.spheres
         if tier is None or tier.padding != 0.0:
             # a Drake-only checker, or one whose spheres are padded (the features of training are
             # the unpadded model's): a sphere tier of its own, on the checker's scene
-            from ..spheres import SphereTier
 
             if self._line_tier is None:
                 self._line_tier = SphereTier(threads=1)
@@ -374,7 +348,7 @@ class DiffusionPlanner:
         """:meth:`_plan_or_retreat` until a plan is found, up to ``attempts`` times, each attempt
         with noise of its own."""
         res = None
-        for attempt in range(self.settings.attempts or 1):  # None (settings not resolved): one
+        for attempt in range(self.settings.attempts):
             now = self._plan_or_retreat(q_start, q_goal, attempt)
             res = now if res is None else _merged(res, now, self)
             res.statistics["attempts"] = attempt + 1
@@ -417,7 +391,6 @@ class DiffusionPlanner:
     def _covered(self, q_start, q_goal) -> bool:
         """Whether the hand is covered at either end (:func:`~nicol_drake.planning.retreat.hand_covered`,
         in one plant context kept for it)."""
-        from .retreat import hand_covered
 
         plant = self.checker.model.plant
         if self._hand_context is None or self._hand_context[0] is not plant:
@@ -428,7 +401,6 @@ class DiffusionPlanner:
 
     def _retreats(self, q_start, q_goal, d):
         """The retreat configuration of each end (valid ends), or the end itself where it has none."""
-        from .retreat import retreat_configuration
 
         ends = []
         for q in (q_start, q_goal):
@@ -623,7 +595,6 @@ class DiffusionPlanner:
         s = self.settings
         if not s.repair_steps or not failed or self.checker.spheres is None:
             return None
-        from .repair import RepairSettings, SphereCost, repair
 
         t = time.perf_counter()
         failed = sorted(failed, key=lambda c: float(np.linalg.norm(np.diff(c, axis=0), axis=1).sum()))

@@ -9,11 +9,12 @@ import time
 import numpy as np
 
 from ..collision import interpolate_path
+from ..errors import ConfigError
 from ..robot import validate_q
 from .result import PlanResult
 from .smoothing import corner_cuts, partial_shortcuts, shortcut
 
-#: The hybrid's corner cuts (``reports/learned_planner.md`` section 10a): the fractions of the
+#: The hybrid's corner cuts (docs/decisions.md, smoothing): the fractions of the
 #: neighbouring segments a cut spans, Drake's exact steps a cut may take (a cut that grazes an
 #: obstacle for longer is not made), the least a cut must save, relative to the plan's length, to
 #: be tried (a cut that saves less costs as much), and vertices without a certified cut frozen.
@@ -58,9 +59,9 @@ class HybridPlanner:
             of the tabletop queries are direct. ``False`` gives the paper's loop.
 
     ``make_planner("hybrid", checker)`` builds its diffusion planner with the hybrid's settings
-    (:data:`~nicol_drake.planning.diffusion.HYBRID_DEFAULTS` for what its spec leaves ``None``); a
+    (:data:`~nicol_drake.planning.diffusion.HYBRID`, with what its spec overrides); a
     :class:`~nicol_drake.planning.diffusion.DiffusionPlanner` built directly and passed here keeps
-    its own (``DiffusionSettings(...).for_planner(hybrid=True)`` gives it the hybrid's).
+    its own (``dataclasses.replace(HYBRID, ...)`` gives it the hybrid's).
     """
 
     name = "hybrid"
@@ -68,8 +69,6 @@ class HybridPlanner:
     def __init__(self, diffusion, numeric, *, smooth: bool = True, direct_first: bool = True, smooth_rounds: int = 0,
                  corner_rounds: int = 4):
         if diffusion.checker is not numeric.checker:
-            from ..errors import ConfigError
-
             raise ConfigError("numeric: must use the same CollisionChecker as the diffusion planner")
         self.diffusion = diffusion
         self.numeric = numeric

@@ -42,6 +42,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from ..configs import dataclass_from_dict
 from ..errors import ConfigError
 from ..robot import ARM_LOWER, ARM_UPPER, NUM_JOINTS, validate_q
 from .result import PlanResult
@@ -127,7 +128,6 @@ class PlannerSettings:
     @classmethod
     def from_dict(cls, d) -> "PlannerSettings":
         """Settings from a dict (e.g. parsed JSON/YAML); unknown keys raise :class:`ConfigError`."""
-        from ..configs import dataclass_from_dict
 
         return dataclass_from_dict(cls, d, "planner settings")
 

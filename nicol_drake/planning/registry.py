@@ -17,21 +17,21 @@ Adding a planner is one module with a class that keeps the contract of
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Callable
 
+from ..configs import dataclass_from_dict
 from ..errors import ConfigError
-from .diffusion import DiffusionSettings
+from ..learning.students import shipped_student
+from .diffusion import ALONE, HYBRID, DiffusionPlanner, DiffusionSettings
+from .hybrid import HybridPlanner
 from .numeric import PLANNERS as NUMERIC_PLANNERS
-from .numeric import PlannerSettings
+from .numeric import NumericPlanner, PlannerSettings
 
 #: The checkpoint a learned planner uses when its spec names none (shipped with the package): the
-#: model conditioned on the query's straight line (``reports/learned_planner.md`` section 13;
-#: ``keypoints_families``, the start/goal model, before).
+#: model conditioned on the query's straight line (docs/decisions.md, the network).
 DEFAULT_CHECKPOINT = "keypoints_line"
-#: Shipped checkpoints and their shipped one-step students (``DiffusionSettings.student="auto"``).
-SHIPPED_STUDENTS = {"keypoints": "keypoints_1step", "keypoints_families": "keypoints_families_1step",
-                    "keypoints_line": "keypoints_line_1step"}
+
 
 
 @dataclass(frozen=True)
@@ -47,26 +47,27 @@ class PlannerSpec:
             (default :data:`DEFAULT_CHECKPOINT`).
         numeric: the numeric planner's settings: of the planner itself for a numeric name (its
             ``planner`` field is then set to ``name``), of the backup for ``hybrid``.
-        diffusion: the diffusion planner's settings (``diffusion`` and ``hybrid``).
+        diffusion: the diffusion planner's settings (``diffusion`` and ``hybrid``): by default the
+            planner's own (:data:`~nicol_drake.planning.diffusion.HYBRID` for ``hybrid``,
+            :data:`~nicol_drake.planning.diffusion.ALONE` otherwise); a mapping overrides the
+            fields it names of those; a :class:`DiffusionSettings` is taken as it is.
         smooth: ``hybrid``: shortcut the returned plan (every shortcut certified).
         smooth_rounds: ``hybrid``: rounds of batched shortcuts between points inside segments
             after the vertex reduction (:func:`~nicol_drake.planning.smoothing.partial_shortcuts`;
             0 by default: the corner cuts below make shorter plans in less time).
         corner_rounds: ``hybrid``: rounds of certified corner cuts after them
-            (:func:`~nicol_drake.planning.smoothing.corner_cuts`; 4 by default: on the family
-            test split's blocked queries plans 1.044x AORRTC's against 1.073x for one round of
-            shortcuts inside segments, in about its time, ``reports/learned_planner.md`` section 10a).
+            (:func:`~nicol_drake.planning.smoothing.corner_cuts`; 4 by default: shorter plans than
+            shortcuts inside segments in about their time, docs/decisions.md).
         direct_first: ``hybrid``: return the straight line at once when it is certified free.
         backup_time_budget: ``hybrid``: the numeric backup's time budget (s), for the queries the
             network did not solve (``None``: ``numeric.time_budget``). RRTConnect stops at its
-            first plan, so a longer budget costs time only on the hardest queries: on the family
-            test split 5 s took the hybrid from 96% to 100% (``reports/learned_planner.md``).
+            first plan, so a longer budget costs time only on the hardest queries (docs/decisions.md).
     """
 
     name: str = "hybrid"
     checkpoint: str | None = None
     numeric: PlannerSettings = field(default_factory=PlannerSettings)
-    diffusion: DiffusionSettings = field(default_factory=DiffusionSettings)
+    diffusion: DiffusionSettings | dict | None = None
     smooth: bool = True
     smooth_rounds: int = 0
     corner_rounds: int = 4
@@ -79,6 +80,12 @@ class PlannerSpec:
         object.__setattr__(self, "name", self.name.lower())
         if self.checkpoint is not None and (not isinstance(self.checkpoint, str) or not self.checkpoint):
             raise ConfigError(f"checkpoint: expected a checkpoint name or directory, got {self.checkpoint!r}")
+        own = HYBRID if self.name == "hybrid" else ALONE
+        if self.diffusion is None:
+            object.__setattr__(self, "diffusion", own)
+        elif isinstance(self.diffusion, dict):
+            merged = {**asdict(own), **self.diffusion}
+            object.__setattr__(self, "diffusion", dataclass_from_dict(DiffusionSettings, merged, "diffusion"))
         for name, cls in (("numeric", PlannerSettings), ("diffusion", DiffusionSettings)):
             if not isinstance(getattr(self, name), cls):
                 raise ConfigError(f"{name}: expected {cls.__name__}, got {type(getattr(self, name)).__name__}")
@@ -104,7 +111,6 @@ class PlannerSpec:
     def from_dict(cls, d, what: str = "planner") -> "PlannerSpec":
         """A spec from a mapping (JSON, YAML, CLI): ``{"name": "hybrid", "diffusion": {"steps": 4}}``;
         unknown keys and wrong types raise :class:`ConfigError` naming the dotted key."""
-        from ..configs import dataclass_from_dict
 
         return dataclass_from_dict(cls, d, what)
 
@@ -149,41 +155,33 @@ def make_planner(spec: PlannerSpec | str, checker):
 
 # --- the project's planners ------------------------------------------------------------------
 def _numeric(spec: PlannerSpec, checker):
-    from .numeric import NumericPlanner
-
     return NumericPlanner(checker, spec.numeric)
 
 
 def resolve_student(checkpoint: str, settings):
-    """``settings`` with ``student="auto"`` resolved: the shipped student of ``checkpoint`` when it
-    is a shipped checkpoint that has one, else no student."""
+    """``settings`` with ``student="auto"`` resolved: the shipped student that names ``checkpoint``'s
+    weights as its teacher (:func:`~nicol_drake.learning.students.shipped_student`), else no
+    student."""
     if settings.student != "auto":
         return settings
     from ..learning.checkpoint import resolve_checkpoint
 
-    here = resolve_checkpoint(checkpoint).resolve()
-    student = next((s for t, s in SHIPPED_STUDENTS.items() if resolve_checkpoint(t).resolve() == here), None)
-    if student is not None and not resolve_checkpoint(student).is_dir():
-        student = None  # a build without the student's files plans with the teacher alone
-    return replace(settings, student=student)
+    student = shipped_student(resolve_checkpoint(checkpoint))
+    return replace(settings, student=None if student is None else student.name)
 
 
-def _diffusion(spec: PlannerSpec, checker, *, hybrid: bool = False):
+def _diffusion(spec: PlannerSpec, checker):
     from ..learning.checkpoint import load_checkpoint
-    from .diffusion import DiffusionPlanner
 
     checkpoint = spec.checkpoint or DEFAULT_CHECKPOINT
-    settings = resolve_student(checkpoint, spec.diffusion).for_planner(hybrid=hybrid)
+    settings = resolve_student(checkpoint, spec.diffusion)
     return DiffusionPlanner(load_checkpoint(checkpoint), checker, settings)
 
 
 def _hybrid(spec: PlannerSpec, checker):
-    from .hybrid import HybridPlanner
-    from .numeric import NumericPlanner
-
     backup = spec.numeric if spec.backup_time_budget is None else replace(spec.numeric,
                                                                          time_budget=spec.backup_time_budget)
-    return HybridPlanner(_diffusion(spec, checker, hybrid=True), NumericPlanner(checker, backup),
+    return HybridPlanner(_diffusion(spec, checker), NumericPlanner(checker, backup),
                          smooth=spec.smooth, direct_first=spec.direct_first, smooth_rounds=spec.smooth_rounds,
                          corner_rounds=spec.corner_rounds)
 
@@ -193,5 +191,4 @@ register_planner("diffusion", _diffusion, learned=True)
 for _name in NUMERIC_PLANNERS:
     register_planner(_name, _numeric)
 
-__all__ = ["PlannerSpec", "make_planner", "register_planner", "planner_names", "resolve_student", "DEFAULT_CHECKPOINT",
-           "SHIPPED_STUDENTS"]
+__all__ = ["PlannerSpec", "make_planner", "register_planner", "planner_names", "resolve_student", "DEFAULT_CHECKPOINT"]

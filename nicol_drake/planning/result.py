@@ -9,6 +9,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from ..collision import interpolate_path
 from ..errors import ConfigError, InputError
 
 #: Statuses of a planning query. ``invalid_input`` is only used for batch queries that could
@@ -72,8 +73,6 @@ class PlanResult:
         self.keypoints = np.asarray(self.keypoints, float).reshape(-1, 8)
         if self.path is None:
             if len(self.keypoints):
-                from ..collision import interpolate_path
-
                 self.path = interpolate_path(self.keypoints, self.path_step)
             else:
                 self.path = _empty()

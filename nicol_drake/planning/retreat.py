@@ -2,7 +2,7 @@
 
 A grasp inside a compartment (a shelf's) is left along the way the hand came in; the network
 plans far better between such retreat configurations than between the grasps themselves
-(``tools/retreat_experiment.py``: 14 of 20 blocked shelf test queries against 4). This module
+(docs/decisions.md; ``experiments/retreat_experiment.py``). This module
 finds them: Drake's ``InverseKinematics`` for the hand point (``r_laser``) moved by ``distance``
 along ``direction`` (world frame), the orientation of the hand at ``q`` kept, seeded at and pulled
 towards ``q``; a solution counts when it is inside the joint limits, collision-free and the
@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..robot import validate_q
+from ..robot.ik import HAND_FRAME, SideGraspConfig, SideGraspSampler
 
 #: The side grasps' approach is fingers forward (+x): they are left towards the robot.
 TOWARDS_ROBOT = (-1.0, 0.0, 0.0)
@@ -26,7 +27,6 @@ RETREAT_WHERE = ("always", "covered")
 def hand_pose(checker, q, context=None):
     """World pose (a ``RigidTransform``) of the hand frame (``r_laser``) at ``q``, computed in
     ``context`` (a context of the checker's plant) when given: it saves creating one, ~0.25 ms."""
-    from ..ik import HAND_FRAME
 
     plant = checker.model.plant
     context = plant.CreateDefaultContext() if context is None else context
@@ -44,7 +44,7 @@ def hand_covered(checker, q, *, height: float = 0.5, context=None) -> bool:
     ray from it meets a cuboid within ``height`` (m). A grasp inside a shelf's compartment is
     covered (the board above); one on a tabletop, in clutter, in an open bin or on top of a shelf
     is not. The hybrid retreats only in queries with a covered end (``retreat_where="covered"``):
-    elsewhere the -x retreat rarely has a solution or helps (``tools/retreat_experiment.py``)."""
+    elsewhere the -x retreat rarely has a solution or helps (``experiments/retreat_experiment.py``)."""
     q = validate_q(q, "q")
     if not (isinstance(height, (int, float)) and not isinstance(height, bool) and np.isfinite(height) and height > 0):
         raise InputError(f"height: expected a positive length (m), got {height!r}")
@@ -76,9 +76,8 @@ def hand_covered(checker, q, *, height: float = 0.5, context=None) -> bool:
 def retreat_configuration(checker, q, *, direction=TOWARDS_ROBOT, distances=(0.15, 0.225)):
     """The first of ``distances`` (m) whose retreat from ``q`` along ``direction`` has a solution
     (see the module docstring): ``(q_retreat, distance)``, or ``(None, None)`` when none has. The
-    IK is :class:`~nicol_drake.ik.SideGraspSampler`'s, with the hand's orientation at ``q`` and
+    IK is :class:`~nicol_drake.robot.ik.SideGraspSampler`'s, with the hand's orientation at ``q`` and
     ``q`` as its nominal posture (its tolerances, limit margin and collision check)."""
-    from ..ik import SideGraspConfig, SideGraspSampler
 
     q = validate_q(q, "q", check_limits=True)
     u = np.asarray(direction, float)

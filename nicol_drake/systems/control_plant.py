@@ -7,6 +7,7 @@ The NICOL URDF declares no transmissions, so the simulated plant has no actuator
 
 from __future__ import annotations
 
+from ..resources import NICOL_URDF_URL, configure_parser
 from ..robot import ARM_JOINT_NAMES
 
 
@@ -16,7 +17,6 @@ def make_control_plant():
     from pydrake.multibody.parsing import Parser
     from pydrake.multibody.plant import MultibodyPlant
 
-    from ..resources import NICOL_URDF_URL, configure_parser
 
     plant = MultibodyPlant(time_step=0.0)
     parser = Parser(plant)

@@ -8,10 +8,18 @@ from pathlib import Path
 
 import numpy as np
 
+from ..collision import home_is_free
+from ..io import atomic_write_text
+from ..planning.registry import DEFAULT_CHECKPOINT, PlannerSpec
+from ..render import render_plan
+from ..robot.ik import SideGraspSampler
+from ..scene import sample_scene
+from .plots import plot_joint_trajectories
+from .scenario import DEFAULT_COLLISION, Scenario, SceneConfig
+
 
 def pick_query(checker, rng, tries: int = 30):
     """A side-grasp start and goal; the first pair whose straight line is blocked, if any."""
-    from ..ik import SideGraspSampler
 
     sampler = SideGraspSampler(checker)
     first = None
@@ -24,12 +32,7 @@ def pick_query(checker, rng, tries: int = 30):
 
 
 def run_demo(seed: int = 0, out_dir="demo", *, planner: str = "hybrid", checkpoint: str | None = None) -> dict:
-    from ..collision import home_is_free
-    from ..planning.registry import DEFAULT_CHECKPOINT, PlannerSpec
-    from ..scene import sample_scene
-    from .plots import plot_joint_trajectories
     from .runner import run_closed_loop
-    from .scenario import DEFAULT_COLLISION, Scenario, SceneConfig
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -43,7 +46,6 @@ def run_demo(seed: int = 0, out_dir="demo", *, planner: str = "hybrid", checkpoi
     report = run_closed_loop(scenario, checker=checker, meshcat_html=out / "demo.html")
     plot_joint_trajectories(report, out / "joints.png")
     first = report.plans[0].result if report.plans else None
-    from ..render import render_plan
 
     render_plan(scene, q_start, out / "render.png", path=first.path if first and first.success else None,
                 q_goal=q_goal, title=f"nicol-drake demo, seed {seed}: plan {first.status if first else 'none'}")
@@ -63,7 +65,6 @@ def run_demo(seed: int = 0, out_dir="demo", *, planner: str = "hybrid", checkpoi
         "files": {"replay": str(out / "demo.html"), "plot": str(out / "joints.png"),
                   "render": str(out / "render.png")},
     }
-    from ..io import atomic_write_text
 
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))
     summary["text"] = report.summary()

@@ -3,6 +3,7 @@ timings, per-plan figures and the joint samples), with its JSON form and a text 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -95,7 +96,8 @@ class ClosedLoopReport:
             lines.append(f"  {c.kind}: {c.body_a} - {c.body_b} at t = {c.first_time:.2f}..{c.last_time:.2f} s, "
                          f"depth up to {1e3 * c.max_depth:.1f} mm")
         lines += [
-            f"execution time: {self.execution_time:.2f} s (settled at {self.settle_time:.2f} s) of "
+            f"execution time: {self.execution_time:.2f} s ("
+            f"{'did not settle' if math.isnan(self.settle_time) else f'settled at {self.settle_time:.2f} s'}) of "
             f"{self.duration:.2f} s simulated in {self.wall_time:.2f} s wall",
             f"plans: {self.num_plans} ({self.num_replans} re-plans); final status {self.final_status!r}",
         ]

@@ -1,5 +1,4 @@
-"""A Drake ``LeafSystem`` that plans, times and serves arm motions: :class:`PlannerSystem`
-(also under its first name, ``DiffusionPlannerSystem``).
+"""A Drake ``LeafSystem`` that plans, times and serves arm motions: :class:`PlannerSystem`.
 
 The system wraps any planner of the project -- hybrid, diffusion or numeric, built from a
 :class:`~nicol_drake.planning.PlannerSpec` or passed in ready-made -- that keeps the contract of
@@ -30,6 +29,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from ..errors import InputError
+from ..planning.registry import PlannerSpec, make_planner
 from ..planning.result import PlanResult
 from ..robot import ARM_LOWER, ARM_UPPER, NUM_JOINTS, validate_q
 from ..timing import TimedPlan, TimingSettings, import_toppra, time_parameterize
@@ -203,7 +203,6 @@ class PlannerSystem(LeafSystem):
         super().__init__()
         if checker is None or not callable(getattr(checker, "set_scene", None)):
             raise InputError("checker: expected a CollisionChecker (with set_scene)")
-        from ..planning.registry import PlannerSpec, make_planner
 
         if isinstance(planner, (PlannerSpec, str)):
             planner = make_planner(planner, checker)
@@ -372,8 +371,4 @@ class PlannerSystem(LeafSystem):
         output.set_value(status)
 
 
-#: The first name of :class:`PlannerSystem` (it serves every planner, not only diffusion).
-DiffusionPlannerSystem = PlannerSystem
-
-__all__ = ["PlannerSystem", "DiffusionPlannerSystem", "ExecutionPlan", "PlannerState", "SYSTEM_STATUSES",
-           "TRIGGERS"]
+__all__ = ["PlannerSystem", "ExecutionPlan", "PlannerState", "SYSTEM_STATUSES", "TRIGGERS"]

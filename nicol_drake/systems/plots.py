@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..io import atomic_path
 from ..robot import ARM_JOINT_NAMES
 from .loop_report import ClosedLoopReport
 
@@ -30,7 +31,6 @@ def plot_joint_trajectories(report: ClosedLoopReport, out) -> Path:
     axes[0].legend(loc="best", fontsize="small")
     fig.suptitle(f"final error {report.final_error:.4f} rad, max tracking error {report.max_tracking_error:.4f} rad, "
                  f"{report.num_replans} re-plans")
-    from ..io import atomic_path
 
     out = Path(out)
     with atomic_path(out, ".png") as tmp:

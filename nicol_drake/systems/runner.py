@@ -7,6 +7,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import InputError
+from ..io import atomic_write_text
+from ..visualization import get_meshcat
 from .diagram import build_closed_loop
 from .loop_report import ClosedLoopReport
 from .scenario import Scenario, load_scenario
@@ -44,8 +46,6 @@ def run_closed_loop(scenario, *, planner=None, checker=None, timing_checker=None
     scene = scenario.make_scene()
     meshcat = None
     if meshcat_html:
-        from ..visualization import get_meshcat
-
         meshcat = get_meshcat()
         meshcat.Delete()
         meshcat.DeleteRecording()
@@ -59,7 +59,6 @@ def run_closed_loop(scenario, *, planner=None, checker=None, timing_checker=None
                                   record=meshcat is not None)
     if meshcat is not None:
         loop.visualizer.PublishRecording()
-        from ..io import atomic_write_text
 
         atomic_write_text(Path(meshcat_html), meshcat.StaticHtml())
     return report

@@ -31,12 +31,15 @@ from typing import Optional
 
 import numpy as np
 
-from ..collision import CheckerSettings
+from ..collision import CheckerSettings, home_is_free
+from ..configs import dataclass_from_dict
 from ..errors import ConfigError, InputError
+from ..io import read_text
 from ..planning.numeric import PlannerSettings
-from ..planning.registry import PlannerSpec
+from ..planning.registry import PlannerSpec, make_planner
+from ..resources import systems_dir
 from ..robot import HOME, validate_q
-from ..scene import Cuboid
+from ..scene import Cuboid, Scene, sample_scene
 from ..timing import TimingSettings
 
 
@@ -158,7 +161,6 @@ class Scenario:
 
     def make_scene(self):
         """The :class:`~nicol_drake.scene.Scene` this scenario describes."""
-        from ..scene import Scene, sample_scene
 
         sc = self.scene
         if sc.file:
@@ -167,9 +169,7 @@ class Scenario:
                 path = Path(self.source).parent / path
             return Scene.load(path)
         if sc.seed is not None:
-            from ..collision import home_is_free
-
-            return sample_scene(np.random.default_rng(sc.seed), home_checker=home_is_free)
+            return sample_scene(np.random.default_rng(sc.seed), is_valid=home_is_free)
         return Scene(tuple(sc.cuboids))
 
     def make_checker(self, scene=None):
@@ -178,7 +178,6 @@ class Scenario:
 
     def make_planner(self, checker):
         """The ``planner`` spec built on ``checker`` (:func:`nicol_drake.planning.make_planner`)."""
-        from ..planning.registry import make_planner
 
         return make_planner(self.planner, checker)
 
@@ -235,7 +234,6 @@ def scenario_from_yaml(text: str, source: str | None = None) -> Scenario:
     relative scene paths."""
     from pydrake.common.yaml import yaml_load
 
-    from ..configs import dataclass_from_dict
 
     where = f"scenario {source}" if source else "scenario"
     try:
@@ -259,7 +257,6 @@ def scenario_from_yaml(text: str, source: str | None = None) -> Scenario:
 def load_scenario(path) -> Scenario:
     """Load ``path`` (a YAML file; a bare name such as ``closed_loop`` or ``closed_loop.yaml``
     is looked up in the project's ``systems/`` folder too)."""
-    from ..resources import systems_dir
 
     path = Path(path)
     if not path.is_file():
@@ -268,7 +265,6 @@ def load_scenario(path) -> Scenario:
         if found is None:
             raise FileNotFoundError(f"scenario: no file {path} (nor in {systems_dir()})")
         path = found
-    from ..io import read_text
 
     return scenario_from_yaml(read_text(path, "scenario"), source=str(path))
 

@@ -1,0 +1,68 @@
+"""Diagnostics: exact clearances and the colliding pairs at a configuration (Drake)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..robot.model import validate_q
+from .spheres import CLEARANCE_CAP, SphereModel
+
+
+class DiagnosticsMixin:
+    """Drake's exact distances for :class:`~nicol_drake.collision.CollisionChecker`."""
+
+    def _moving_index(self) -> np.ndarray:
+        """(num_bodies,) the moving-body index (0..7) of each plant body, -1 for the others."""
+        if not hasattr(self, "_moving_cache"):
+            from pydrake.multibody.tree import BodyIndex
+
+
+            names = {b: k for k, b in enumerate(SphereModel.load().bodies)}
+            plant = self.model.plant
+            self._moving_cache = np.array([names.get(plant.get_body(BodyIndex(i)).name(), -1)
+                                           for i in range(plant.num_bodies())], int)
+        return self._moving_cache
+
+    def drake_body_clearance(self, q) -> tuple[np.ndarray, bool]:
+        """Drake's exact clearance per moving body (8,) at ``q`` (capped at the sphere tier's cap;
+        a pair of moving bodies counts for the later one, the one whose bound covers their
+        relative motion), and whether ``q`` is collision-free by Drake."""
+
+        self.num_drake_checks += 1
+        clearance = self._checker.CalcRobotClearance(q, CLEARANCE_CAP)
+        index = self._moving_index()
+        out = np.full(8, CLEARANCE_CAP)
+        d = np.asarray(clearance.distances())
+        if d.size:
+            r = np.asarray(clearance.robot_indices(), int)
+            o = np.asarray(clearance.other_indices(), int)
+            k = np.maximum(index[r], index[o])
+            keep = k >= 0
+            np.minimum.at(out, k[keep], d[keep])
+        free = out.min() > 0 or bool(self._checker.CheckConfigCollisionFree(q))
+        return out, free
+
+
+    def clearance(self, q, influence_distance: float = 1.0) -> float:
+        """Smallest signed distance (m) between the arm and anything it may collide with
+        (negative: penetration), capped at ``influence_distance``."""
+        q = validate_q(q)
+        clearance = self._checker.CalcRobotClearance(q, influence_distance)
+        d = clearance.distances()
+        return float(d.min()) if len(d) else float(influence_distance)
+
+    def colliding_pairs(self, q) -> list[tuple[str, str]]:
+        """Names of the body pairs in contact at ``q`` (for diagnostics)."""
+        q = validate_q(q)
+        from pydrake.planning import RobotCollisionType
+
+        clearance = self._checker.CalcRobotClearance(q, 0.0)
+        plant = self.model.plant
+        out = []
+        for r, o, d, t in zip(clearance.robot_indices(), clearance.other_indices(),
+                              clearance.distances(), clearance.collision_types()):
+            if d <= 0:
+                other = plant.get_body(o).name() if t == RobotCollisionType.kSelfCollision or \
+                    plant.get_body(o).name() != "world" else "world/scene"
+                out.append((plant.get_body(r).name(), other))
+        return out

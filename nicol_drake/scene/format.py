@@ -1,0 +1,176 @@
+"""The scene format: cuboids in the world frame, as JSON (pure data; no Drake at import).
+
+JSON format (version 1)::
+
+    {"version": 1,
+     "cuboids": [{"name": "box0", "size": [sx, sy, sz], "translation": [x, y, z], "rpy": [r, p, y]}]}
+
+``size`` holds full edge lengths (m, > 0), ``translation`` the centre in the world frame (m),
+``rpy`` roll-pitch-yaw (rad, extrinsic x-y-z as in URDF/Drake). Unknown keys are errors.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConfigError, FormatError, InputError
+from ..io import atomic_write_text, read_text
+
+SCENE_FORMAT_VERSION = 1
+#: The kinds of random scene :func:`sample_scene` draws (``SceneSamplingConfig.family``).
+SCENE_FAMILIES = ("tabletop", "clutter", "shelf", "bin")
+_CUBOID_KEYS = {"name", "size", "translation", "rpy"}
+_SCENE_KEYS = {"version", "cuboids"}
+
+
+def _vector3(value, field_name: str) -> tuple[float, float, float]:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{field_name}: expected 3 numbers, got {value!r}") from exc
+    if arr.shape != (3,):
+        raise InputError(f"{field_name}: expected 3 numbers, got {value!r}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{field_name}: NaN or inf in {value!r}")
+    return tuple(float(v) for v in arr)
+
+
+def rpy_to_matrix(rpy) -> np.ndarray:
+    r, p, y = rpy
+    Rx = np.array([[1, 0, 0], [0, math.cos(r), -math.sin(r)], [0, math.sin(r), math.cos(r)]])
+    Ry = np.array([[math.cos(p), 0, math.sin(p)], [0, 1, 0], [-math.sin(p), 0, math.cos(p)]])
+    Rz = np.array([[math.cos(y), -math.sin(y), 0], [math.sin(y), math.cos(y), 0], [0, 0, 1]])
+    return Rz @ Ry @ Rx
+
+
+@dataclass(frozen=True)
+class Cuboid:
+    """A box obstacle: full edge lengths ``size`` (m), centre ``translation`` and ``rpy`` in world."""
+
+    name: str
+    size: tuple[float, float, float]
+    translation: tuple[float, float, float]
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name:
+            raise InputError(f"cuboid.name: expected a non-empty string, got {self.name!r}")
+        object.__setattr__(self, "size", _vector3(self.size, f"cuboid {self.name!r}.size"))
+        object.__setattr__(self, "translation", _vector3(self.translation, f"cuboid {self.name!r}.translation"))
+        object.__setattr__(self, "rpy", _vector3(self.rpy, f"cuboid {self.name!r}.rpy"))
+        if min(self.size) <= 0:
+            raise InputError(f"cuboid {self.name!r}.size: edge lengths must be > 0, got {list(self.size)}")
+
+    def rotation(self) -> np.ndarray:
+        return rpy_to_matrix(self.rpy)
+
+    def pose(self):
+        """``X_WB`` as a pydrake ``RigidTransform``."""
+        from pydrake.math import RigidTransform, RollPitchYaw
+
+        return RigidTransform(RollPitchYaw(*self.rpy), np.array(self.translation))
+
+    def corners(self) -> np.ndarray:
+        """(8, 3) corner points in the world frame."""
+        half = np.array(self.size) / 2
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+        return (signs * half) @ self.rotation().T + np.array(self.translation)
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "size": list(self.size), "translation": list(self.translation),
+                "rpy": list(self.rpy)}
+
+    @classmethod
+    def from_dict(cls, d, index: int = 0) -> "Cuboid":
+        where = f"cuboids[{index}]"
+        if not isinstance(d, dict):
+            raise InputError(f"{where}: expected an object, got {type(d).__name__}")
+        unknown = set(d) - _CUBOID_KEYS
+        if unknown:
+            raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}; allowed {sorted(_CUBOID_KEYS)}")
+        missing = {"name", "size", "translation"} - set(d)
+        if missing:
+            raise InputError(f"{where}: missing key(s) {sorted(missing)}")
+        return cls(name=d["name"], size=d["size"], translation=d["translation"], rpy=d.get("rpy", (0, 0, 0)))
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A set of cuboids in NICOL's world frame."""
+
+    cuboids: tuple[Cuboid, ...] = ()
+
+    def __post_init__(self):
+        object.__setattr__(self, "cuboids", tuple(self.cuboids))
+        names = [c.name for c in self.cuboids]
+        if len(set(names)) != len(names):
+            raise InputError(f"cuboids: names must be unique, got {names}")
+
+    # --- serialisation -------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        return {"version": SCENE_FORMAT_VERSION, "cuboids": [c.to_dict() for c in self.cuboids]}
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=1)
+
+    @classmethod
+    def from_dict(cls, d) -> "Scene":
+        if not isinstance(d, dict):
+            raise InputError(f"scene: expected an object, got {type(d).__name__}")
+        unknown = set(d) - _SCENE_KEYS
+        if unknown:
+            raise ConfigError(f"scene: unknown key(s) {sorted(unknown)}; allowed {sorted(_SCENE_KEYS)}")
+        if d.get("version") != SCENE_FORMAT_VERSION:
+            raise FormatError(f"scene.version: expected {SCENE_FORMAT_VERSION}, got {d.get('version')!r}")
+        cuboids = d.get("cuboids")
+        if not isinstance(cuboids, list):
+            raise InputError(f"scene.cuboids: expected a list, got {cuboids!r}")
+        return cls(tuple(Cuboid.from_dict(c, i) for i, c in enumerate(cuboids)))
+
+    @classmethod
+    def from_json(cls, text: str) -> "Scene":
+        try:
+            d = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise FormatError(f"scene: not valid JSON ({exc})") from exc
+        return cls.from_dict(d)
+
+    @classmethod
+    def load(cls, path) -> "Scene":
+        return cls.from_json(read_text(path, "scene"))
+
+    def save(self, path) -> None:
+        """Write atomically (temp file, fsync, rename)."""
+
+        atomic_write_text(path, self.to_json())
+
+    # --- geometry ------------------------------------------------------------------------
+    def point_cloud(self, n: int = 4096, rng=None) -> np.ndarray:
+        """``n`` points (float32, (n, 3), world frame) uniform by area on the cuboids' faces."""
+        import trimesh
+
+        if not isinstance(n, (int, np.integer)) or n <= 0:
+            raise InputError(f"n: expected a positive integer, got {n!r}")
+        if not self.cuboids:
+            raise InputError("scene: a point cloud needs at least one cuboid")
+        rng = np.random.default_rng(rng)
+        meshes = []
+        for c in self.cuboids:
+            T = np.eye(4)
+            T[:3, :3] = c.rotation()
+            T[:3, 3] = c.translation
+            meshes.append(trimesh.creation.box(extents=c.size, transform=T))
+        mesh = trimesh.util.concatenate(meshes)
+        # Area-weighted face choice, then a uniform point in the triangle: exactly n points.
+        areas = mesh.area_faces
+        face = rng.choice(len(areas), size=n, p=areas / areas.sum())
+        tri = mesh.triangles[face]
+        u, v = rng.random(n), rng.random(n)
+        flip = u + v > 1
+        u[flip], v[flip] = 1 - u[flip], 1 - v[flip]
+        pts = tri[:, 0] + u[:, None] * (tri[:, 1] - tri[:, 0]) + v[:, None] * (tri[:, 2] - tri[:, 0])
+        return pts.astype(np.float32)
