@@ -9,7 +9,7 @@
 #    family-trained start/goal model, plus the shipped teacher with and without its student.
 # Figures it regenerates: docs/decisions.md "More scenes, fewer plans per scene" (the 300 x 10
 # side), "A frozen PointNet does not earn its place", "The one-step student in the hybrid" (rows
-# hybrid-shipped, hybrid-distilled); the dataset data/families_300x10 of docs/results_sources.md.
+# hybrid-shipped, hybrid-distilled); step 1 makes the dataset data/families_300x10.
 # Not a section of docs/results.md (about 40 min of data, then two trainings).
 set -euo pipefail
 SCENES=${SCENES:-300}

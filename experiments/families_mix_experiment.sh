@@ -14,8 +14,8 @@
 # 5. the shoot-out (OMPL seeded): RRTConnect, AORRTC, the default hybrid, the hybrid with the new
 #    model and its student, and the new model alone.
 # Figures it regenerates: docs/decisions.md "No collision term in training" (steps 2 and 3) and
-# "More family data"; step 1 is the dataset data/families_12000x3 of docs/results_sources.md. Step
-# 5's shoot-out is superseded (docs/results_sources.md "Superseded figures"); it needs the run
+# "More family data"; step 1 makes the dataset data/families_12000x3. Step
+# 5's shoot-out is of superseded defaults; it needs the run
 # directories runs/families_2400x3/keypoints_ft{,_1step} of families_finetune_experiment.sh.
 # Step 5 ships its models as keypoints_families{,_1step}, which would replace today's shipped pair
 # (a later fine-tune): it runs only with SHIP=1. Not a section of docs/results.md (hours).

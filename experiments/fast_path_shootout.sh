@@ -6,7 +6,7 @@
 # OMPL seeded, on the first 100 test queries of data/families_2400x3 (76 blocked).
 #   bash experiments/fast_path_shootout.sh [OUT]     (about 6 min on the two cores, run it quiet)
 # Figures it regenerates: docs/decisions.md "The student's own plans certified first". Its rows are
-# superseded defaults (docs/results_sources.md "Superseded figures"): not a section of
+# superseded defaults: not a section of
 # docs/results.md. Rows without a checkpoint plan with today's default pair.
 set -euo pipefail
 OUT=${1:-reports/fast_path/shootout}

@@ -11,7 +11,7 @@
 # control:  the same fine-tune on the numeric labels alone (the second dataset), and the paper's loop
 # Figures it regenerates: docs/decisions.md "Labels from the hybrid" (train, variants, control,
 # mixed) and "The default changes only for a win in the default planners" (mixed);
-# docs/results_sources.md: `data` makes data/families_short_6000x3, `variants` the
+# `data` makes data/families_short_6000x3, `variants` the
 # keypoints_families row of the paper's-loop table (docs/results.md section paper_loop runs that
 # row from the shipped checkpoint). `bench` is report section 11's only. Steps after `train` read
 # the run directories runs/labels/keypoints_{short,mixed,numeric_control} that `train`, `mixed` and

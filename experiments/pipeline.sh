@@ -5,8 +5,7 @@
 # train_all.sh refreshes unless SKIP_SHIPPED=1); the other variants from RUNS_DIR.
 # Figures it regenerates: docs/decisions.md "Keypoints over fixed steps; no refined subsets" (the
 # paper's Table 2 on data/nicol_2000x10) and the evaluation step behind "Straight line, network,
-# backup"; docs/results_sources.md "The tabletop evaluation" (measured before certified checking:
-# rerun before quoting). Not a section of docs/results.md (hours: the 51 min dataset, then the
+# backup" (its figures were measured before certified checking: rerun before quoting). Not a section of docs/results.md (hours: the 51 min dataset, then the
 # trainings). Note: train_all.sh overwrites models/checkpoints/{keypoints,keypoints_pc} unless
 # SKIP_SHIPPED=1.
 set -euo pipefail

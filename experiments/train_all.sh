@@ -7,8 +7,7 @@
 # SKIP_SHIPPED=1 keeps models/checkpoints/{keypoints,keypoints_pc} as they are and trains only
 # the other variants (the evaluation then scores the shipped files themselves).
 # Figures: none of its own; step 2 of experiments/pipeline.sh (docs/decisions.md "Keypoints over
-# fixed steps; no refined subsets"); docs/results_sources.md "Training time" (4,000 steps of
-# cpu_small about 5 minutes each).
+# fixed steps; no refined subsets"); 4,000 steps of cpu_small take about 5 minutes each.
 set -euo pipefail
 DATA=${1:?dataset directory}
 RUNS=${2:?runs directory}

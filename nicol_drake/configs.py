@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 import types
 import typing
 
 from .errors import ConfigError, InputError
+from .validate import boolean, integer, number
 
 
 def _type_name(tp) -> str:
@@ -30,14 +30,11 @@ def _check(value, tp, where: str) -> None:
                 errors.append(exc)
         raise errors[0] if len(errors) == 1 else ConfigError(f"{where}: expected {_type_name(tp)}, got {value!r}")
     if tp is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(f"{where}: expected true or false, got {value!r}")
+        boolean(where, value, numpy=False)
     elif tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{where}: expected an integer, got {value!r}")
+        integer(where, value, numpy=False)
     elif tp is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise ConfigError(f"{where}: expected a finite number, got {value!r}")
+        number(where, value, numpy=False)
     elif tp is str:
         if not isinstance(value, str):
             raise ConfigError(f"{where}: expected a string, got {value!r}")

@@ -11,6 +11,7 @@ import numpy as np
 from .errors import InputError
 from .robot.ik import SideGraspSampler
 from .scene.families import FAMILY_BLOCKED_FRACTION, FamilyScene
+from .validate import integer, number
 
 
 @dataclass
@@ -36,8 +37,7 @@ class QuerySampler:
     """
 
     def __init__(self, checker, ik_config=None, *, max_goal_redraws: int = 50):
-        if isinstance(max_goal_redraws, bool) or not isinstance(max_goal_redraws, int) or max_goal_redraws < 0:
-            raise InputError(f"max_goal_redraws: expected an integer >= 0, got {max_goal_redraws!r}")
+        integer("max_goal_redraws", max_goal_redraws, low=0, numpy=False, error=InputError)
         self.checker = checker
         self.grasps = SideGraspSampler(checker, ik_config)
         self.max_goal_redraws = max_goal_redraws
@@ -57,8 +57,7 @@ class QuerySampler:
         if self.family_scene is None:
             raise InputError("family_scene: call set_scene before sample")
         share = FAMILY_BLOCKED_FRACTION[self.family_scene.family] if blocked_fraction is None else blocked_fraction
-        if isinstance(share, bool) or not isinstance(share, (int, float)) or not 0 <= share <= 1:
-            raise InputError(f"blocked_fraction: expected 0..1, got {share!r}")
+        number("blocked_fraction", share, low=0, high=1, numpy=False, error=InputError)
         rng = np.random.default_rng(rng)
         out = []
         for _ in range(n):

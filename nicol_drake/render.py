@@ -18,6 +18,7 @@ from .errors import InputError
 from .io import atomic_path
 from .robot import ARM_JOINT_NAMES, build_robot_diagram, validate_configs, validate_q
 from .robot.ik import HAND_FRAME
+from .validate import integer
 
 #: The view of the right arm's workspace (world frame, m) shared by the PNG and the Meshcat replay.
 CAMERA_EYE = (2.2, -0.7, 1.95)
@@ -213,8 +214,7 @@ def render_plan(scene, q_start, out="render.png", *, path=None, q_goal=None, gho
     if q_goal is not None:
         q_goal = validate_q(q_goal, "q_goal", check_limits=True)
     for name, value, low, high in (("width", width, 16, 4096), ("height", height, 16, 4096), ("ghosts", ghosts, 0, 64)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not low <= value <= high:
-            raise InputError(f"{name}: expected an integer in [{low}, {high}], got {value!r}")
+        integer(name, value, low=low, high=high, error=InputError)
     if not (isinstance(fov_y_deg, (int, float)) and 1.0 <= fov_y_deg <= 170.0):
         raise InputError(f"fov_y_deg: expected a number of degrees in [1, 170], got {fov_y_deg!r}")
 

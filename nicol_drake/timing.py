@@ -50,6 +50,7 @@ import numpy as np
 from .collision import interpolate_path
 from .errors import ConfigError, InputError
 from .robot import ACCELERATION_LIMITS, NUM_JOINTS, VELOCITY_LIMITS, validate_configs
+from .validate import integer, number
 
 logger = logging.getLogger(__name__)
 
@@ -123,20 +124,13 @@ class TimingSettings:
         except InputError as exc:
             raise ConfigError(str(exc)) from exc
         for name in ("knot_step", "deviation_step"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
-                    or not (math.isfinite(value) and value > 0):
-                raise ConfigError(f"{name}: expected a finite number > 0, got {value!r}")
-            object.__setattr__(self, name, float(value))
+            object.__setattr__(self, name, number(name, getattr(self, name), low=0, low_open=True))
         if self.max_deviation is not None:
             if not (isinstance(self.max_deviation, (int, float, np.floating)) and self.max_deviation > 0):
                 raise ConfigError(f"max_deviation: expected a number > 0 or None, got {self.max_deviation!r}")
             object.__setattr__(self, "max_deviation", float(self.max_deviation))
         for name in ("max_tries", "grid_subdivisions", "max_gridpoints"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-                raise ConfigError(f"{name}: expected an integer >= 1, got {value!r}")
-            object.__setattr__(self, name, int(value))
+            object.__setattr__(self, name, integer(name, getattr(self, name), low=1))
 
 
 @dataclass(eq=False)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..collision import CollisionChecker
+from ..collision import CheckerSettings
 from ..collision.line_features import feature_dim, line_features
 from ..collision.spheres import SphereTier
 from ..data.dataset import PlanDataset
@@ -70,7 +70,7 @@ def run_distill(teacher: str, data_dir, out_dir, overrides: dict, *, grasp_pairs
     train = PlanDataset(data_dir, "train", representation="keypoints", partial=partial)
     starts, goals = train.start, train.goal
     if grasp_pairs:
-        sampler = SideGraspSampler(CollisionChecker())
+        sampler = SideGraspSampler(CheckerSettings().make_checker())
         q = np.array([s.q for s in sampler.sample(np.random.default_rng(config.seed), 2 * grasp_pairs)])
         starts = np.concatenate([starts, q[0::2]]).astype(np.float32)
         goals = np.concatenate([goals, q[1::2]]).astype(np.float32)

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..collision import CollisionChecker
+from ..collision import CheckerSettings
 from ..errors import ConfigError, FormatError, InputError
 from ..io import atomic_write_text, read_json
 from ..planning import DEFAULT_CHECKPOINT, PlannerSpec, planner_names
@@ -187,7 +187,7 @@ def run(args) -> int:
         raise ConfigError("--timed-dt: given without --timed")
     if args.timed_dt is not None and not (math.isfinite(args.timed_dt) and args.timed_dt > 0):
         raise ConfigError(f"--timed-dt: expected a number of seconds > 0, got {args.timed_dt!r}")
-    checker = None  # of the IK and the timing, built when needed
+    checker = None  # built from the settings once: the IK's (with the scene) or below
     poses = {}
     if args.queries:
         if args.start_pose or args.goal_pose:
@@ -207,7 +207,7 @@ def run(args) -> int:
                   for end, tokens in (("start", args.start_pose), ("goal", args.goal_pose)) if tokens}
         spec = planner_spec(args)
         if wanted:
-            checker = CollisionChecker(Scene.load(args.scene))
+            checker = CheckerSettings().make_checker(Scene.load(args.scene))
             for end, (position, rpy) in wanted.items():
                 poses[end] = solve_pose(checker, position, rpy, f"--{end}-pose")
                 q[end] = poses[end]["q"]
@@ -222,10 +222,7 @@ def run(args) -> int:
     def time_plan(i, result) -> dict:
         nonlocal checker
         scene = parse_query(queries[i], f"queries[{i}]")[0]  # it was read once already
-        if checker is None:
-            checker = CollisionChecker(scene)
-        else:
-            checker.set_scene(scene)
+        checker.set_scene(scene)
         return timed_dict(time_parameterize(np.asarray(result["keypoints"], float), checker=checker), args.timed_dt)
 
     def write(i, result):
@@ -250,7 +247,8 @@ def run(args) -> int:
                                                f"{1e3 * t['clearance_floor']:g} mm" if t["status"] == "success"
                                                else f": {t['message']}"), flush=True)
 
-    results = run_plan_queries(queries, spec, on_result=write, strict=not args.queries)
+    checker = CheckerSettings().make_checker() if checker is None else checker  # one for the IK, plans, timing
+    results = run_plan_queries(queries, spec, on_result=write, strict=not args.queries, checker=checker)
     if not args.queries and not jsonl:
         atomic_write_text(out, json.dumps(results[0], indent=1))
     timed_ok = all(r.get("timed") is None or r["timed"]["status"] == "success" for r in results)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..collision import CollisionChecker
+from ..collision import CheckerSettings
 from ..errors import ConfigError, FormatError
 from ..io import atomic_write_text
 from ..queries import QuerySampler
@@ -40,7 +40,7 @@ def run(args) -> int:
     if out.is_dir():
         raise FormatError(f"--out: {out} is a directory, expected a file path")
     scene = Scene.load(args.scene)
-    sampler = QuerySampler(CollisionChecker())
+    sampler = QuerySampler(CheckerSettings().make_checker())
     sampler.set_scene(FamilyScene(scene, FAMILY))
     queries = sampler.sample(args.seed, args.n, blocked_fraction=fraction)
     scene_dict = scene.to_dict()  # each query carries its scene: the file plans wherever it is read

@@ -9,7 +9,6 @@ built from it.
 
 from __future__ import annotations
 
-import math
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
 
@@ -17,6 +16,7 @@ import numpy as np
 
 from ..errors import ConfigError, InputError
 from ..robot.model import validate_configs, validate_q, within_limits
+from ..validate import integer, number
 from .paths import interpolate_stacked
 from .spheres import CLEARANCE_CAP, SphereModel
 
@@ -105,9 +105,7 @@ class CertifyMixin:
         that grazes an obstacle for longer comes back ``undecided``); a certificate is the same
         proof whatever the cap.
         """
-        if drake_steps is not None and (isinstance(drake_steps, bool) or not isinstance(drake_steps, int)
-                                        or drake_steps < 1):
-            raise ConfigError(f"drake_steps: expected an integer >= 1 or None, got {drake_steps!r}")
+        integer("drake_steps", drake_steps, low=1, none_ok=True, numpy=False)
         return self._certify(paths, screen=screen, drake_budget=drake_steps)
 
     def _certify(self, paths, *, screen: bool = True, stop_first: bool = False,
@@ -235,8 +233,7 @@ class CertifyMixin:
         too loose, i.e. the path grazes an obstacle); paths that ran out of them are certified
         again, in order, with the full :attr:`DRAKE_STEPS`, when no path passed the first pass.
         A returned index is certified exactly as :meth:`certify_paths` certifies."""
-        if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
-            raise ConfigError(f"chunk: expected an integer >= 1, got {chunk!r}")
+        integer("chunk", chunk, low=1, numpy=False)
         paths = [validate_configs(p, f"paths[{i}]") for i, p in enumerate(paths)]
         if not paths:
             return -1
@@ -406,12 +403,12 @@ class CertifyMixin:
         a clearance >= ``floor`` (m) instead of :attr:`clearance_floor`; restored on leaving,
         also after an exception. ``floor`` must be finite and at least the checker's own floor,
         so what is certified inside is certified outside too."""
-        if isinstance(floor, bool) or not isinstance(floor, (int, float)) or not math.isfinite(floor) \
-                or floor < self.clearance_floor:
-            raise ConfigError(f"floor: expected a finite number >= the checker's clearance_floor "
-                              f"({self.clearance_floor}), got {floor!r}")
+        expected = f"a finite number >= the checker's clearance_floor ({self.clearance_floor})"
+        new = number("floor", floor, numpy=False, what=expected)
+        if new < self.clearance_floor:
+            raise ConfigError(f"floor: expected {expected}, got {floor!r}")
         own, settings = self.clearance_floor, self.settings
-        self.clearance_floor, self.settings = float(floor), replace(settings, clearance_floor=float(floor))
+        self.clearance_floor, self.settings = new, replace(settings, clearance_floor=new)
         try:
             yield self
         finally:

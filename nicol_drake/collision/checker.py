@@ -21,7 +21,6 @@ checks (:mod:`.sampled`: :meth:`check_path_sampled`, :meth:`check_paths_sampled`
 from __future__ import annotations
 
 import logging
-import math
 import os
 from dataclasses import dataclass
 
@@ -30,6 +29,7 @@ import numpy as np
 from ..configs import dataclass_from_dict
 from ..errors import ConfigError
 from ..robot.model import HOME, build_robot_diagram, validate_configs, validate_q, within_limits
+from ..validate import number
 from .certify import CertifyMixin
 from .diagnostics import DiagnosticsMixin
 from .paths import DEFAULT_STEP
@@ -79,15 +79,8 @@ class CheckerSettings:
     tier: str = "two-tier"
 
     def __post_init__(self):
-        def number(name, value, low_ok):
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-                    or not (value >= 0 if low_ok else value > 0):
-                raise ConfigError(f"{name}: expected a finite number {'>=' if low_ok else '>'} 0, got {value!r}")
-            object.__setattr__(self, name, float(value))
-
-        number("padding", self.padding, True)
-        number("clearance_floor", self.clearance_floor, False)
-        number("edge_step", self.edge_step, False)
+        for name, low_open in (("padding", False), ("clearance_floor", True), ("edge_step", True)):
+            object.__setattr__(self, name, number(name, getattr(self, name), low=0, low_open=low_open, numpy=False))
         if self.tier not in TIERS:
             raise ConfigError(f"tier: expected one of {list(TIERS)}, got {self.tier!r}")
 

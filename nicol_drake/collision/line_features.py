@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
+from ..validate import integer
 
 #: Forward-difference step (rad) of the gradient.
 FD_STEP = 0.02
@@ -46,8 +47,7 @@ def line_features(tier, starts, goals, points: int, cap: float) -> np.ndarray:
         raise InputError(f"starts, goals: expected two (N, 8) arrays, got {starts.shape} and {goals.shape}")
     if not (np.isfinite(starts).all() and np.isfinite(goals).all()):
         raise InputError("starts, goals: contain NaN or inf")
-    if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 2:
-        raise InputError(f"points: expected an integer >= 2, got {points!r}")
+    integer("points", points, low=2, error=InputError)
     if not (isinstance(cap, (int, float)) and np.isfinite(cap) and cap > 0):
         raise InputError(f"cap: expected a finite number > 0 (m), got {cap!r}")
     n = len(starts)

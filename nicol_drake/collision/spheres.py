@@ -291,9 +291,9 @@ def _warm_up(tier: "SphereTier") -> None:
     global _warm
     if _warm:
         return
-    # loading the cached kernels takes about a second; when it takes longer numba is compiling
+    # loading the cached kernels takes a second or two; when it takes longer numba is compiling
     # them (a new machine, or a changed kernels.py): say so while it happens, once
-    notice = threading.Timer(3.0, logger.warning, ("compiling the sphere tier's kernels (numba: about a minute, "
+    notice = threading.Timer(10.0, logger.warning, ("compiling the sphere tier's kernels (numba: about a minute, "
                                                    "once; cached in %s)", Path(__file__).parent / "__pycache__"))
     notice.daemon = True
     notice.start()

@@ -16,6 +16,7 @@ from ..planning.registry import PlannerSpec, resolve_student
 from ..robot.ik import SideGraspConfig
 from ..scene import SceneSamplingConfig
 from ..scene.families import validate_family_weights
+from ..validate import integer, number
 from . import representations as rep
 
 DATASET_FORMAT_VERSION = 1
@@ -102,9 +103,7 @@ class DatasetConfig:
                               f"weights; give families={{{self.scene.family!r}: 1.0}} instead")
         for name in ("scenes", "plans_per_scene", "scenes_per_shard", "restarts", "max_goal_redraws",
                      "max_query_attempts"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ConfigError(f"{name}: expected an integer >= 1, got {v!r}")
+            integer(name, getattr(self, name), low=1, numpy=False)
         if self.mix not in MIXES:
             raise ConfigError(f"mix: expected one of {sorted(MIXES)}, got {self.mix!r}")
         bf = self.blocked_fraction
@@ -115,13 +114,12 @@ class DatasetConfig:
             raise ConfigError(f"test_fraction/val_fraction: need 0 <= test, val and test + val < 1, got "
                               f"{self.test_fraction}, {self.val_fraction}")
         cf = self.clearance_floor
-        if isinstance(cf, bool) or not isinstance(cf, (int, float)) or not (math.isfinite(cf) and cf > 0):
-            raise ConfigError(f"clearance_floor: expected a finite number > 0 (m), got {cf!r}")
+        number("clearance_floor", cf, low=0, low_open=True, numpy=False, unit="(m)")
         lc = self.label_clearance
         if lc is not None:
-            if isinstance(lc, bool) or not isinstance(lc, (int, float)) or not (math.isfinite(lc) and lc > cf):
-                raise ConfigError(f"label_clearance: expected a finite number > clearance_floor ({cf}) (m), "
-                                  f"got {lc!r}")
+            expected = f"a finite number > clearance_floor ({cf})"
+            if not number("label_clearance", lc, numpy=False, what=expected, unit="(m)") > cf:
+                raise ConfigError(f"label_clearance: expected {expected} (m), got {lc!r}")
             if self.label_planner is None:
                 raise ConfigError(f"label_clearance: given without a label_planner ({lc!r})")
 

@@ -8,7 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..collision import CollisionChecker, home_is_free, interpolate_path
+from ..collision import CheckerSettings, home_is_free, interpolate_path
 from ..errors import ConfigError
 from ..planning.numeric import NumericPlanner
 from ..planning.registry import PlannerSpec, make_planner
@@ -27,7 +27,7 @@ def _worker_tools(config: DatasetConfig):
     the scene validity test per process (building them costs ~0.3 s)."""
     key = json.dumps(config.to_dict(), sort_keys=True)
     if _worker_cache.get("key") != key:
-        checker = CollisionChecker(threads=1, clearance_floor=config.clearance_floor)
+        checker = CheckerSettings(clearance_floor=config.clearance_floor).make_checker(threads=1)
         base = config.scene
         _worker_cache.update(
             key=key, checker=checker,

@@ -5,11 +5,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+from ..collision import CheckerSettings
 from ..configs import dataclass_from_dict
 from ..errors import ConfigError
 from ..planning.diffusion import DiffusionSettings
 from ..planning.numeric import PlannerSettings
 from ..planning.registry import DEFAULT_CHECKPOINT, PlannerSpec
+from ..validate import integer, number
 
 #: The paper's Table 2 variants, named as their checkpoints (shipped or trained by
 #: ``experiments/train_all.sh``): variant name -> checkpoint.
@@ -45,6 +47,8 @@ class EvalConfig:
             OMPL is seeded (``seed=0``), so the numeric rows repeat run to run (unseeded,
             RRTConnect's median on the family split's blocked queries moved between 0.054 and
             0.085 s); ``--shootout-spec`` rows take their own ``numeric`` settings.
+        collision: the planners' checker (its padding, clearance floor and tier); the re-check
+            is Drake's alone on the true geometry whatever this says.
         recheck_step: the step (rad) of Drake's independent re-check of every success.
         seed: the seed of the query sample.
     """
@@ -55,17 +59,15 @@ class EvalConfig:
     diffusion: DiffusionSettings = field(default_factory=lambda: DiffusionSettings(
         batch_size=32, student=None, selection="shortest", retreat=0.0, repair_steps=0, attempts=1))
     numeric: PlannerSettings = field(default_factory=lambda: PlannerSettings(seed=0))
+    collision: CheckerSettings = field(default_factory=CheckerSettings)
     recheck_step: float = 0.0005
     seed: int = 0
 
     def __post_init__(self):
         for name in ("max_queries", "shootout_queries", "seed"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-                raise ConfigError(f"{name}: expected an integer >= 0, got {v!r}")
-        if isinstance(self.recheck_step, bool) or not isinstance(self.recheck_step, (int, float)) \
-                or not 0 < self.recheck_step < 1:
-            raise ConfigError(f"recheck_step: expected a number in (0, 1) rad, got {self.recheck_step!r}")
+            integer(name, getattr(self, name), low=0, numpy=False)
+        number("recheck_step", self.recheck_step, low=0, high=1, low_open=True, high_open=True, numpy=False,
+               unit="rad")
         if self.diffusion.sampler != "ddim":
             raise ConfigError("diffusion.sampler: the variants run DDIM (the shoot-out adds its own DDPM row)")
 

@@ -9,7 +9,7 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
-from ..collision import CollisionChecker
+from ..collision import CheckerSettings
 from ..errors import ConfigError
 from ..io import atomic_write_text
 from ..planning.registry import PlannerSpec, make_planner
@@ -90,8 +90,9 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
     queries = select_queries(data_dir, config)
     n = len(queries["start"])
     # every edge and every returned plan is certified; successes are re-checked by Drake alone
-    checker = CollisionChecker()
-    recheck = _Recheck(CollisionChecker(threads=2, tier="drake"), config.recheck_step)
+    checker = config.collision.make_checker()
+    # the independent re-check: Drake alone, the true geometry (no padding), sampled
+    recheck = _Recheck(CheckerSettings(tier="drake").make_checker(threads=2), config.recheck_step)
     ddim = config.diffusion
     rnd = queries["random"]
 

@@ -19,6 +19,7 @@ import torch
 
 from ..collision.spheres import SphereModel
 from ..errors import InputError
+from ..validate import integer
 from .sphere_cost import SphereCost
 
 
@@ -32,8 +33,7 @@ class SceneCollisionLoss:
 
         if not scenes:
             raise InputError("scenes: expected at least one scene")
-        if isinstance(samples_per_segment, bool) or not isinstance(samples_per_segment, int) or samples_per_segment < 1:
-            raise InputError(f"samples_per_segment: expected an integer >= 1, got {samples_per_segment!r}")
+        integer("samples_per_segment", samples_per_segment, low=1, numpy=False, error=InputError)
         if spheres not in ("inner", "outer"):
             raise InputError(f"spheres: expected 'inner' or 'outer', got {spheres!r}")
         model = SphereModel.load()

@@ -6,11 +6,11 @@ network code. ``to_dict``/``from_dict`` give the JSON form stored in a checkpoin
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, fields
 
 from ..collision.line_features import feature_dim
 from ..errors import ConfigError
+from ..validate import boolean, integer, number
 
 BETA_SCHEDULES = ("squaredcos_cap_v2", "linear")
 PREDICTION_TYPES = ("epsilon", "sample")
@@ -18,8 +18,7 @@ SCENE_ENCODERS = ("pointnet", "voxel")
 
 
 def _positive_int(value, name: str) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
-        raise ConfigError(f"{name}: expected a positive integer, got {value!r}")
+    integer(name, value, low=1, numpy=False)
 
 
 @dataclass
@@ -109,19 +108,17 @@ class ModelConfig:
         if self.step_embed_dim % 2:
             raise ConfigError(f"step_embed_dim: expected an even number, got {self.step_embed_dim}")
         for name in ("use_point_cloud", "freeze_encoder", "clip_sample"):
-            if not isinstance(getattr(self, name), bool):
-                raise ConfigError(f"{name}: expected true or false, got {getattr(self, name)!r}")
+            boolean(name, getattr(self, name), numpy=False)
         if self.scene_encoder not in SCENE_ENCODERS:
             raise ConfigError(f"scene_encoder: expected one of {SCENE_ENCODERS}, got {self.scene_encoder!r}")
         if self.scene_encoder == "voxel" and self.freeze_encoder:
             raise ConfigError("freeze_encoder: the voxel scene encoder is trained end to end (nothing pre-trains "
                               "it); set freeze_encoder to false")
-        if isinstance(self.line_points, bool) or not isinstance(self.line_points, int) or \
-                not (self.line_points == 0 or self.line_points >= 2):
-            raise ConfigError(f"line_points: expected 0 (off) or an integer >= 2, got {self.line_points!r}")
-        if isinstance(self.line_cap, bool) or not isinstance(self.line_cap, (int, float)) or \
-                not (math.isfinite(self.line_cap) and self.line_cap > 0):
-            raise ConfigError(f"line_cap: expected a finite number > 0 (m), got {self.line_cap!r}")
+        expected = "0 (off) or an integer >= 2"
+        line_points = integer("line_points", self.line_points, numpy=False, what=expected)
+        if not (line_points == 0 or line_points >= 2):
+            raise ConfigError(f"line_points: expected {expected}, got {self.line_points!r}")
+        number("line_cap", self.line_cap, low=0, low_open=True, numpy=False, unit="(m)")
         _positive_int(self.line_embed_dim, "line_embed_dim")
         _positive_int(self.point_cloud_embed_dim, "point_cloud_embed_dim")
         _positive_int(self.num_points, "num_points")

@@ -27,6 +27,7 @@ import torch
 
 from ..configs import dataclass_from_dict
 from ..errors import ConfigError
+from ..validate import integer, number
 
 
 @dataclass(frozen=True)
@@ -45,16 +46,10 @@ class DistillConfig:
 
     def __post_init__(self):
         for name in ("pool", "teacher_steps", "steps", "batch_size"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ConfigError(f"{name}: expected an integer >= 1, got {v!r}")
+            integer(name, getattr(self, name), low=1, numpy=False)
         for name in ("warmup_steps", "seed"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-                raise ConfigError(f"{name}: expected an integer >= 0, got {v!r}")
-        if isinstance(self.lr, bool) or not isinstance(self.lr, (int, float)) or not (
-                math.isfinite(self.lr) and self.lr > 0):
-            raise ConfigError(f"lr: expected a number > 0, got {self.lr!r}")
+            integer(name, getattr(self, name), low=0, numpy=False)
+        number("lr", self.lr, low=0, low_open=True, numpy=False)
 
     @classmethod
     def from_dict(cls, d) -> "DistillConfig":

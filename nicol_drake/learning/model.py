@@ -18,6 +18,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from ..errors import InputError
+from ..validate import integer
 from .config import ModelConfig
 from .normalizer import JointNormalizer
 from .pointnet import PointNetEncoder
@@ -293,10 +294,8 @@ class KeypointDiffusionModel(nn.Module):
         batch = start.shape[0]
         goal = self._as_tensor(goal, "goal", (cfg.action_dim,), batch)
         plans = self._as_tensor(plans, "plans", (cfg.horizon, cfg.action_dim), batch)
-        if isinstance(t_start, bool) or not isinstance(t_start, int) or not 0 <= t_start < cfg.num_train_timesteps:
-            raise InputError(f"t_start: expected an integer in [0, {cfg.num_train_timesteps}), got {t_start!r}")
-        if isinstance(steps, bool) or not isinstance(steps, int) or not 1 <= steps <= t_start + 1:
-            raise InputError(f"steps: expected an integer in [1, {t_start + 1}], got {steps!r}")
+        integer("t_start", t_start, low=0, high=cfg.num_train_timesteps - 1, numpy=False, error=InputError)
+        integer("steps", steps, low=1, high=t_start + 1, numpy=False, error=InputError)
         cond = self.global_condition(start, goal, point_cloud, scene_embedding=scene_embedding,
                                      line_features=line_features)
         x0 = self.normalizer.normalize(plans)

@@ -21,6 +21,7 @@ import torch
 from torch import nn
 
 from ..errors import ConfigError, InputError
+from ..validate import integer
 from .config import BETA_SCHEDULES, PREDICTION_TYPES
 
 
@@ -103,8 +104,7 @@ class NoiseSchedule(nn.Module):
         """
         total = self.num_train_timesteps
         num_steps = total if num_steps is None else num_steps
-        if isinstance(num_steps, bool) or not isinstance(num_steps, int) or not 1 <= num_steps <= total:
-            raise InputError(f"steps: expected an integer in [1, {total}], got {num_steps!r}")
+        integer("steps", num_steps, low=1, high=total, numpy=False, error=InputError)
         ratio = total / num_steps
         steps = [int(round(total - i * ratio)) - 1 for i in range(num_steps)]
         return steps + [-1]

@@ -3,11 +3,11 @@ fields and rejects unknown keys (no torch: the CLI and configs load it without t
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import asdict, dataclass, fields
 
 from ..errors import ConfigError
+from ..validate import integer, number
 
 
 @dataclass
@@ -64,13 +64,8 @@ class TrainConfig:
 
     def __post_init__(self):
         for name in ("lr", "ema_max_decay", "ema_power"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-                    or value <= 0:
-                raise ConfigError(f"{name}: expected a positive number, got {value!r}")
-        if isinstance(self.weight_decay, bool) or not isinstance(self.weight_decay, (int, float)) \
-                or not self.weight_decay >= 0:
-            raise ConfigError(f"weight_decay: expected a number >= 0, got {self.weight_decay!r}")
+            number(name, getattr(self, name), low=0, low_open=True, numpy=False)
+        number("weight_decay", self.weight_decay, low=0, finite=False, numpy=False)
         if not self.ema_max_decay < 1:
             raise ConfigError(f"ema_max_decay: expected a value below 1, got {self.ema_max_decay!r}")
         if isinstance(self.betas, list):
@@ -79,21 +74,12 @@ class TrainConfig:
                 or not all(isinstance(b, (int, float)) and 0 <= b < 1 for b in self.betas)):
             raise ConfigError(f"betas: expected two numbers in [0, 1), got {self.betas!r}")
         for name in ("collision_weight", "collision_margin"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-                    or value < 0:
-                raise ConfigError(f"{name}: expected a number >= 0, got {value!r}")
+            number(name, getattr(self, name), low=0, numpy=False)
         for name in ("batch_size", "steps", "checkpoint_every", "keep_checkpoints", "log_every", "collision_samples"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
-                raise ConfigError(f"{name}: expected a positive integer, got {value!r}")
+            integer(name, getattr(self, name), low=1, numpy=False)
         for name in ("warmup_steps", "eval_every", "seed", "num_workers"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-                raise ConfigError(f"{name}: expected an integer >= 0, got {value!r}")
-        if self.threads is not None and (isinstance(self.threads, bool) or not isinstance(self.threads, int)
-                                         or self.threads < 1):
-            raise ConfigError(f"threads: expected an integer >= 1 or None, got {self.threads!r}")
+            integer(name, getattr(self, name), low=0, numpy=False)
+        integer("threads", self.threads, low=1, none_ok=True, numpy=False)
         if not isinstance(self.device, str) or not re.fullmatch(r"auto|cpu|cuda(:\d+)?", self.device):
             raise ConfigError(f"device: expected 'auto', 'cpu', 'cuda' or 'cuda:N', got {self.device!r}")
 

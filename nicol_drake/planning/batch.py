@@ -3,7 +3,7 @@ so a malformed one is a result with the status ``invalid_input`` instead of the 
 
 from __future__ import annotations
 
-from ..collision import CollisionChecker
+from ..collision import CheckerSettings
 from ..errors import ConfigError, InputError, NicolDrakeError
 from ..robot import validate_q
 from ..scene import Scene
@@ -33,17 +33,19 @@ def parse_query(d: dict, where: str):
     return scene, q_start, q_goal
 
 
-def run_plan_queries(queries: list, spec: PlannerSpec, *, on_result=None, strict: bool = False) -> list[dict]:
+def run_plan_queries(queries: list, spec: PlannerSpec, *, on_result=None, strict: bool = False,
+                     checker=None) -> list[dict]:
     """Plan every query with one planner instance built from ``spec`` (one process serves the
     batch).
 
     Each query gets its own result: a malformed one (bad scene, wrong shape, NaN, a joint outside
     its limits, unknown keys) ``{"status": "invalid_input", "message": ...}`` unless ``strict``
     (then the error is raised, as for a single query). ``on_result(index, result)`` is called as
-    each query finishes, so a caller can write results out as they come.
+    each query finishes, so a caller can write results out as they come. ``checker``: the one to
+    plan on (default: one built from the default :class:`~nicol_drake.collision.CheckerSettings`).
     """
 
-    checker = CollisionChecker()
+    checker = CheckerSettings().make_checker() if checker is None else checker
     planner = make_planner(spec, checker)
     results = []
     for i, query in enumerate(queries):

@@ -24,6 +24,7 @@ from ..configs import dataclass_from_dict
 from ..errors import ConfigError
 from ..learning.sphere_cost import SphereCost
 from ..robot import validate_q
+from ..validate import boolean, integer, number
 from .repair import RepairSettings, repair
 from .result import PlanResult
 from .retreat import RETREAT_WHERE, hand_covered, retreat_configuration
@@ -123,22 +124,15 @@ class DiffusionSettings:
 
     def __post_init__(self):
         for name in ("traced", "check_student", "retreat_first"):
-            if not isinstance(getattr(self, name), bool):
-                raise ConfigError(f"{name}: expected true or false, got {getattr(self, name)!r}")
+            boolean(name, getattr(self, name), numpy=False)
         if self.selection not in SELECTIONS:
             raise ConfigError(f"selection: expected one of {SELECTIONS}, got {self.selection!r}")
         if self.sampler not in ("ddim", "ddpm"):
             raise ConfigError(f"sampler: expected 'ddim' or 'ddpm', got {self.sampler!r}")
         for name in ("repair_steps", "repair_candidates"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-                raise ConfigError(f"{name}: expected an integer >= 0, got {v!r}")
+            integer(name, getattr(self, name), low=0, numpy=False)
         for name in ("batch_size", "steps", "max_rounds", "student_checks", "first_batch", "attempts"):
-            v = getattr(self, name)
-            if name in ("steps", "first_batch") and v is None:
-                continue
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ConfigError(f"{name}: expected an integer >= 1, got {v!r}")
+            integer(name, getattr(self, name), low=1, none_ok=name in ("steps", "first_batch"), numpy=False)
         if not self.goal_tolerance > 0:
             raise ConfigError(f"goal_tolerance: expected > 0, got {self.goal_tolerance!r}")
         if self.sampler == "ddpm" and self.steps is not None:
@@ -146,21 +140,15 @@ class DiffusionSettings:
                               f"{self.steps!r} applies to ddim only (use sampler 'ddim' for fewer steps)")
         if self.student is not None and (not isinstance(self.student, str) or not self.student):
             raise ConfigError(f"student: expected a checkpoint name or directory, got {self.student!r}")
-        for name, low in (("refine_from", 0), ("refine_steps", 0)):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < low:
-                raise ConfigError(f"{name}: expected an integer >= {low}, got {v!r}")
+        for name in ("refine_from", "refine_steps"):
+            integer(name, getattr(self, name), low=0, numpy=False)
         if self.refine_steps > self.refine_from + 1:
             raise ConfigError(f"refine_steps: {self.refine_steps} exceeds refine_from + 1 ({self.refine_from + 1})")
-        if isinstance(self.retreat, bool) or not isinstance(self.retreat, (int, float)) \
-                or not (np.isfinite(self.retreat) and self.retreat >= 0):
-            raise ConfigError(f"retreat: expected a distance >= 0 (m), got {self.retreat!r}")
+        number("retreat", self.retreat, low=0, numpy=False, what="a distance", unit="(m)")
 
         if self.retreat_where not in RETREAT_WHERE:
             raise ConfigError(f"retreat_where: expected one of {RETREAT_WHERE}, got {self.retreat_where!r}")
-        if self.threads is not None and (isinstance(self.threads, bool) or not isinstance(self.threads, int)
-                                         or self.threads < 1):
-            raise ConfigError(f"threads: expected an integer >= 1 or None, got {self.threads!r}")
+        integer("threads", self.threads, low=1, none_ok=True, numpy=False)
 
     @classmethod
     def from_dict(cls, d: dict) -> "DiffusionSettings":

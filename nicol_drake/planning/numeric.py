@@ -36,7 +36,6 @@ Example::
 from __future__ import annotations
 
 import logging
-import math
 import time
 from dataclasses import dataclass, fields
 
@@ -45,6 +44,7 @@ import numpy as np
 from ..configs import dataclass_from_dict
 from ..errors import ConfigError
 from ..robot import ARM_LOWER, ARM_UPPER, NUM_JOINTS, validate_q
+from ..validate import boolean, integer, number
 from .result import PlanResult
 
 logger = logging.getLogger(__name__)
@@ -107,23 +107,10 @@ class PlannerSettings:
             raise ConfigError(f"planner: unknown planner {self.planner!r}; expected one of {list(PLANNERS)}")
         object.__setattr__(self, "planner", self.planner.lower())
         for name in ("time_budget", "simplify_time"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-                raise ConfigError(f"{name}: expected a number, got {value!r}")
-            if not (math.isfinite(value) and value > 0):
-                raise ConfigError(f"{name}: expected a finite number > 0, got {value!r}")
-            object.__setattr__(self, name, float(value))
+            object.__setattr__(self, name, number(name, getattr(self, name), low=0, low_open=True))
         for name in ("simplify", "try_straight_line"):
-            value = getattr(self, name)
-            if not isinstance(value, (bool, np.bool_)):
-                raise ConfigError(f"{name}: expected true or false, got {value!r}")
-            object.__setattr__(self, name, bool(value))
-        if self.seed is not None:
-            if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
-                raise ConfigError(f"seed: expected an integer or None, got {self.seed!r}")
-            if not 0 <= self.seed <= _MAX_OMPL_SEED:
-                raise ConfigError(f"seed: expected 0..{_MAX_OMPL_SEED}, got {self.seed!r}")
-            object.__setattr__(self, "seed", int(self.seed))
+            object.__setattr__(self, name, boolean(name, getattr(self, name)))
+        object.__setattr__(self, "seed", integer("seed", self.seed, low=0, high=_MAX_OMPL_SEED, none_ok=True))
 
     @classmethod
     def from_dict(cls, d) -> "PlannerSettings":

@@ -16,13 +16,13 @@ Adding a planner is one module with a class that keeps the contract of
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Callable
 
 from ..configs import dataclass_from_dict
 from ..errors import ConfigError
 from ..learning.students import shipped_student
+from ..validate import boolean, integer, number
 from .diffusion import ALONE, HYBRID, DiffusionPlanner, DiffusionSettings
 from .hybrid import HybridPlanner
 from .numeric import PLANNERS as NUMERIC_PLANNERS
@@ -90,15 +90,11 @@ class PlannerSpec:
             if not isinstance(getattr(self, name), cls):
                 raise ConfigError(f"{name}: expected {cls.__name__}, got {type(getattr(self, name)).__name__}")
         for name in ("smooth", "direct_first"):
-            if not isinstance(getattr(self, name), bool):
-                raise ConfigError(f"{name}: expected true or false, got {getattr(self, name)!r}")
+            boolean(name, getattr(self, name), numpy=False)
         for name in ("smooth_rounds", "corner_rounds"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-                raise ConfigError(f"{name}: expected an integer >= 0, got {v!r}")
-        b = self.backup_time_budget
-        if b is not None and (isinstance(b, bool) or not isinstance(b, (int, float)) or not (math.isfinite(b) and b > 0)):
-            raise ConfigError(f"backup_time_budget: expected a finite number > 0 (s) or None, got {b!r}")
+            integer(name, getattr(self, name), low=0, numpy=False)
+        number("backup_time_budget", self.backup_time_budget, low=0, low_open=True, none_ok=True, numpy=False,
+               unit="(s)")
         if self.name in NUMERIC_PLANNERS and self.numeric.planner != self.name:
             object.__setattr__(self, "numeric", replace(self.numeric, planner=self.name))
 

@@ -7,6 +7,7 @@ import numpy as np
 from ..collision import interpolate_path
 from ..errors import ConfigError
 from ..robot import validate_configs
+from ..validate import integer, number
 
 
 def shortcut(checker, keypoints) -> np.ndarray:
@@ -97,10 +98,8 @@ def corner_cuts(checker, keypoints, *, fractions=(0.5, 0.25, 0.1), rounds: int =
     fr = np.sort(np.asarray(fractions, float))[::-1]
     if fr.ndim != 1 or fr.size == 0 or not np.all(np.isfinite(fr)) or fr[0] > 0.5 or fr[-1] <= 0:
         raise ConfigError(f"fractions: expected values in (0, 0.5], got {list(fractions)!r}")
-    if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 0:
-        raise ConfigError(f"rounds: expected an integer >= 0, got {rounds!r}")
-    if isinstance(min_gain, bool) or not isinstance(min_gain, (int, float)) or not 0 <= min_gain < np.inf:
-        raise ConfigError(f"min_gain: expected a finite number >= 0, got {min_gain!r}")
+    integer("rounds", rounds, low=0, numpy=False)
+    number("min_gain", min_gain, low=0, numpy=False)
     kp = validate_configs(keypoints, "keypoints")
     live = np.ones(len(kp), bool)  # interior vertices still tried
     for _ in range(rounds):

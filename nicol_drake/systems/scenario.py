@@ -24,7 +24,6 @@ project's one typed loader); every dataclass validates itself. Every key is opti
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
@@ -41,11 +40,11 @@ from ..resources import systems_dir
 from ..robot import HOME, validate_q
 from ..scene import Cuboid, Scene, sample_scene
 from ..timing import TimingSettings
+from ..validate import number
 
 
 def _positive(name: str, value) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
-        raise ConfigError(f"{name}: expected a finite number > 0, got {value!r}")
+    number(name, value, low=0, low_open=True, numpy=False)
 
 
 def _default_planner() -> PlannerSpec:
@@ -87,9 +86,7 @@ class GoalStep:
     q: list[float] = field(default_factory=list)
 
     def __post_init__(self):
-        if isinstance(self.time, bool) or not isinstance(self.time, (int, float)) \
-                or not math.isfinite(self.time) or self.time < 0:
-            raise ConfigError(f"time: expected a finite time >= 0, got {self.time!r}")
+        number("time", self.time, low=0, numpy=False, what="a finite time")
         try:
             validate_q(self.q, "q", check_limits=True)
         except InputError as exc:
@@ -109,9 +106,7 @@ class ControllerConfig:
     def __post_init__(self):
         _positive("kp", self.kp)
         _positive("kd", self.kd)
-        if isinstance(self.ki, bool) or not isinstance(self.ki, (int, float)) or not (
-                math.isfinite(self.ki) and self.ki >= 0):
-            raise ConfigError(f"ki: expected a finite number >= 0, got {self.ki!r}")
+        number("ki", self.ki, low=0, numpy=False)
 
 
 @dataclass

@@ -29,11 +29,10 @@ knows the collision checker or the IK: the validity test of a scene is the calle
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ...errors import ConfigError, InputError, SamplingError
+from ...validate import number
 from ..format import SCENE_FAMILIES, Scene
 from ..sampling import SceneSamplingConfig
 from . import bins, clutter, shelf, tabletop
@@ -76,9 +75,7 @@ def validate_family_weights(weights, field_name: str = "families") -> dict[str, 
     for name, w in weights.items():
         if name not in SCENE_FAMILIES:
             raise ConfigError(f"{field_name}: unknown family {name!r}; expected some of {list(SCENE_FAMILIES)}")
-        if isinstance(w, bool) or not isinstance(w, (int, float)) or not (math.isfinite(w) and w >= 0):
-            raise ConfigError(f"{field_name}.{name}: expected a finite weight >= 0, got {w!r}")
-        out[name] = float(w)
+        out[name] = number(f"{field_name}.{name}", w, low=0, numpy=False, what="a finite weight")
     if sum(out.values()) <= 0:
         raise ConfigError(f"{field_name}: the weights must not all be 0, got {weights!r}")
     return out
