@@ -105,6 +105,11 @@ def dataclass_from_dict(cls, d, what: str, *, tuples: bool = False):
     unknown = set(d) - known
     if unknown:
         raise ConfigError(f"{what}: unknown key(s) {sorted(map(str, unknown))}; allowed {sorted(known)}")
+    missing = [f.name for f in dataclasses.fields(cls) if f.init and f.name not in d
+               and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
+    if missing:
+        raise ConfigError(f"{what}.{missing[0]}: missing (a required field"
+                          f"{'; also missing: ' + ', '.join(missing[1:]) if missing[1:] else ''})")
     try:
         hints = typing.get_type_hints(cls)
     except Exception:  # an annotation that does not resolve here: no type checks

@@ -89,3 +89,15 @@ def boolean(name: str, value, *, none_ok: bool = False, numpy: bool = True,
     if not isinstance(value, (bool, np.bool_) if numpy else bool):
         raise error(f"{name}: expected true or false{' or None' if none_ok else ''}, got {value!r}")
     return bool(value)
+
+
+#: The project's seeds: integers in ``[0, MAX_SEED]`` (numpy's ``default_rng`` takes any
+#: non-negative integer below 2**128; the project keeps them to 63 bits, so a seed fits an int64
+#: in a manifest, a shard or a checkpoint). OMPL's own seed (``PlannerSettings.seed``) is narrower.
+MAX_SEED = 2**63 - 1
+
+
+def seed(name: str, value, *, none_ok: bool = False, error: type[Exception] = ConfigError) -> int | None:
+    """``value`` as a seed (an integer in ``[0, MAX_SEED]``), else ``error`` naming ``name``:
+    ``"--seed: expected a seed: an integer in [0, 9223372036854775807], got -1"``."""
+    return integer(name, value, low=0, high=MAX_SEED, none_ok=none_ok, what="a seed: an integer", error=error)

@@ -12,7 +12,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "nicol_drake"
 
 #: The layers, lowest first: a module may import its own layer and the layers below it.
 LAYERS = (
-    ("nicol_drake", "nicol_drake.errors", "nicol_drake.io", "nicol_drake.configs", "nicol_drake.resources"),
+    ("nicol_drake", "nicol_drake.errors", "nicol_drake.io", "nicol_drake.configs", "nicol_drake.validate",
+     "nicol_drake.resources"),
     ("nicol_drake.robot",),
     ("nicol_drake.scene",),
     ("nicol_drake.collision",),

@@ -139,12 +139,12 @@ def test_a_joint_outside_its_limits_names_the_option_the_joint_and_the_value(cap
     code, _, err = run(capsys, ["plan", "--scene", str(scene), f"--start={given_q['--start']}",
                                 f"--goal={given_q['--goal']}", "--planner", "rrtconnect", "--out", str(tmp_path / "r.json")])
     assert code == 2, err
-    assert f"{option}: {ARM_JOINT_NAMES[j]} = {value:.4f} outside" in err and "must be 8 numbers" not in err, err
+    assert f"{option}: {ARM_JOINT_NAMES[j]} = {value:.6g} outside" in err and "must be 8 numbers" not in err, err
 
 
 def test_show_names_its_option_for_a_joint_outside_its_limits(capsys, tmp_path):
     code, _, err = run(capsys, ["show", "--q", "9 0 0 0 0 0 0 0", "--out", str(tmp_path / "x.html")])
-    assert code == 2 and "--q: r_joint1 = 9.0000 outside" in err, err
+    assert code == 2 and "--q: r_joint1 = 9 outside" in err, err
 
 
 @pytest.mark.parametrize("status", [s for s in STATUSES if s != "success"])

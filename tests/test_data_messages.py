@@ -10,8 +10,15 @@ from nicol_drake.data.generate import _warn_empty_splits, generate_dataset
 from nicol_drake.errors import ConfigError
 
 
+def _made(tmp_path, config: dict) -> None:
+    """A dataset folder that holds a finished shard of ``config``."""
+    (tmp_path / "shards").mkdir()
+    (tmp_path / "shards" / "shard_00000.zarr.zip").write_bytes(b"")
+    (tmp_path / "manifest.json").write_text(json.dumps({"config": config, "shards": [{"shard": 0}]}))
+
+
 def test_a_config_mismatch_names_only_the_fields_that_differ(tmp_path):
-    (tmp_path / "manifest.json").write_text(json.dumps({"config": DatasetConfig(seed=1, scenes=20).to_dict()}))
+    _made(tmp_path, DatasetConfig(seed=1, scenes=20).to_dict())
     with pytest.raises(ConfigError) as err:
         generate_dataset(DatasetConfig(seed=2, scenes=20), tmp_path, workers=0, progress=False)
     message = str(err.value)
@@ -20,7 +27,7 @@ def test_a_config_mismatch_names_only_the_fields_that_differ(tmp_path):
 
 
 def test_an_unreadable_config_says_so(tmp_path):
-    (tmp_path / "manifest.json").write_text(json.dumps({"config": {"scenes": "many"}}))
+    _made(tmp_path, {"scenes": "many"})
     with pytest.raises(ConfigError, match="cannot read"):
         generate_dataset(DatasetConfig(scenes=20), tmp_path, workers=0, progress=False)
 

@@ -330,7 +330,7 @@ def test_corrupt_checkpoints_raise_format_error(tmp_path):
 
     bad_json = copy("bad_json")
     (bad_json / "config.json").write_text("{not json")
-    with pytest.raises(FormatError, match="bad JSON"):
+    with pytest.raises(FormatError, match="not valid JSON"):
         load_checkpoint(bad_json)
 
     missing = copy("missing")

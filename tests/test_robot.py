@@ -52,7 +52,7 @@ def test_validate_q_errors_name_field_and_value():
         robot.validate_q(np.zeros(7), "q_start")
     with pytest.raises(InputError, match="NaN"):
         robot.validate_q([np.nan] + [0] * 7)
-    with pytest.raises(InputError, match=r"r_joint1 = -0.5000 outside"):
+    with pytest.raises(InputError, match=r"r_joint1 = -0.5 outside"):
         robot.validate_q([-0.5] + [0] * 7, check_limits=True)
     with pytest.raises(InputError, match=r"expected shape \(N, 8\)"):
         robot.validate_configs(np.zeros((3, 7)))

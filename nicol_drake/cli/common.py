@@ -13,6 +13,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..io import atomic_write_json, parse_json_option
 from ..planning import PlannerSpec, planner_names
+from ..validate import seed as _seed
 
 
 class DefaultsFormatter(argparse.HelpFormatter):
@@ -63,6 +64,19 @@ def floats(text: str, name: str, n: int = 8) -> np.ndarray:
     if len(values) != n:
         raise argparse.ArgumentTypeError(f"{name}: expected {n} numbers, got {len(values)} in {text!r}")
     return np.array(values)
+
+
+def seed_type(text: str) -> int:
+    """argparse ``type`` of a ``--seed``: an integer in ``[0, nicol_drake.validate.MAX_SEED]``
+    (argparse names the option and exits 2)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer seed, got {text!r}") from None
+    try:
+        return _seed("seed", value)
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(str(exc).split(": ", 1)[1]) from None
 
 
 def json_option(text: str | None, option: str) -> dict:

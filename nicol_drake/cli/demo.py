@@ -5,12 +5,12 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..planning import DEFAULT_CHECKPOINT
-from .common import DEFAULT_PLANNER, add_command, check_planner_options
+from .common import DEFAULT_PLANNER, add_command, check_planner_options, seed_type
 
 
 def add_parser(subparsers) -> None:
     p = add_command(subparsers, "demo", help="plan with the shipped checkpoint, run the closed loop, write a replay")
-    p.add_argument("--seed", type=int, default=0, help="seed of the scene and the query")
+    p.add_argument("--seed", type=seed_type, default=0, help="seed of the scene and the query")
     p.add_argument("--out", default="demo", help="folder for demo.html, joints.png, summary.json")
     p.add_argument("--planner", default=DEFAULT_PLANNER, help="planner name")
     p.add_argument("--checkpoint", default=None, help=f"checkpoint name or directory (default: the planners' "

@@ -7,7 +7,7 @@ from pathlib import Path
 from ..errors import ConfigError
 from ..evaluation import PAPER_NAMES, SHOOTOUT, VARIANTS, EvalConfig, evaluate
 from ..io import parse_json_option
-from ..planning import PlannerSpec
+from ..planning import DEFAULT_CHECKPOINT, PlannerSpec
 from .common import add_command, field_names, json_option
 
 
@@ -20,7 +20,9 @@ def add_parser(subparsers) -> None:
                                                  "keypoints_pc_refined, keypoints_refined), or NAME=CHECKPOINT; "
                                                  "default: the shipped ones; --variants alone: none (the shoot-out only)")
     p.add_argument("--shootout", help="comma-separated planners (default: all)")
-    p.add_argument("--shootout-checkpoint", help="checkpoint of the diffusion and hybrid shoot-out rows (default: the first variant)")
+    p.add_argument("--shootout-checkpoint", default=DEFAULT_CHECKPOINT,
+                   help="checkpoint of the learned shoot-out rows (the diffusion and hybrid rows are the planners' "
+                        "defaults with it)")
     p.add_argument("--shootout-spec", nargs="*", help='further shoot-out rows, LABEL=JSON of a PlannerSpec, e.g. '
                                                       '\'hybrid-1step={"name": "hybrid", "checkpoint": "runs/student"}\'')
     p.add_argument("--config", help=f"JSON object of EvalConfig fields: {field_names(EvalConfig)}")

@@ -10,7 +10,7 @@ from ..data.config import MIXES
 from ..data.generate import DatasetConfig, generate_dataset
 from ..data.report import format_report
 from ..errors import FormatError
-from .common import add_command, content_command, field_names, json_option
+from .common import add_command, content_command, field_names, json_option, seed_type
 
 #: The dataset defaults (``--seed``, ``--planner``, ...): a config of no overrides.
 DEFAULTS = DatasetConfig()
@@ -18,7 +18,7 @@ DEFAULTS = DatasetConfig()
 
 def add_parser(subparsers) -> None:
     p = add_command(subparsers, "generate-data", help="plan in random scenes and store a sharded dataset (resumable)")
-    p.add_argument("--scenes", type=int, required=True, help="number of scenes")
+    p.add_argument("--scenes", type=int, required=True, help="number of scenes (at most 10,000,000)")
     p.add_argument("--plans-per-scene", type=int, required=True, help="plans per scene")
     p.add_argument("--out", required=True, help="dataset directory (resumes when it holds the same config)")
     p.add_argument("--workers", type=int, default=2, help="local Ray CPUs (0: no Ray, this process)")
@@ -28,7 +28,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--restarts", type=int, help="best of this many seeded plans per non-direct query")
     mixes = list(MIXES)
     p.add_argument("--mix", default=DEFAULTS.mix, help=f"query mix: {', '.join(mixes[:-1])} or {mixes[-1]}")
-    p.add_argument("--seed", type=int, default=DEFAULTS.seed, help="dataset seed")
+    p.add_argument("--seed", type=seed_type, default=DEFAULTS.seed, help="dataset seed")
     p.add_argument("--scenes-per-shard", type=int, default=DEFAULTS.scenes_per_shard, help="scenes per shard file")
     p.add_argument("--config", help=f"JSON object of further DatasetConfig fields: {field_names(DatasetConfig)}")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -11,6 +11,7 @@ import argparse
 import json
 import math
 import os
+import time
 from dataclasses import fields
 from pathlib import Path
 
@@ -18,7 +19,7 @@ import numpy as np
 
 from ..collision import CheckerSettings
 from ..errors import ConfigError, FormatError, InputError
-from ..io import atomic_write_text, read_json
+from ..io import atomic_write_text, check_writable, read_json
 from ..planning import DEFAULT_CHECKPOINT, PlannerSpec, planner_names
 from ..planning.batch import parse_query, run_plan_queries
 from ..robot import ARM_LOWER, ARM_UPPER, validate_q
@@ -34,6 +35,8 @@ STATUS_REASONS = {
     "no_plan_found": "the planner found no plan within its time budget",
     "path_invalid": "the planned path failed its certification (not proven collision-free)",
 }
+#: A ``.json`` batch's results list is rewritten at most this often (s), and at the end.
+JSON_REWRITE_PERIOD = 2.0
 #: Initial guesses of the IK of a hand pose: the nominal posture first, then random ones.
 POSE_IK_GUESSES = 20
 _POSE_METAVAR = ("X Y Z", "R P Y")
@@ -65,8 +68,10 @@ def add_parser(subparsers) -> None:
                                                         "plan whose timing fails exits 1")
     p.add_argument("--timed-dt", type=float, help="with --timed: sample the timed trajectory every this many "
                                                   "seconds (default: at the spline's knots)")
-    p.add_argument("--out", required=True, help="results file: JSON (rewritten atomically as each query "
-                                                "finishes) or, ending in .jsonl, one line per result")
+    p.add_argument("--out", required=True, help="results file: JSON (with --queries rewritten atomically "
+                                                f"every {JSON_REWRITE_PERIOD:g} s and at the end, each result "
+                                                "appended at once to OUT.partial.jsonl until then) or, ending in "
+                                                ".jsonl, one line per result")
     p.set_defaults(func=run)
 
 
@@ -183,6 +188,7 @@ def run(args) -> int:
     out = Path(args.out)
     if out.is_dir():
         raise FormatError(f"--out: {out} is a directory, expected a file path")
+    check_writable(out, "--out")  # a device, FIFO, symlink or missing folder: before any planning
     if args.timed_dt is not None and not args.timed:
         raise ConfigError("--timed-dt: given without --timed")
     if args.timed_dt is not None and not (math.isfinite(args.timed_dt) and args.timed_dt > 0):
@@ -216,8 +222,16 @@ def run(args) -> int:
         queries = [{"scene": args.scene, "q_start": q["start"], "q_goal": q["goal"]}]
     done: list[dict] = []
     jsonl = out.suffix == ".jsonl"
+    # a .json batch: each result is appended to a .jsonl sidecar at once (a killed batch keeps
+    # what it finished) and the .json list rewritten atomically at most every JSON_REWRITE_PERIOD
+    # seconds and at the end, when the sidecar goes (rewriting it per result is quadratic)
+    sidecar = out.with_name(out.name + ".partial.jsonl") if args.queries and not jsonl else None
     if jsonl:
         atomic_write_text(out, "")
+    if sidecar is not None:
+        check_writable(sidecar, "--out (its .partial.jsonl sidecar)")
+        atomic_write_text(sidecar, "")
+    last_rewrite = time.monotonic()
 
     def time_plan(i, result) -> dict:
         nonlocal checker
@@ -231,14 +245,16 @@ def run(args) -> int:
         if args.timed and "planner" in result:
             result["timed"] = time_plan(i, result) if result["status"] == "success" else None
         # results stream out as they finish: a killed batch keeps what it finished
+        nonlocal last_rewrite
         done.append(result)
-        if jsonl:
-            with open(out, "a", encoding="utf-8") as f:
+        if jsonl or sidecar is not None:
+            with open(out if jsonl else sidecar, "a", encoding="utf-8") as f:
                 f.write(json.dumps(result) + "\n")
                 f.flush()
                 os.fsync(f.fileno())
-        elif args.queries:
+        if sidecar is not None and time.monotonic() - last_rewrite >= JSON_REWRITE_PERIOD:
             atomic_write_text(out, json.dumps(done, indent=1))
+            last_rewrite = time.monotonic()
         print(summary_line(i, result), flush=True)
         if result.get("timed"):
             t = result["timed"]
@@ -251,5 +267,10 @@ def run(args) -> int:
     results = run_plan_queries(queries, spec, on_result=write, strict=not args.queries, checker=checker)
     if not args.queries and not jsonl:
         atomic_write_text(out, json.dumps(results[0], indent=1))
+    if sidecar is not None:
+        atomic_write_text(out, json.dumps(done, indent=1))
+        sidecar.unlink(missing_ok=True)
+    if not results:
+        print(f"--queries: {args.queries} holds no queries; wrote an empty results file {out}")
     timed_ok = all(r.get("timed") is None or r["timed"]["status"] == "success" for r in results)
     return 0 if all(r["status"] == "success" for r in results) and timed_ok else 1

@@ -10,7 +10,7 @@ from ..collision import home_is_free
 from ..data.dataset import load_plans
 from ..learning.config import ModelConfig
 from ..scene import sample_scene
-from .common import add_command, command_line, field_default
+from .common import add_command, command_line, field_default, seed_type
 
 
 def add_parser(subparsers) -> None:
@@ -21,7 +21,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--steps", type=int, default=600, help="training steps")
     p.add_argument("--batch-size", type=int, default=16, help="clouds per batch")
     p.add_argument("--num-points", type=int, default=field_default(ModelConfig, "num_points"), help="points per cloud")
-    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument("--seed", type=seed_type, default=0, help="random seed")
     p.set_defaults(func=run)
 
 

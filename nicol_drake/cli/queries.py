@@ -11,7 +11,7 @@ from ..errors import ConfigError, FormatError
 from ..io import atomic_write_text
 from ..queries import QuerySampler
 from ..scene import FAMILY_BLOCKED_FRACTION, FamilyScene, Scene
-from .common import add_command
+from .common import add_command, seed_type
 
 #: The family whose queries are drawn (its grasp targets: the side-grasp box).
 FAMILY = "tabletop"
@@ -21,7 +21,7 @@ def add_parser(subparsers) -> None:
     p = add_command(subparsers, "queries", help="sample valid start/goal queries in a scene (plan --queries input)")
     p.add_argument("--scene", required=True, help="scene JSON file")
     p.add_argument("--n", type=int, required=True, help="number of queries")
-    p.add_argument("--seed", type=int, default=0, help="random seed of the queries")
+    p.add_argument("--seed", type=seed_type, default=0, help="random seed of the queries")
     p.add_argument("--blocked-fraction", type=float,
                    help=f"least share of queries whose straight line is blocked (the goal is redrawn until it is, "
                         f"as far as the sampler's redraws find one; default: the {FAMILY} family's "

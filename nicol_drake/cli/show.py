@@ -8,13 +8,13 @@ from ..collision import home_is_free
 from ..robot import validate_q
 from ..scene import Scene, sample_scene
 from ..visualization import write_scene_html
-from .common import add_command, floats
+from .common import add_command, floats, seed_type
 
 
 def add_parser(subparsers) -> None:
     p = add_command(subparsers, "show", help="write a Meshcat HTML of NICOL in a scene")
     p.add_argument("--scene", help="scene JSON (default: a scene sampled with --seed)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the sampled scene (without --scene)")
+    p.add_argument("--seed", type=seed_type, default=0, help="seed of the sampled scene (without --scene)")
     p.add_argument("--q", help="8 joint positions (rad), default home")
     p.add_argument("--out", default="scene.html", help="HTML file to write")
     p.set_defaults(func=run)

@@ -13,7 +13,7 @@ from ..io import read_json
 from ..learning.config import ModelConfig
 from ..learning.train_config import TrainConfig
 from ..resources import models_dir
-from .common import add_command, command_line, dataset_names, field_names, shards_read, write_manifest
+from .common import add_command, command_line, dataset_names, field_names, seed_type, shards_read, write_manifest
 
 #: The recipe of the shipped checkpoints (``models/configs/cpu_small.json``): ``train``'s default.
 DEFAULT_RECIPE = "cpu_small"
@@ -46,7 +46,7 @@ def add_parser(subparsers) -> None:
                         f"of a shipped recipe (models/configs/: {DEFAULT_RECIPE} is the shipped checkpoints'); "
                         f"ModelConfig fields: {field_names(ModelConfig)}; TrainConfig fields: {field_names(TrainConfig)}")
     p.add_argument("--steps", type=int, help="override TrainConfig.steps")
-    p.add_argument("--seed", type=int, help="override TrainConfig.seed")
+    p.add_argument("--seed", type=seed_type, help="override TrainConfig.seed")
     p.add_argument("--device", help="torch device (default: CUDA when present, else CPU)")
     p.add_argument("--threads", type=int, help="torch intra-op threads (default: torch's, one per core; 1 for "
                                                "runs side by side)")

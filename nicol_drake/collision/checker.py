@@ -27,9 +27,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..configs import dataclass_from_dict
-from ..errors import ConfigError
+from ..errors import ConfigError, InputError
 from ..robot.model import HOME, build_robot_diagram, validate_configs, validate_q, within_limits
-from ..validate import number
+from ..scene.format import Scene
+from ..validate import integer, number
 from .certify import CertifyMixin
 from .diagnostics import DiagnosticsMixin
 from .paths import DEFAULT_STEP
@@ -94,6 +95,12 @@ class CheckerSettings:
                                 edge_step=self.edge_step, tier=self.tier)
 
 
+def _check_scene(scene) -> None:
+    if scene is not None and not isinstance(scene, Scene):
+        raise InputError(f"scene: expected a Scene or None (Scene.from_dict reads a mapping), "
+                         f"got {type(scene).__name__}: {scene!r:.80}")
+
+
 class CollisionChecker(CertifyMixin, SampledMixin, DiagnosticsMixin):
     """Batched, parallel collision checking for NICOL's right arm in a scene.
 
@@ -115,9 +122,11 @@ class CollisionChecker(CertifyMixin, SampledMixin, DiagnosticsMixin):
                  padding: float = 0.0, tier: str = "two-tier", clearance_floor: float = DEFAULT_FLOOR):
         from pydrake.common import Parallelism
 
+        _check_scene(scene)
         self.settings = CheckerSettings(padding=padding, clearance_floor=clearance_floor, edge_step=edge_step,
                                         tier=tier)
-        self.threads = threads or default_threads()
+        threads = integer("threads", threads, low=1, none_ok=True, error=InputError)
+        self.threads = default_threads() if threads is None else threads
         self.edge_step = float(edge_step)
         self.padding = float(padding)
         self.tier = tier
@@ -267,6 +276,7 @@ class CollisionChecker(CertifyMixin, SampledMixin, DiagnosticsMixin):
     def set_scene(self, scene) -> None:
         """Replace the obstacles with the cuboids of ``scene`` (or none). The sphere tier takes
         them at once (linear in the cuboids); Drake when it is next asked (see :attr:`REBUILD_ABOVE`)."""
+        _check_scene(scene)
         if self.spheres is not None:
             self.spheres.set_scene(scene)
         self.scene = scene

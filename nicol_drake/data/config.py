@@ -17,6 +17,7 @@ from ..robot.ik import SideGraspConfig
 from ..scene import SceneSamplingConfig
 from ..scene.families import validate_family_weights
 from ..validate import integer, number
+from ..validate import seed as validate_seed
 from . import representations as rep
 
 DATASET_FORMAT_VERSION = 1
@@ -27,6 +28,8 @@ MAX_CUBOIDS = 4
 #: ``DatasetConfig.label_clearance``: a query's raised floor is at most this share of the
 #: clearance of its nearer end (so a grasp close to a wall is still planned at a raised floor).
 LABEL_END_SHARE = 0.8
+#: The most scenes of a dataset (``DatasetConfig.scenes``; far more than a real run generates).
+MAX_SCENES = 10_000_000
 #: The default family weights: tabletop scenes only, stored as before families existed.
 DEFAULT_FAMILIES = {"tabletop": 1.0}
 
@@ -101,9 +104,11 @@ class DatasetConfig:
         if self.scene.family != "tabletop":
             raise ConfigError(f"scene.family: the dataset draws each scene's family from its 'families' "
                               f"weights; give families={{{self.scene.family!r}: 1.0}} instead")
-        for name in ("scenes", "plans_per_scene", "scenes_per_shard", "restarts", "max_goal_redraws",
+        for name in ("plans_per_scene", "scenes_per_shard", "restarts", "max_goal_redraws",
                      "max_query_attempts"):
             integer(name, getattr(self, name), low=1, numpy=False)
+        integer("scenes", self.scenes, low=1, high=MAX_SCENES, numpy=False)
+        validate_seed("seed", self.seed)
         if self.mix not in MIXES:
             raise ConfigError(f"mix: expected one of {sorted(MIXES)}, got {self.mix!r}")
         bf = self.blocked_fraction

@@ -108,6 +108,12 @@ def _manifest(config: DatasetConfig, records: dict[int, dict], command: str) -> 
     }
 
 
+def _holds_nothing(out: Path, manifest: dict) -> bool:
+    """Whether a manifest lists no finished shard and no shard file is there (a run that failed
+    before its first shard, e.g. on a bad setting): a new config may then start over."""
+    return not manifest.get("shards") and not any((out / "shards").iterdir())
+
+
 def generate_dataset(config: DatasetConfig, out_dir, *, workers: int = 2, ray_address: str | None = None,
                      command: str = "", progress: bool = True) -> dict:
     """Generate (or resume) the dataset in ``out_dir``; returns the manifest.
@@ -118,7 +124,7 @@ def generate_dataset(config: DatasetConfig, out_dir, *, workers: int = 2, ray_ad
     out = Path(out_dir)
     (out / "shards").mkdir(parents=True, exist_ok=True)
     manifest_path = out / "manifest.json"
-    if manifest_path.exists():
+    if manifest_path.exists() and not _holds_nothing(out, read_json(manifest_path, "manifest")):
         old = read_json(manifest_path, "manifest")
         try:  # compared as configs: older manifests store the same settings under flat keys
             theirs, unreadable = DatasetConfig.from_dict(old.get("config")), None

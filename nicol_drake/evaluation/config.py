@@ -11,7 +11,7 @@ from ..errors import ConfigError
 from ..planning.diffusion import DiffusionSettings
 from ..planning.numeric import PlannerSettings
 from ..planning.registry import DEFAULT_CHECKPOINT, PlannerSpec
-from ..validate import integer, number
+from ..validate import integer, number, seed
 
 #: The paper's Table 2 variants, named as their checkpoints (shipped or trained by
 #: ``experiments/train_all.sh``): variant name -> checkpoint.
@@ -64,8 +64,9 @@ class EvalConfig:
     seed: int = 0
 
     def __post_init__(self):
-        for name in ("max_queries", "shootout_queries", "seed"):
+        for name in ("max_queries", "shootout_queries"):
             integer(name, getattr(self, name), low=0, numpy=False)
+        seed("seed", self.seed)
         number("recheck_step", self.recheck_step, low=0, high=1, low_open=True, high_open=True, numpy=False,
                unit="rad")
         if self.diffusion.sampler != "ddim":

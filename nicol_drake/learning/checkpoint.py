@@ -31,7 +31,7 @@ from pathlib import Path
 import torch
 
 from ..errors import ConfigError, FormatError, InputError
-from ..io import atomic_path, atomic_write_text
+from ..io import atomic_path, atomic_write_text, loads_json, read_text
 from ..resources import models_dir
 from .config import ModelConfig
 from .model import KeypointDiffusionModel
@@ -84,10 +84,7 @@ def read_json(path: Path) -> dict:
     path = Path(path)
     if not path.is_file():
         raise FormatError(f"{path}: file missing")
-    try:
-        data = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise FormatError(f"{path}: bad JSON ({exc})") from exc
+    data = loads_json(read_text(path, "checkpoint file"), f"{path}")
     if not isinstance(data, dict):
         raise FormatError(f"{path}: expected a JSON object, got {type(data).__name__}")
     return data

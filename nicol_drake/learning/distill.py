@@ -27,7 +27,7 @@ import torch
 
 from ..configs import dataclass_from_dict
 from ..errors import ConfigError
-from ..validate import integer, number
+from ..validate import integer, number, seed
 
 
 @dataclass(frozen=True)
@@ -47,8 +47,8 @@ class DistillConfig:
     def __post_init__(self):
         for name in ("pool", "teacher_steps", "steps", "batch_size"):
             integer(name, getattr(self, name), low=1, numpy=False)
-        for name in ("warmup_steps", "seed"):
-            integer(name, getattr(self, name), low=0, numpy=False)
+        integer("warmup_steps", self.warmup_steps, low=0, numpy=False)
+        seed("seed", self.seed)
         number("lr", self.lr, low=0, low_open=True, numpy=False)
 
     @classmethod

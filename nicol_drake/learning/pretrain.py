@@ -11,6 +11,7 @@ import numpy as np
 import torch
 
 from ..errors import FormatError
+from ..io import loads_json, read_text
 from .checkpoint import read_tensors, write_directory, write_json, write_tensors
 from .pointnet import PointCloudAutoencoder, PointNetEncoder, chamfer_distance
 
@@ -72,7 +73,11 @@ def load_encoder(directory) -> PointNetEncoder:
     """The pre-trained encoder saved by :func:`pretrain_encoder` (safetensors, never pickle)."""
     directory = Path(directory)
     try:
-        meta = json.loads((directory / ENCODER_CONFIG).read_text())
+        meta = loads_json(read_text(directory / ENCODER_CONFIG, "encoder config"), str(directory / ENCODER_CONFIG))
+    except FormatError as exc:
+        if (directory / ENCODER_CONFIG).exists():
+            raise
+        raise FormatError(f"{directory}: no {ENCODER_CONFIG} (not a pre-trained encoder)") from exc
     except FileNotFoundError as exc:
         raise FormatError(f"{directory}: no {ENCODER_CONFIG} (not a pre-trained encoder)") from exc
     except json.JSONDecodeError as exc:

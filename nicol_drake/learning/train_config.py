@@ -7,7 +7,7 @@ import re
 from dataclasses import asdict, dataclass, fields
 
 from ..errors import ConfigError
-from ..validate import integer, number
+from ..validate import integer, number, seed
 
 
 @dataclass
@@ -77,8 +77,9 @@ class TrainConfig:
             number(name, getattr(self, name), low=0, numpy=False)
         for name in ("batch_size", "steps", "checkpoint_every", "keep_checkpoints", "log_every", "collision_samples"):
             integer(name, getattr(self, name), low=1, numpy=False)
-        for name in ("warmup_steps", "eval_every", "seed", "num_workers"):
+        for name in ("warmup_steps", "eval_every", "num_workers"):
             integer(name, getattr(self, name), low=0, numpy=False)
+        seed("seed", self.seed)
         integer("threads", self.threads, low=1, none_ok=True, numpy=False)
         if not isinstance(self.device, str) or not re.fullmatch(r"auto|cpu|cuda(:\d+)?", self.device):
             raise ConfigError(f"device: expected 'auto', 'cpu', 'cuda' or 'cuda:N', got {self.device!r}")

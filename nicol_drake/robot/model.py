@@ -41,8 +41,15 @@ ARM_BODIES = ("r_link2", "r_link3", "r_link4", "r_link5", "r_link6", "r_forearm"
 
 
 def validate_q(q, name: str = "q", *, check_limits: bool = False) -> np.ndarray:
-    """Return ``q`` as a float array of shape (8,), raising :class:`InputError` naming ``name``."""
-    arr = np.asarray(q, dtype=float)
+    """Return ``q`` as a float array of shape (8,), raising :class:`InputError` naming ``name``
+    (numbers only: strings, bools and ``None`` are refused, not converted)."""
+    try:
+        raw = np.asarray(q)
+    except (TypeError, ValueError) as exc:  # ragged nesting
+        raise InputError(f"{name}: expected {NUM_JOINTS} numbers, got {q!r:.200}") from exc
+    if raw.dtype.kind not in "iuf":
+        raise InputError(f"{name}: expected {NUM_JOINTS} numbers, got {q!r:.200}")
+    arr = raw.astype(float)
     if arr.shape != (NUM_JOINTS,):
         raise InputError(f"{name}: expected shape ({NUM_JOINTS},), got {arr.shape}")
     if not np.all(np.isfinite(arr)):
@@ -51,7 +58,7 @@ def validate_q(q, name: str = "q", *, check_limits: bool = False) -> np.ndarray:
         bad = np.where((arr < ARM_LOWER - 1e-9) | (arr > ARM_UPPER + 1e-9))[0]
         if bad.size:
             i = int(bad[0])
-            raise InputError(f"{name}: {ARM_JOINT_NAMES[i]} = {arr[i]:.4f} outside "
+            raise InputError(f"{name}: {ARM_JOINT_NAMES[i]} = {arr[i]:.6g} outside "
                              f"[{ARM_LOWER[i]:.4f}, {ARM_UPPER[i]:.4f}]")
     return arr
 

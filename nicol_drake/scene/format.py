@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ConfigError, FormatError, InputError
-from ..io import atomic_write_text, read_text
+from ..io import atomic_write_text, loads_json, read_text
 
 SCENE_FORMAT_VERSION = 1
 #: The kinds of random scene :func:`sample_scene` draws (``SceneSamplingConfig.family``).
@@ -27,15 +27,27 @@ _CUBOID_KEYS = {"name", "size", "translation", "rpy"}
 _SCENE_KEYS = {"version", "cuboids"}
 
 
-def _vector3(value, field_name: str) -> tuple[float, float, float]:
+#: The largest magnitude of a cuboid's size or translation component (m) and of its rpy (rad):
+#: far beyond any real scene, small enough that the geometry stays exact in float64.
+MAX_LENGTH = 1000.0
+MAX_ANGLE = 100.0
+
+
+def _vector3(value, field_name: str, bound: float = MAX_LENGTH, unit: str = "m") -> tuple[float, float, float]:
+    items = list(value) if isinstance(value, (list, tuple, np.ndarray)) else None
+    if items is None or len(items) != 3 or any(isinstance(v, (bool, np.bool_, str, bytes)) for v in items):
+        raise InputError(f"{field_name}: expected 3 numbers, got {value!r}")
     try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
+        arr = np.asarray(items, dtype=float)
+    except (TypeError, ValueError, OverflowError) as exc:
         raise InputError(f"{field_name}: expected 3 numbers, got {value!r}") from exc
     if arr.shape != (3,):
         raise InputError(f"{field_name}: expected 3 numbers, got {value!r}")
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{field_name}: NaN or inf in {value!r}")
+    if np.any(np.abs(arr) > bound):
+        raise InputError(f"{field_name}: each value must be within +-{bound:g} {unit}, got "
+                         f"[{', '.join(f'{v:.6g}' for v in arr)}]")
     return tuple(float(v) for v in arr)
 
 
@@ -61,7 +73,7 @@ class Cuboid:
             raise InputError(f"cuboid.name: expected a non-empty string, got {self.name!r}")
         object.__setattr__(self, "size", _vector3(self.size, f"cuboid {self.name!r}.size"))
         object.__setattr__(self, "translation", _vector3(self.translation, f"cuboid {self.name!r}.translation"))
-        object.__setattr__(self, "rpy", _vector3(self.rpy, f"cuboid {self.name!r}.rpy"))
+        object.__setattr__(self, "rpy", _vector3(self.rpy, f"cuboid {self.name!r}.rpy", MAX_ANGLE, "rad"))
         if min(self.size) <= 0:
             raise InputError(f"cuboid {self.name!r}.size: edge lengths must be > 0, got {list(self.size)}")
 
@@ -105,7 +117,15 @@ class Scene:
     cuboids: tuple[Cuboid, ...] = ()
 
     def __post_init__(self):
-        object.__setattr__(self, "cuboids", tuple(self.cuboids))
+        try:
+            cuboids = tuple(self.cuboids)
+        except TypeError:
+            raise InputError(f"cuboids: expected a sequence of Cuboid, got {type(self.cuboids).__name__}") from None
+        for i, c in enumerate(cuboids):
+            if not isinstance(c, Cuboid):
+                raise InputError(f"cuboids[{i}]: expected a Cuboid (Cuboid.from_dict reads a mapping), "
+                                 f"got {type(c).__name__}: {c!r:.80}")
+        object.__setattr__(self, "cuboids", cuboids)
         names = [c.name for c in self.cuboids]
         if len(set(names)) != len(names):
             raise InputError(f"cuboids: names must be unique, got {names}")
@@ -133,15 +153,11 @@ class Scene:
 
     @classmethod
     def from_json(cls, text: str) -> "Scene":
-        try:
-            d = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise FormatError(f"scene: not valid JSON ({exc})") from exc
-        return cls.from_dict(d)
+        return cls.from_dict(loads_json(text, "scene"))
 
     @classmethod
     def load(cls, path) -> "Scene":
-        return cls.from_json(read_text(path, "scene"))
+        return cls.from_dict(loads_json(read_text(path, "scene"), f"scene: {path}"))
 
     def save(self, path) -> None:
         """Write atomically (temp file, fsync, rename)."""

@@ -10,7 +10,12 @@ import numpy as np
 from ..configs import dataclass_from_dict
 from ..errors import ConfigError
 from ..robot.model import TABLE_TOP_Z, WORKSPACE_LOWER, WORKSPACE_UPPER
+from ..validate import integer
 from .format import SCENE_FAMILIES, Cuboid
+
+#: The most draws ``SceneSamplingConfig.max_attempts`` may ask for (an impossible config fails
+#: within seconds instead of running for hours).
+MAX_ATTEMPTS = 100_000
 
 
 @dataclass(frozen=True)
@@ -78,6 +83,7 @@ class SceneSamplingConfig:
     bin_max_yaw: float = 0.3
 
     def __post_init__(self):
+        integer("max_attempts", self.max_attempts, low=1, high=MAX_ATTEMPTS, numpy=False)
         if self.family not in SCENE_FAMILIES:
             raise ConfigError(f"family: expected one of {list(SCENE_FAMILIES)}, got {self.family!r}")
         if not 1 <= self.min_cuboids <= self.max_cuboids:

@@ -9,11 +9,13 @@ from pathlib import Path
 import numpy as np
 
 from ..collision import home_is_free
+from ..errors import InputError
 from ..io import atomic_write_text
 from ..planning.registry import DEFAULT_CHECKPOINT, PlannerSpec
 from ..render import render_plan
 from ..robot.ik import SideGraspSampler
 from ..scene import sample_scene
+from ..validate import seed as validate_seed
 from .plots import plot_joint_trajectories
 from .scenario import DEFAULT_COLLISION, Scenario, SceneConfig
 
@@ -34,6 +36,7 @@ def pick_query(checker, rng, tries: int = 30):
 def run_demo(seed: int = 0, out_dir="demo", *, planner: str = "hybrid", checkpoint: str | None = None) -> dict:
     from .runner import run_closed_loop
 
+    seed = validate_seed("seed", seed, error=InputError)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)

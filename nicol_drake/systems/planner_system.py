@@ -33,6 +33,7 @@ from ..planning.registry import PlannerSpec, make_planner
 from ..planning.result import PlanResult
 from ..robot import ARM_LOWER, ARM_UPPER, NUM_JOINTS, validate_q
 from ..timing import TimedPlan, TimingSettings, import_toppra, time_parameterize
+from ..validate import number
 
 logger = logging.getLogger(__name__)
 
@@ -209,8 +210,7 @@ class PlannerSystem(LeafSystem):
         if not callable(getattr(planner, "plan", None)):
             raise InputError(f"planner: expected a Planner (plan(q_start, q_goal) -> PlanResult) or a "
                              f"PlannerSpec, got {type(planner).__name__}")
-        if not update_period > 0:
-            raise InputError(f"update_period: expected > 0, got {update_period!r}")
+        update_period = number("update_period", update_period, low=0, low_open=True, unit="(s)", error=InputError)
         if not goal_tolerance >= 0:
             raise InputError(f"goal_tolerance: expected >= 0, got {goal_tolerance!r}")
         if timing_checker is not None and not callable(getattr(timing_checker, "set_scene", None)):

@@ -24,6 +24,7 @@ project's one typed loader); every dataclass validates itself. Every key is opti
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
@@ -41,6 +42,11 @@ from ..robot import HOME, validate_q
 from ..scene import Cuboid, Scene, sample_scene
 from ..timing import TimingSettings
 from ..validate import number
+
+#: Bounds of a run (generous for real use; beyond them a run would take hours without a word):
+#: ``duration`` at most an hour of simulated time, ``time_step`` at least 10 us.
+MAX_DURATION = 3600.0
+MIN_TIME_STEP = 1e-5
 
 
 def _positive(name: str, value) -> None:
@@ -209,6 +215,10 @@ class Scenario:
                 _positive(name, getattr(self, name))
             except ConfigError as exc:
                 fail(str(exc))
+        if self.duration > MAX_DURATION:
+            fail(f"duration: at most {MAX_DURATION:g} s of simulated time, got {self.duration:.6g}")
+        if self.time_step < MIN_TIME_STEP:
+            fail(f"time_step: at least {MIN_TIME_STEP:g} s, got {self.time_step:.6g}")
         if times:
             if times[0] != 0:
                 fail(f"goals[0].time: the first goal must start at time 0, got {times[0]}")
@@ -224,15 +234,36 @@ class Scenario:
 
 
 # --- loading -----------------------------------------------------------------------------------
+#: YAML 1.2 floats without a dot or with an unsigned exponent (``1e6``, ``1.0e6``), which YAML 1.1
+#: (PyYAML, ``pydrake.common.yaml``) reads as strings; Drake's C++ YAML reader reads them as numbers.
+_YAML12_FLOAT = r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"
+
+
+def _yaml_load(text: str):
+    """The YAML of a scenario, as ``pydrake.common.yaml.yaml_load`` reads it (safe; root keys
+    starting with ``_`` dropped, for anchors), except that ``1e6`` and ``1.0e6`` are numbers."""
+    import re
+
+    import yaml
+
+    class Loader(yaml.SafeLoader):
+        pass
+
+    Loader.add_implicit_resolver("tag:yaml.org,2002:float", re.compile(_YAML12_FLOAT), list("-+0123456789."))
+    raw = yaml.load(text, Loader=Loader)
+    if isinstance(raw, dict):
+        raw = {k: v for k, v in raw.items() if not (isinstance(k, str) and k.startswith("_"))}
+    return raw
+
+
 def scenario_from_yaml(text: str, source: str | None = None) -> Scenario:
     """Parse and validate a scenario from YAML text; ``source`` names it in errors and anchors
     relative scene paths."""
-    from pydrake.common.yaml import yaml_load
-
-
     where = f"scenario {source}" if source else "scenario"
     try:
-        raw = yaml_load(data=text)
+        raw = _yaml_load(text)
+    except RecursionError as exc:
+        raise ConfigError(f"{where}: YAML nested too deeply to read") from exc
     except Exception as exc:  # yaml's parser errors
         raise ConfigError(f"{where}: not valid YAML ({exc})") from exc
     if raw is None:
@@ -254,7 +285,7 @@ def load_scenario(path) -> Scenario:
     is looked up in the project's ``systems/`` folder too)."""
 
     path = Path(path)
-    if not path.is_file():
+    if not os.path.lexists(path):  # anything there (a FIFO, a device) is read_text's to refuse
         candidates = [systems_dir() / path.name, systems_dir() / f"{path.name}.yaml"]
         found = next((c for c in candidates if c.is_file()), None)
         if found is None:
