@@ -327,3 +327,124 @@ def test_planner_system_update_period_must_be_finite_and_positive():
     for period in (float("inf"), float("nan"), 0.0, -1.0, "0.1"):
         with pytest.raises(InputError, match="update_period"):
             PlannerSystem(planner=planner, checker=checker, update_period=period)
+
+
+# --- 6. sizes and counts that must be >= 1, and --out naming a file -----------------------------
+@pytest.mark.parametrize("option", ["--scenes", "--steps", "--batch-size"])
+@pytest.mark.parametrize("value", ["0", "-3"])
+def test_pretrain_encoder_counts_must_be_positive(capsys, tmp_path, monkeypatch, option, value):
+    import nicol_drake.cli.pretrain_encoder as cmd
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("work started")
+
+    monkeypatch.setattr(cmd, "sample_scene", no_work)
+    code, err, _ = run(capsys, ["pretrain-encoder", "--out", str(tmp_path / "enc"), option, value])
+    assert code == 2 and option in err and value in err, err
+    assert not (tmp_path / "enc").exists()
+
+
+def test_pretrain_encoder_library_refuses_zero_steps_and_batch():
+    import numpy as np
+
+    from nicol_drake.learning.pretrain import pretrain_encoder
+
+    clouds = np.zeros((2, 8, 3), np.float32)
+    for kwargs in ({"steps": 0}, {"batch_size": 0}):
+        with pytest.raises(ConfigError, match=next(iter(kwargs))):
+            pretrain_encoder(clouds, "unused", **kwargs)
+    with pytest.raises(InputError, match="clouds"):
+        pretrain_encoder(np.zeros((0, 8, 3), np.float32), "unused", steps=1)
+
+
+@pytest.mark.parametrize("command", [["train", "--data", "d"], ["evaluate", "--data", "d"], ["demo"],
+                                     ["pretrain-encoder", "--steps", "1"]])
+def test_out_naming_a_file_exits_2_before_any_work(capsys, tmp_path, command):
+    out = tmp_path / "taken"
+    out.write_text("mine")
+    code, err, _ = run(capsys, command + ["--out", str(out)])
+    assert code == 2 and "--out" in err and "is a file" in err, err
+    assert out.read_text() == "mine"
+
+
+def test_generate_data_negative_workers_exits_2(capsys, tmp_path):
+    code, err, _ = run(capsys, ["generate-data", "--scenes", "1", "--plans-per-scene", "1",
+                                "--out", str(tmp_path / "d"), "--workers", "-1"])
+    assert code == 2 and "--workers" in err and "-1" in err, err
+    assert not (tmp_path / "d").exists()
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_generate_data_ray_address_where_nothing_listens_is_refused_at_once(capsys, tmp_path):
+    import time
+
+    from nicol_drake.data.generate import check_ray_address
+
+    address = f"127.0.0.1:{_free_port()}"
+    t = time.perf_counter()
+    code, err, _ = run(capsys, ["generate-data", "--scenes", "1", "--plans-per-scene", "1",
+                                "--out", str(tmp_path / "d"), "--ray-address", address])
+    assert code == 2 and "--ray-address" in err and address in err, err
+    assert time.perf_counter() - t < 10
+    for bad in ("nohost", "host:", ":80", "host:notaport", "host:99999"):
+        with pytest.raises(ConfigError, match="--ray-address"):
+            check_ray_address(bad)
+    for passes in (None, "auto", "ray://127.0.0.1:1"):
+        check_ray_address(passes)
+
+
+def test_generate_data_refuses_a_second_writer_of_the_same_out(tmp_path):
+    import fcntl
+
+    from nicol_drake.data.config import DatasetConfig
+    from nicol_drake.data.generate import generate_dataset
+
+    out = tmp_path / "d"
+    out.mkdir()
+    with open(out / ".lock", "w") as held:
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        held.write("4242\n")
+        held.flush()
+        with pytest.raises(ConfigError, match=r"is being written by another generate-data \(pid 4242\)"):
+            generate_dataset(DatasetConfig(scenes=1, plans_per_scene=1, scenes_per_shard=1), out, workers=0,
+                             progress=False)
+    assert not (out / "manifest.json").exists()
+
+
+def test_diffusion_settings_have_upper_bounds():
+    from nicol_drake.planning.diffusion import DiffusionSettings
+
+    for name, value in (("batch_size", 10**8), ("first_batch", 4097), ("max_rounds", 101), ("attempts", 1000)):
+        with pytest.raises(ConfigError, match=name):
+            DiffusionSettings(**{name: value})
+    DiffusionSettings(batch_size=4096, first_batch=4096, max_rounds=100, attempts=100)
+
+
+def test_training_resumes_from_the_newest_intact_checkpoint(tmp_path, caplog):
+    from test_learning import InterpolationDataset, quick_train_config, tiny_config
+
+    from nicol_drake.learning.train import train
+
+    dataset, config, run_dir = InterpolationDataset(40), tiny_config(), tmp_path / "run"
+    train(config, quick_train_config(steps=10, checkpoint_every=5, keep_checkpoints=3), dataset, None, run_dir, "a")
+    newest = run_dir / "checkpoints" / "step_000010" / "training_state.safetensors"
+    newest.write_bytes(newest.read_bytes()[:100])  # truncated
+    with caplog.at_level("WARNING"):
+        resumed = train(config, quick_train_config(steps=10, checkpoint_every=5, keep_checkpoints=3), dataset, None,
+                        run_dir, "b")
+    assert resumed.start_step == 5 and resumed.end_step == 10
+    assert "step_000010" in caplog.text
+    # none intact: a fresh start
+    for step in ("step_000005", "step_000010"):
+        state = run_dir / "checkpoints" / step / "training_state.safetensors"
+        state.write_bytes(state.read_bytes()[:100])
+    again = train(config, quick_train_config(steps=10, checkpoint_every=5, keep_checkpoints=3), dataset, None,
+                  run_dir, "c")
+    assert again.start_step == 0 and again.end_step == 10

@@ -79,6 +79,15 @@ def seed_type(text: str) -> int:
         raise argparse.ArgumentTypeError(str(exc).split(": ", 1)[1]) from None
 
 
+def check_out_directory(path, option: str = "--out") -> None:
+    """``option`` names a directory to write (existing or not), not a file: a ConfigError
+    before any work otherwise."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        what = "a file" if p.is_file() else "not a directory"
+        raise ConfigError(f"{option}: {path} is {what}, expected a directory to write (give a new or existing directory)")
+
+
 def json_option(text: str | None, option: str) -> dict:
     """The JSON object of an option (``{}`` when not given); errors name the option."""
     return parse_json_option(text, option) if text else {}

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..planning import DEFAULT_CHECKPOINT
-from .common import DEFAULT_PLANNER, add_command, check_planner_options, seed_type
+from .common import DEFAULT_PLANNER, add_command, check_out_directory, check_planner_options, seed_type
 
 
 def add_parser(subparsers) -> None:
@@ -19,6 +19,7 @@ def add_parser(subparsers) -> None:
 
 
 def run(args) -> int:
+    check_out_directory(args.out)  # before any work: the command writes a directory there
     check_planner_options(args.planner, args.checkpoint)  # before Drake loads
     from ..systems.demo import run_demo  # the systems layer loads Drake
 

@@ -8,7 +8,7 @@ from ..errors import ConfigError
 from ..evaluation import PAPER_NAMES, SHOOTOUT, VARIANTS, EvalConfig, evaluate
 from ..io import parse_json_option
 from ..planning import DEFAULT_CHECKPOINT, PlannerSpec
-from .common import add_command, field_names, json_option
+from .common import add_command, check_out_directory, field_names, json_option
 
 
 def add_parser(subparsers) -> None:
@@ -30,6 +30,7 @@ def add_parser(subparsers) -> None:
 
 
 def run(args) -> int:
+    check_out_directory(args.out)  # before any work: the command writes a directory there
     from ..learning.checkpoint import resolve_checkpoint
 
     variants = {}

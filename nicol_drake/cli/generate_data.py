@@ -10,10 +10,12 @@ from ..data.config import MIXES
 from ..data.generate import DatasetConfig, generate_dataset
 from ..data.report import format_report
 from ..errors import FormatError
+from ..validate import integer
 from .common import add_command, content_command, field_names, json_option, seed_type
 
 #: The dataset defaults (``--seed``, ``--planner``, ...): a config of no overrides.
 DEFAULTS = DatasetConfig()
+WORKERS_HELP = "(0: no Ray, this process; N >= 1: a local Ray with N CPUs)"
 
 
 def add_parser(subparsers) -> None:
@@ -37,6 +39,7 @@ def add_parser(subparsers) -> None:
 
 
 def run(args) -> int:
+    integer("--workers", args.workers, low=0, unit=WORKERS_HELP)
     overrides = json_option(args.config, "--config")
     if Path(args.out).exists() and not Path(args.out).is_dir():
         raise FormatError(f"--out: {args.out} is a file, expected a dataset directory")

@@ -10,7 +10,8 @@ from ..collision import home_is_free
 from ..data.dataset import load_plans
 from ..learning.config import ModelConfig
 from ..scene import sample_scene
-from .common import add_command, command_line, field_default, seed_type
+from ..validate import integer
+from .common import add_command, check_out_directory, command_line, field_default, seed_type
 
 
 def add_parser(subparsers) -> None:
@@ -26,6 +27,9 @@ def add_parser(subparsers) -> None:
 
 
 def run(args) -> int:
+    for option in ("scenes", "steps", "batch_size", "num_points"):  # before any scene is sampled
+        integer(f"--{option.replace('_', '-')}", getattr(args, option), low=1)
+    check_out_directory(args.out)
     summary = run_pretrain_encoder(args.data, args.out, scenes=args.scenes, steps=args.steps,
                                    batch_size=args.batch_size, num_points=args.num_points, seed=args.seed,
                                    command=command_line(args))
@@ -39,6 +43,8 @@ def run_pretrain_encoder(data_dir, out_dir, *, scenes: int, steps: int, batch_si
     scenes); the summary of :func:`~nicol_drake.learning.pretrain.pretrain_encoder`."""
     from ..learning.pretrain import pretrain_encoder
 
+    for name, value in (("scenes", scenes), ("steps", steps), ("batch_size", batch_size), ("num_points", num_points)):
+        integer(name, value, low=1)
     if data_dir is None:  # freshly sampled scenes (the dataset's distribution, none of its scenes)
 
         def clouds(split, limit):

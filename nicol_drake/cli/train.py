@@ -13,7 +13,16 @@ from ..io import read_json
 from ..learning.config import ModelConfig
 from ..learning.train_config import TrainConfig
 from ..resources import models_dir
-from .common import add_command, command_line, dataset_names, field_names, seed_type, shards_read, write_manifest
+from .common import (
+    add_command,
+    check_out_directory,
+    command_line,
+    dataset_names,
+    field_names,
+    seed_type,
+    shards_read,
+    write_manifest,
+)
 
 #: The recipe of the shipped checkpoints (``models/configs/cpu_small.json``): ``train``'s default.
 DEFAULT_RECIPE = "cpu_small"
@@ -54,6 +63,7 @@ def add_parser(subparsers) -> None:
 
 
 def run(args) -> int:
+    check_out_directory(args.out)  # before any work: the command writes a directory there
     overrides = {k: v for k, v in (("steps", args.steps), ("seed", args.seed), ("device", args.device),
                                    ("threads", args.threads)) if v is not None}
     result = run_training(args.data, args.out, representation=args.representation, refined=args.refined,

@@ -25,14 +25,19 @@ finished shards.
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import json
 import logging
+import os
+import socket
 import time
 from dataclasses import fields
 from pathlib import Path
 
 from .. import __version__
 from ..errors import ConfigError
+from ..validate import integer
 from ..io import atomic_write_bytes, atomic_write_json, read_json
 from .config import DATASET_FORMAT_VERSION, DEFAULT_FAMILIES, MAX_CUBOIDS, MIXES, SPLITS, DatasetConfig, scene_split
 from .reader import iter_shards, load_manifest
@@ -114,6 +119,50 @@ def _holds_nothing(out: Path, manifest: dict) -> bool:
     return not manifest.get("shards") and not any((out / "shards").iterdir())
 
 
+#: Seconds to wait for a TCP connection to ``--ray-address`` before refusing it.
+RAY_CONNECT_TIMEOUT = 3.0
+
+
+def check_ray_address(address: str | None, timeout: float = RAY_CONNECT_TIMEOUT) -> None:
+    """Refuse (ConfigError naming ``--ray-address``) a ``host:port`` address that is malformed or
+    where nothing accepts a TCP connection within ``timeout`` s, before ``ray.init`` waits on it;
+    ``None``, ``auto``, ``local`` and ``ray://...`` addresses pass unchanged (Ray resolves them)."""
+    if address is None or address in ("auto", "local") or "://" in address:
+        return
+    host, sep, port_text = address.rpartition(":")
+    host = host.strip("[]")
+    if not (sep and host and port_text.isdigit() and 0 < int(port_text) < 65536):
+        raise ConfigError(f"--ray-address: expected HOST:PORT, 'auto' or ray://HOST:PORT, got {address!r}")
+    try:
+        with socket.create_connection((host, int(port_text)), timeout=timeout):
+            pass
+    except OSError as exc:
+        raise ConfigError(f"--ray-address: nothing accepts a connection at {address} ({exc}); is the Ray "
+                          f"cluster's head running there?") from None
+
+
+LOCK_FILE = ".lock"
+
+
+@contextlib.contextmanager
+def _exclusive(out: Path):
+    """Hold ``out/.lock`` (``flock``, exclusive, non-blocking, this process's pid in it) for the
+    run; a ConfigError at once when another generate-data holds it."""
+    path = out / LOCK_FILE
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            pid = os.pread(fd, 32, 0).decode("ascii", "replace").strip() or "unknown"
+            raise ConfigError(f"{out} is being written by another generate-data (pid {pid})") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
 def generate_dataset(config: DatasetConfig, out_dir, *, workers: int = 2, ray_address: str | None = None,
                      command: str = "", progress: bool = True) -> dict:
     """Generate (or resume) the dataset in ``out_dir``; returns the manifest.
@@ -121,8 +170,17 @@ def generate_dataset(config: DatasetConfig, out_dir, *, workers: int = 2, ray_ad
     ``workers=0`` runs in this process without Ray (for debugging); otherwise a local Ray with
     ``workers`` CPUs is started, or the cluster at ``ray_address`` is joined.
     """
+    workers = integer("workers", workers, low=0, unit="(0: no Ray, this process; N >= 1: a local Ray with N CPUs)")
+    if workers:
+        check_ray_address(ray_address)
     out = Path(out_dir)
     (out / "shards").mkdir(parents=True, exist_ok=True)
+    with _exclusive(out):
+        return _generate(config, out, workers=workers, ray_address=ray_address, command=command, progress=progress)
+
+
+def _generate(config: DatasetConfig, out: Path, *, workers: int, ray_address: str | None, command: str,
+              progress: bool) -> dict:
     manifest_path = out / "manifest.json"
     if manifest_path.exists() and not _holds_nothing(out, read_json(manifest_path, "manifest")):
         old = read_json(manifest_path, "manifest")

@@ -10,8 +10,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from ..errors import FormatError
+from ..errors import FormatError, InputError
 from ..io import loads_json, read_text
+from ..validate import integer
 from .checkpoint import read_tensors, write_directory, write_json, write_tensors
 from .pointnet import PointCloudAutoencoder, PointNetEncoder, chamfer_distance
 
@@ -27,6 +28,14 @@ def pretrain_encoder(clouds: np.ndarray, out_dir, *, embed_dim: int = 128, decod
     The decoder emits ``decoded_points`` points; the loss is the Chamfer distance to the input
     cloud. Returns a summary with the train/validation Chamfer distances before and after.
     """
+    integer("steps", steps, low=1)
+    integer("batch_size", batch_size, low=1)
+    integer("embed_dim", embed_dim, low=1)
+    integer("decoded_points", decoded_points, low=1)
+    clouds = np.asarray(clouds, np.float32)
+    if clouds.ndim != 3 or clouds.shape[-1] != 3 or not len(clouds) or not clouds.shape[1]:
+        raise InputError(f"clouds: expected an array (S >= 1, N >= 1, 3) of point clouds, got shape {clouds.shape} "
+                         "(no training scenes?)")
     torch.manual_seed(seed)
     clouds_t = torch.from_numpy(np.asarray(clouds, np.float32))
     center = clouds_t.reshape(-1, 3).mean(0)

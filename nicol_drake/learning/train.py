@@ -44,6 +44,7 @@ from .optim import lr_factor, make_optimizer, set_lr
 from .pointnet import PointNetEncoder
 from .train_checkpoint import (
     latest_checkpoint,
+    latest_readable_checkpoint,
     load_training_checkpoint,
     prune_checkpoints,
     remove_stale_temporaries,
@@ -232,7 +233,7 @@ def _train(model_config, cfg, train_dataset, val_dataset, out_dir, command, extr
 
     torch.manual_seed(cfg.seed)
     model = KeypointDiffusionModel(model_config, normalizer=normalizer, encoder=encoder).to(device)
-    resume_dir = latest_checkpoint(checkpoints_dir)
+    resume_dir = latest_readable_checkpoint(checkpoints_dir)  # a truncated newest one: the one before
     init_info = None
     if init_from is not None:
         init_info = _init_weights(model, model_config, init_from) if resume_dir is None else \

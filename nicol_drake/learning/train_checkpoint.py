@@ -14,6 +14,7 @@ directory.
 
 from __future__ import annotations
 
+import logging
 import re
 import shutil
 from pathlib import Path
@@ -41,19 +42,42 @@ STATE_TENSORS_FILE = "training_state.safetensors"
 STATE_JSON_FILE = "training_state.json"
 _STEP_DIR = re.compile(r"^step_(\d+)$")
 
+logger = logging.getLogger(__name__)
 
-def latest_checkpoint(checkpoints_dir) -> Path | None:
-    """The complete ``step_XXXXXX`` directory with the highest step, or None."""
+
+def _complete_checkpoints(checkpoints_dir) -> list[Path]:
+    """The complete ``step_XXXXXX`` directories, newest (highest step) first."""
     checkpoints_dir = Path(checkpoints_dir)
     if not checkpoints_dir.is_dir():
-        return None
+        return []
     found = []
     for path in checkpoints_dir.iterdir():
         match = _STEP_DIR.match(path.name)
         if match and path.is_dir() and all((path / name).is_file() for name in
                                            (CONFIG_FILE, WEIGHTS_FILE, STATE_TENSORS_FILE, STATE_JSON_FILE)):
             found.append((int(match.group(1)), path))
-    return max(found)[1] if found else None
+    return [path for _, path in sorted(found, reverse=True)]
+
+
+def latest_checkpoint(checkpoints_dir) -> Path | None:
+    """The complete ``step_XXXXXX`` directory with the highest step, or None."""
+    found = _complete_checkpoints(checkpoints_dir)
+    return found[0] if found else None
+
+
+def latest_readable_checkpoint(checkpoints_dir) -> Path | None:
+    """The newest complete checkpoint whose files are intact (every SHA-256 in its
+    ``config.json`` matches, its training state is a JSON object), or None. A newer one that is
+    truncated or corrupt is skipped with a warning naming it."""
+    for path in _complete_checkpoints(checkpoints_dir):
+        try:
+            verify_files(path, read_json(path / CONFIG_FILE))
+            read_json(path / STATE_JSON_FILE)
+        except FormatError as exc:
+            logger.warning("%s: unreadable training checkpoint (%s), skipped: resuming from the newest intact one, or afresh", path, exc)
+            continue
+        return path
+    return None
 
 
 def _flatten_optimizer(optimizer: torch.optim.Optimizer) -> tuple[dict, dict]:

@@ -31,6 +31,10 @@ from .retreat import RETREAT_WHERE, hand_covered, retreat_configuration
 
 #: How a round's certified candidate is chosen (``DiffusionSettings.selection``).
 SELECTIONS = ("first", "shortest")
+#: The documented upper bounds of :class:`DiffusionSettings` (plans per round, rounds, attempts).
+MAX_SETTINGS = {"batch_size": 4096, "first_batch": 4096, "max_rounds": 100, "attempts": 100}
+
+
 @dataclass(frozen=True)
 class DiffusionSettings:
     """Settings of :class:`DiffusionPlanner`.
@@ -88,6 +92,9 @@ class DiffusionSettings:
     batch; when none of them survives it, the rest of the batch starts afresh from the start
     (once; it counts as a round). A cheap first try where most queries are easy. ``None``
     (default): the whole batch at once.
+    Upper bounds (:data:`MAX_SETTINGS`): ``batch_size`` and ``first_batch`` at most 4096 plans,
+    ``max_rounds`` and ``attempts`` at most 100 (more is a typo that would allocate or run
+    without end, not a setting).
     traced: run the networks as TorchScript traces (``KeypointDiffusionModel.sample(traced=True)``:
     the same outputs to float rounding, 1.15-1.5x faster per network evaluation on a CPU, where
     Python's per-module overhead is a large share of a small U-Net's time); ``False``: eagerly.
@@ -132,7 +139,8 @@ class DiffusionSettings:
         for name in ("repair_steps", "repair_candidates"):
             integer(name, getattr(self, name), low=0, numpy=False)
         for name in ("batch_size", "steps", "max_rounds", "student_checks", "first_batch", "attempts"):
-            integer(name, getattr(self, name), low=1, none_ok=name in ("steps", "first_batch"), numpy=False)
+            integer(name, getattr(self, name), low=1, high=MAX_SETTINGS.get(name), none_ok=name in ("steps", "first_batch"),
+                    numpy=False)
         if not self.goal_tolerance > 0:
             raise ConfigError(f"goal_tolerance: expected > 0, got {self.goal_tolerance!r}")
         if self.sampler == "ddpm" and self.steps is not None:
