@@ -441,10 +441,9 @@ def test_training_resumes_from_the_newest_intact_checkpoint(tmp_path, caplog):
                         run_dir, "b")
     assert resumed.start_step == 5 and resumed.end_step == 10
     assert "step_000010" in caplog.text
-    # none intact: a fresh start
+    # none intact: refused (never a fresh start over checkpoints that cannot be read)
     for step in ("step_000005", "step_000010"):
         state = run_dir / "checkpoints" / step / "training_state.safetensors"
         state.write_bytes(state.read_bytes()[:100])
-    again = train(config, quick_train_config(steps=10, checkpoint_every=5, keep_checkpoints=3), dataset, None,
-                  run_dir, "c")
-    assert again.start_step == 0 and again.end_step == 10
+    with pytest.raises(FormatError, match="SHA-256"):
+        train(config, quick_train_config(steps=10, checkpoint_every=5, keep_checkpoints=3), dataset, None, run_dir, "c")

@@ -37,8 +37,8 @@ from pathlib import Path
 
 from .. import __version__
 from ..errors import ConfigError
-from ..validate import integer
 from ..io import atomic_write_bytes, atomic_write_json, read_json
+from ..validate import integer
 from .config import DATASET_FORMAT_VERSION, DEFAULT_FAMILIES, MAX_CUBOIDS, MIXES, SPLITS, DatasetConfig, scene_split
 from .reader import iter_shards, load_manifest
 from .report import dataset_report

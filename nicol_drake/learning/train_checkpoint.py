@@ -67,16 +67,23 @@ def latest_checkpoint(checkpoints_dir) -> Path | None:
 
 def latest_readable_checkpoint(checkpoints_dir) -> Path | None:
     """The newest complete checkpoint whose files are intact (every SHA-256 in its
-    ``config.json`` matches, its training state is a JSON object), or None. A newer one that is
-    truncated or corrupt is skipped with a warning naming it."""
+    ``config.json`` matches, its training state is a JSON object), or None when there is none.
+    A newer one that is truncated or corrupt is skipped with a warning naming it; when every
+    checkpoint is unreadable the newest one's :class:`FormatError` is raised (a run is never
+    restarted from scratch over checkpoints it cannot read)."""
+    first_error = None
     for path in _complete_checkpoints(checkpoints_dir):
         try:
             verify_files(path, read_json(path / CONFIG_FILE))
             read_json(path / STATE_JSON_FILE)
         except FormatError as exc:
-            logger.warning("%s: unreadable training checkpoint (%s), skipped: resuming from the newest intact one, or afresh", path, exc)
+            logger.warning("%s: unreadable training checkpoint (%s), skipped: resuming from the newest intact one",
+                           path, exc)
+            first_error = first_error or exc
             continue
         return path
+    if first_error is not None:
+        raise first_error
     return None
 
 
