@@ -7,6 +7,7 @@ import json
 import os
 
 import pytest
+from conftest import run_cli
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -27,13 +28,8 @@ SCENE = {"version": 1, "cuboids": [{"name": "box", "size": [0.1, 0.1, 0.1], "tra
 
 
 def run(capsys, argv):
-    try:
-        code = main(argv)
-    except SystemExit as exc:  # argparse's usage errors exit with 2
-        code = exc.code
-    captured = capsys.readouterr()
-    assert "Traceback" not in captured.err and "unexpected error" not in captured.err, captured.err
-    return code, captured.err, captured.out
+    code, out, err = run_cli(capsys, argv)
+    return code, err, out
 
 
 # --- 1. deeply nested JSON ---------------------------------------------------------------------

@@ -6,10 +6,10 @@ from __future__ import annotations
 import json
 
 import pytest
+from conftest import run_cli
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from nicol_drake.cli import main
 from nicol_drake.robot import HOME
 
 HOME_TEXT = ",".join(map(str, HOME))
@@ -19,12 +19,7 @@ SCENE = {"version": 1, "cuboids": [{"name": "box", "size": [0.1, 0.1, 0.1], "tra
 
 
 def run(capsys, argv):
-    try:
-        code = main(argv)
-    except SystemExit as exc:  # argparse's usage errors exit with 2
-        code = exc.code
-    err = capsys.readouterr().err
-    assert "Traceback" not in err and "unexpected error" not in err, err
+    code, _, err = run_cli(capsys, argv)
     return code, err
 
 

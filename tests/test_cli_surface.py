@@ -9,10 +9,11 @@ import re
 
 import numpy as np
 import pytest
+from conftest import run_cli
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from nicol_drake.cli import build_parser, main
+from nicol_drake.cli import build_parser
 from nicol_drake.planning import STATUSES, planner_names
 from nicol_drake.planning.batch import parse_query
 from nicol_drake.robot import ARM_JOINT_NAMES, ARM_LOWER, ARM_UPPER, HOME, VELOCITY_LIMITS
@@ -29,14 +30,7 @@ BOXED = {"version": 1, "cuboids": [{"name": "box", "size": [0.06, 0.06, 0.06], "
 NUMERIC = [n for n in planner_names() if n not in ("hybrid", "diffusion")]
 
 
-def run(capsys, argv):
-    try:
-        code = main(argv)
-    except SystemExit as exc:  # argparse's usage errors exit with 2, --help with 0
-        code = exc.code
-    out, err = capsys.readouterr()
-    assert "Traceback" not in err and "unexpected error" not in err, err
-    return code, out, err
+run = run_cli
 
 
 def flat(text: str) -> str:
