@@ -21,7 +21,7 @@ from ..collision import CheckerSettings
 from ..errors import ConfigError, FormatError, InputError
 from ..io import atomic_write_text, check_writable, read_json
 from ..planning import DEFAULT_CHECKPOINT, PlannerSpec, planner_names
-from ..planning.batch import parse_query, run_plan_queries
+from ..planning.batch import run_plan_queries
 from ..robot import ARM_LOWER, ARM_UPPER, validate_q
 from ..robot.ik import HAND_FRAME, SideGraspSampler
 from ..scene import Scene
@@ -233,17 +233,15 @@ def run(args) -> int:
         atomic_write_text(sidecar, "")
     last_rewrite = time.monotonic()
 
-    def time_plan(i, result) -> dict:
-        nonlocal checker
-        scene = parse_query(queries[i], f"queries[{i}]")[0]  # it was read once already
-        checker.set_scene(scene)
+    def time_plan(result) -> dict:
+        # the checker run_plan_queries planned on: it holds this query's scene already
         return timed_dict(time_parameterize(np.asarray(result["keypoints"], float), checker=checker), args.timed_dt)
 
     def write(i, result):
         if poses:
             result["poses"] = poses
         if args.timed and "planner" in result:
-            result["timed"] = time_plan(i, result) if result["status"] == "success" else None
+            result["timed"] = time_plan(result) if result["status"] == "success" else None
         # results stream out as they finish: a killed batch keeps what it finished
         nonlocal last_rewrite
         done.append(result)

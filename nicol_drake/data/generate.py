@@ -82,8 +82,9 @@ def _shard_is_complete(out: Path, i: int) -> dict | None:
     return record
 
 
-#: Up to this many scenes, a new dataset's splits are counted before it is made.
-SPLIT_CHECK_SCENES = 100_000
+#: Up to this many scenes, a new dataset's splits are counted before it is made (about 0.3 s);
+#: more scenes leave a split of even 0.1% empty with a chance below 1e-4.
+SPLIT_CHECK_SCENES = 10_000
 
 
 def _warn_empty_splits(config: DatasetConfig) -> None:

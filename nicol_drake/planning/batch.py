@@ -41,7 +41,8 @@ def run_plan_queries(queries: list, spec: PlannerSpec, *, on_result=None, strict
     Each query gets its own result: a malformed one (bad scene, wrong shape, NaN, a joint outside
     its limits, unknown keys) ``{"status": "invalid_input", "message": ...}`` unless ``strict``
     (then the error is raised, as for a single query). ``on_result(index, result)`` is called as
-    each query finishes, so a caller can write results out as they come. ``checker``: the one to
+    each query finishes (the checker still holding that query's scene), so a caller can write
+    results out as they come. ``checker``: the one to
     plan on (default: one built from the default :class:`~nicol_drake.collision.CheckerSettings`).
     """
 
