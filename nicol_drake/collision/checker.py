@@ -35,7 +35,7 @@ from .certify import CertifyMixin
 from .diagnostics import DiagnosticsMixin
 from .paths import DEFAULT_STEP
 from .sampled import SampledMixin
-from .spheres import UNKNOWN, SphereTier
+from .spheres import CLEARANCE_CAP, UNKNOWN, SphereTier
 
 SCENE_GROUP = "scene"
 #: Clearance (m) a certified path keeps everywhere.
@@ -136,6 +136,7 @@ class CollisionChecker(CertifyMixin, SampledMixin, DiagnosticsMixin):
         self.spheres = None
         if tier == "two-tier":
             self.spheres = SphereTier(padding=self.padding, threads=self.threads)
+        self._points_only = None  # with tier="drake", a sphere tier for the point balls alone
         #: configurations decided, and of those the ones Drake decided
         self.num_checks = 0
         self.num_drake_checks = 0
@@ -279,9 +280,35 @@ class CollisionChecker(CertifyMixin, SampledMixin, DiagnosticsMixin):
         _check_scene(scene)
         if self.spheres is not None:
             self.spheres.set_scene(scene)
+        elif scene is not None and scene.points or self._points_only is not None:
+            if self._points_only is None:
+                self._points_only = SphereTier(padding=self.padding, threads=self.threads)
+            self._points_only.set_scene(Scene(points=scene.points) if scene is not None else None)
         self.scene = scene
         if self.spheres is None:
             self._checker  # noqa: B018 (Drake alone: bring it up to date now)
+
+    @property
+    def has_points(self) -> bool:
+        """Whether the scene holds point balls the arm can reach."""
+        tier = self.spheres if self.spheres is not None else self._points_only
+        return tier is not None and tier.num_points > 0
+
+    def point_clearance(self, Q, cap: float = CLEARANCE_CAP) -> np.ndarray:
+        """(N, 8) the exact clearance (m) of each moving body to the scene's point balls, at
+        most ``cap`` (compiled kernels: the signed distance of each collision primitive at each
+        point, less the ball's radius and the padding; Drake holds no geometry for points)."""
+        tier = self.spheres if self.spheres is not None else self._points_only
+        Q = validate_configs(Q)
+        if tier is None:
+            return np.full((len(Q), 8), float(cap))
+        return tier.point_clearance(Q, cap)
+
+    def _points_free(self, Q) -> np.ndarray:
+        """bool (N,): no point ball within the padding of the arm (exact)."""
+        if not self.has_points:
+            return np.ones(len(Q), bool)
+        return self.point_clearance(Q, 1e-3).min(axis=1) > 0
 
     # --- configurations ------------------------------------------------------------------
     def check_config(self, q) -> bool:
@@ -292,7 +319,8 @@ class CollisionChecker(CertifyMixin, SampledMixin, DiagnosticsMixin):
     def check_configs(self, Q) -> np.ndarray:
         """bool (N,): each row of ``Q`` (N, 8) inside the limits and collision-free.
 
-        Equal to Drake's answer on every row: the sphere tier decides the rows it can prove,
+        Equal to Drake's answer on every row (and, for a scene's point balls, to the exact
+        point kernel's): the sphere tier decides the rows it can prove, the exact point check and
         Drake the others (one parallel call)."""
         Q = validate_configs(Q)
         ok = within_limits(Q)
@@ -304,6 +332,10 @@ class CollisionChecker(CertifyMixin, SampledMixin, DiagnosticsMixin):
             verdict = self.spheres.classify(Q[idx])
             ok[idx] = verdict == 1
             idx = idx[verdict == UNKNOWN]
+        if idx.size and self.has_points:
+            free = self._points_free(Q[idx])
+            ok[idx[~free]] = False
+            idx = idx[free]
         if idx.size:
             res = self._checker.CheckConfigsCollisionFree(list(Q[idx]), self._parallel)
             ok[idx] = np.asarray(res, dtype=bool)

@@ -1,4 +1,5 @@
-"""Diagnostics: exact clearances and the colliding pairs at a configuration (Drake)."""
+"""Diagnostics: exact clearances and the colliding pairs at a configuration (Drake, and the
+exact point kernel for a scene's point balls)."""
 
 from __future__ import annotations
 
@@ -40,6 +41,10 @@ class DiagnosticsMixin:
             keep = k >= 0
             np.minimum.at(out, k[keep], d[keep])
         free = out.min() > 0 or bool(self._checker.CheckConfigCollisionFree(q))
+        if self.has_points:
+            points = self.point_clearance(q[None], CLEARANCE_CAP)[0]
+            out = np.minimum(out, points)
+            free = free and bool(points.min() > 0)
         return out, free
 
 
@@ -49,7 +54,10 @@ class DiagnosticsMixin:
         q = validate_q(q)
         clearance = self._checker.CalcRobotClearance(q, influence_distance)
         d = clearance.distances()
-        return float(d.min()) if len(d) else float(influence_distance)
+        out = float(d.min()) if len(d) else float(influence_distance)
+        if self.has_points:
+            out = min(out, float(self.point_clearance(q[None], influence_distance).min()))
+        return out
 
     def colliding_pairs(self, q) -> list[tuple[str, str]]:
         """Names of the body pairs in contact at ``q`` (for diagnostics)."""
@@ -65,4 +73,8 @@ class DiagnosticsMixin:
                 other = plant.get_body(o).name() if t == RobotCollisionType.kSelfCollision or \
                     plant.get_body(o).name() != "world" else "world/scene"
                 out.append((plant.get_body(r).name(), other))
+        if self.has_points:
+            bodies = SphereModel.load().bodies
+            for k in np.flatnonzero(self.point_clearance(q[None], 1e-3)[0] <= 0):
+                out.append((bodies[k], "scene points"))
         return out

@@ -93,7 +93,7 @@ def place(R, p, k, g, start, c, W, done):
 
 @njit
 def unpack(F, I):
-    G, S, Si, E, C, P = I[0], I[1], I[2], I[3], I[4], I[5]
+    G, S, Si, E, C, P, Np, Cf, Ck = I[0], I[1], I[2], I[3], I[4], I[5], I[6], I[7], I[8]
     o = 0
     X_WBase = F[o:o + 16].reshape(4, 4); o += 16  # noqa: E702
     X_PF = F[o:o + 128].reshape(8, 4, 4); o += 128  # noqa: E702
@@ -117,7 +117,14 @@ def unpack(F, I):
     gp = F[o:o + 3 * G].reshape(G, 3); o += 3 * G  # noqa: E702
     gh = F[o:o + 3 * G].reshape(G, 3); o += 3 * G  # noqa: E702
     eh = F[o:o + 3 * E].reshape(E, 3); o += 3 * E  # noqa: E702
-    o = 6
+    xp = F[o:o + 3 * Np].reshape(Np, 3); o += 3 * Np  # noqa: E702
+    xr = F[o:o + Np]; o += Np  # noqa: E702
+    fc = F[o:o + 3 * Cf].reshape(Cf, 3); o += 3 * Cf  # noqa: E702
+    fr = F[o:o + Cf]; o += Cf  # noqa: E702
+    kc = F[o:o + 3 * Ck].reshape(Ck, 3); o += 3 * Ck  # noqa: E702
+    kr = F[o:o + Ck]; o += Ck  # noqa: E702
+    gprm = F[o:o + 3 * G].reshape(G, 3); o += 3 * G  # noqa: E702
+    o = 9
     bprim = I[o:o + 9]; o += 9  # noqa: E702
     pout = I[o:o + G + 1]; o += G + 1  # noqa: E702
     pin = I[o:o + G + 1]; o += G + 1  # noqa: E702
@@ -128,9 +135,14 @@ def unpack(F, I):
     cmask = I[o:o + 8 * C].reshape(C, 8); o += 8 * C  # noqa: E702
     gobb = I[o:o + G]; o += G  # noqa: E702
     eobb = I[o:o + E]; o += E  # noqa: E702
+    fstart = I[o:o + Cf + 1]; o += Cf + 1  # noqa: E702
+    kstart = I[o:o + Ck + 1]; o += Ck + 1  # noqa: E702
+    gkind = I[o:o + G]; o += G  # noqa: E702
+    smask = I[o:o + 8]; o += 8  # noqa: E702
+    pts = (xp, xr, fc, fr, fstart, kc, kr, kstart, gkind, gprm, smask)
     return (X_WBase, X_PF, axes, bc, br, bprim, pc, pr, pout, pin, oc, orad, ic, irad,
             etype, eR, ep, eprm, emask, epad, pairs, cc, cr, cstart, cmask, cpad,
-            gR, gp, gh, eh, gobb, eobb)
+            gR, gp, gh, eh, gobb, eobb, pts)
 
 @njit
 def sat_gap(Ra, pa, ha, Rb, pb, hb):
@@ -179,6 +191,39 @@ def obb_world(R, p, k, g, gR, gp, OR, Op, odone):
 
 
 @njit
+def points_min(k, R, p, B, br, bprim, pc, pr, P, pdone, gR, gp, OR, Op, odone, pts, best, stop_below):
+    """min(best, the exact clearance of moving body k's primitives to the point balls) (the
+    signed distance of each primitive at a point, less the ball's radius and the padding),
+    through the two levels of point clusters; returns early once below stop_below."""
+    xp, xr, fc, fr, fstart, kc, kr, kstart, gkind, gprm, smask = pts
+    if not smask[k]:
+        return best
+    for c in range(kc.shape[0]):
+        if math.sqrt((B[k, 0] - kc[c, 0]) ** 2 + (B[k, 1] - kc[c, 1]) ** 2 + (B[k, 2] - kc[c, 2]) ** 2) \
+                - kr[c] - br[k] >= best:
+            continue
+        for f in range(kstart[c], kstart[c + 1]):
+            if math.sqrt((B[k, 0] - fc[f, 0]) ** 2 + (B[k, 1] - fc[f, 1]) ** 2 + (B[k, 2] - fc[f, 2]) ** 2) \
+                    - fr[f] - br[k] >= best:
+                continue
+            for g in range(bprim[k], bprim[k + 1]):
+                if not pdone[g]:
+                    put(R, p, k, pc[g], P, g)
+                    pdone[g] = True
+                if math.sqrt((P[g, 0] - fc[f, 0]) ** 2 + (P[g, 1] - fc[f, 1]) ** 2 + (P[g, 2] - fc[f, 2]) ** 2) \
+                        - fr[f] - pr[g] >= best:
+                    continue
+                obb_world(R, p, k, g, gR, gp, OR, Op, odone)
+                for i in range(fstart[f], fstart[f + 1]):
+                    d = sdf(gkind[g], OR[g], Op[g], gprm[g], xp[i, 0], xp[i, 1], xp[i, 2]) - xr[i]
+                    if d < best:
+                        best = d
+                        if best < stop_below:
+                            return best
+    return best
+
+
+@njit
 def proven_free(q, M, margin, S):
     """True when every checked pair at q is at least margin apart by the bounds (a threshold
     test: pairs whose bounding spheres are margin apart are never looked into)."""
@@ -194,7 +239,7 @@ def outer_min_bodies(q, M, stop_below, caps, S, best):
     to earlier checked bodies); True (early) once some best[k] < stop_below."""
     (X_WBase, X_PF, axes, bc, br, bprim, pc, pr, pout, pin, oc, orad, ic, irad,
      etype, eR, ep, eprm, emask, epad, pairs, cc, cr, cstart, cmask, cpad,
-     gR, gp, gh, eh, gobb, eobb) = M
+     gR, gp, gh, eh, gobb, eobb, pts) = M
     R, p, B, P, pdone, W, wdone, Wi, OR, Op, odone, caps_, best_ = S
     fk(q, X_WBase, X_PF, axes, R, p)
     for k in range(8):
@@ -241,6 +286,9 @@ def outer_min_bodies(q, M, stop_below, caps, S, best):
                         best[k] = d
                         if d < stop_below:
                             return True
+        best[k] = points_min(k, R, p, B, br, bprim, pc, pr, P, pdone, gR, gp, OR, Op, odone, pts, best[k], stop_below)
+        if best[k] < stop_below:
+            return True
     for j in range(pairs.shape[0]):
         a, b = pairs[j, 0], pairs[j, 1]
         if math.sqrt((B[a, 0] - B[b, 0]) ** 2 + (B[a, 1] - B[b, 1]) ** 2 + (B[a, 2] - B[b, 2]) ** 2) - br[a] - br[b] >= best[b]:
@@ -284,7 +332,7 @@ def inner_hit(q, M, margin, S):
     after proven_free(q, ...) with the same q and S: its kinematics and placed centres are reused."""
     (X_WBase, X_PF, axes, bc, br, bprim, pc, pr, pout, pin, oc, orad, ic, irad,
      etype, eR, ep, eprm, emask, epad, pairs, cc, cr, cstart, cmask, cpad,
-     gR, gp, gh, eh, gobb, eobb) = M
+     gR, gp, gh, eh, gobb, eobb, pts) = M
     R, p, B, P, pdone, W0, wdone, W, OR, Op, odone, caps_, best_ = S
     for k in range(8):
         for g in range(bprim[k], bprim[k + 1]):
@@ -315,6 +363,8 @@ def inner_hit(q, M, margin, S):
                     for s in range(pin[g], pin[g + 1]):
                         if sdf(etype[e], eR[e], ep[e], eprm[e], W[s, 0], W[s, 1], W[s, 2]) - irad[s] - epad[e] < -margin:
                             return True
+        if points_min(k, R, p, B, br, bprim, pc, pr, P, pdone, gR, gp, OR, Op, odone, pts, -margin, -margin) < -margin:
+            return True
     for j in range(pairs.shape[0]):
         a, b = pairs[j, 0], pairs[j, 1]
         for g in range(bprim[a], bprim[a + 1]):
@@ -363,6 +413,26 @@ def _clearance_bodies_rows(Q, caps, M, lo, hi, out):
         outer_min_bodies(Q[i], M, -1e9, caps[i], S, best)
         for k in range(8):
             out[i, k] = best[k]
+
+
+@njit
+def _points_rows(Q, caps, M, lo, hi, out):
+    """Exact clearance of each moving body to the point balls alone, capped (the exact tier for
+    points: no bound is involved)."""
+    (X_WBase, X_PF, axes, bc, br, bprim, pc, pr, pout, pin, oc, orad, ic, irad,
+     etype, eR, ep, eprm, emask, epad, pairs, cc, cr, cstart, cmask, cpad,
+     gR, gp, gh, eh, gobb, eobb, pts) = M
+    S = scratch(M)
+    R, p, B, P, pdone, W, wdone, Wi, OR, Op, odone, caps_, best_ = S
+    for i in range(lo, hi):
+        fk(Q[i], X_WBase, X_PF, axes, R, p)
+        for k in range(8):
+            put(R, p, k, bc[k], B, k)
+        pdone[:] = False
+        odone[:] = False
+        for k in range(8):
+            out[i, k] = points_min(k, R, p, B, br, bprim, pc, pr, P, pdone, gR, gp, OR, Op, odone, pts, caps[i, k],
+                                   -1e300)
 
 
 @njit
@@ -452,6 +522,14 @@ def _entries(parallel: bool):
             _advance_rows(Q1, Q2, T0, floor, bounds, max_steps, M, cap, ch[c], ch[c + 1], t_out, status, steps)
         return t_out, status, steps
 
+    def point_bodies(Q, caps, F, I, parts):
+        M = unpack(F, I)
+        out = np.empty((Q.shape[0], 8))
+        ch = chunks(Q.shape[0], parts)
+        for c in loop(ch.shape[0] - 1):
+            _points_rows(Q, caps, M, ch[c], ch[c + 1], out)
+        return out
+
     def classify_samples(P, offsets, F, I, margin, first_only, parts):
         M = unpack(F, I)
         n = offsets.shape[0] - 1
@@ -462,7 +540,8 @@ def _entries(parallel: bool):
         return out
 
     suffix = "" if parallel else "_serial"
-    return {f.__name__ + suffix: jit(f) for f in (classify, clearance_bodies, advance, classify_samples)}
+    return {f.__name__ + suffix: jit(f) for f in (classify, clearance_bodies, advance, classify_samples,
+                                                            point_bodies)}
 
 
 KERNELS = {"nb": nb, **_entries(True), **_entries(False)}

@@ -59,9 +59,12 @@ class SampledMixin:
         return int(bad[0]) if bad.size else -1
 
     def check_edge_sampled(self, q1, q2) -> bool:
-        """Drake's own edge check (samples every ``edge_step``), with joint limits at the ends."""
+        """Drake's own edge check (samples every ``edge_step``), with joint limits at the ends
+        (a scene with point balls: every sample by :meth:`check_configs`)."""
         q1, q2 = validate_q(q1, "q1"), validate_q(q2, "q2")
         if not (within_limits(q1)[0] and within_limits(q2)[0]):
             return False
+        if self.has_points:
+            return bool(self.check_configs(interpolate_path(np.vstack([q1, q2]), self.edge_step)).all())
         self.num_checks += 1 + int(np.ceil(np.linalg.norm(q2 - q1) / self.edge_step))
         return bool(self._checker.CheckEdgeCollisionFree(q1, q2))

@@ -251,6 +251,64 @@ def _clusters_one_at_a_time(centres, radii, max_radius=0.3):
     return order, np.array([c for c, _ in spheres]).reshape(-1, 3), np.array([r for _, r in spheres]), start
 
 
+@dataclass(frozen=True)
+class PointClusters:
+    """Point balls in two levels of clusters for the kernels: the points sorted by fine voxel
+    (:data:`FINE_VOXEL`) within coarse voxel (:data:`COARSE_VOXEL`); each fine cluster's points
+    are ``xyz[fine_start[f]:fine_start[f + 1]]``, each coarse cluster's fine clusters
+    ``fine_start[coarse_start[c]:...]``; every cluster has a bounding sphere of its balls."""
+
+    xyz: np.ndarray
+    radius: np.ndarray
+    fine_centre: np.ndarray
+    fine_radius: np.ndarray
+    fine_start: np.ndarray
+    coarse_centre: np.ndarray
+    coarse_radius: np.ndarray
+    coarse_start: np.ndarray
+    fine_lo: np.ndarray  # (Cf, 3) the fine clusters' boxes (of the balls): a coarse cost's obstacles
+    fine_hi: np.ndarray
+
+
+#: Edge (m) of the voxels that group point balls into fine clusters, and how many fine voxels
+#: along each axis make a coarse one (``experiments/bench_points.py`` compares choices).
+FINE_VOXEL = 0.04
+COARSE_FACTOR = 4
+
+
+def _group_spheres(keys, centres, radii):
+    """Bounding spheres of groups of spheres (rows sorted so that equal ``keys`` rows are
+    adjacent): (group starts (G + 1,), centres (G, 3), radii (G,), boxes lo, hi (G, 3))."""
+    n = len(keys)
+    new = np.ones(n, bool)
+    new[1:] = np.any(keys[1:] != keys[:-1], axis=1)
+    start = np.flatnonzero(new)
+    lo = np.minimum.reduceat(centres - radii[:, None], start, axis=0)
+    hi = np.maximum.reduceat(centres + radii[:, None], start, axis=0)
+    centre = (lo + hi) / 2
+    member = np.cumsum(new) - 1
+    reach = np.linalg.norm(centres - centre[member], axis=1) + radii
+    radius = np.maximum.reduceat(reach, start) * (1 + 1e-12) + 1e-12
+    return np.append(start, n).astype(np.int64), centre, radius, lo, hi
+
+
+def point_clusters(xyz, radius, fine: float = FINE_VOXEL, factor: int = COARSE_FACTOR) -> PointClusters:
+    """The two-level clusters of point balls (centres ``xyz`` (N, 3), radii (N,))."""
+    xyz = np.asarray(xyz, float).reshape(-1, 3)
+    radius = np.asarray(radius, float).reshape(-1)
+    if not len(xyz):
+        z3, z1 = np.zeros((0, 3)), np.zeros(0)
+        return PointClusters(z3, z1, z3, z1, np.zeros(1, np.int64), z3, z1, np.zeros(1, np.int64), z3, z3)
+    fkey = np.floor(xyz / fine).astype(np.int64)
+    ckey = np.floor_divide(fkey, factor)
+    order = np.lexsort((fkey[:, 2], fkey[:, 1], fkey[:, 0], ckey[:, 2], ckey[:, 1], ckey[:, 0]))
+    xyz, radius, fkey, ckey = xyz[order], radius[order], fkey[order], ckey[order]
+    fstart, fc, fr, flo, fhi = _group_spheres(np.hstack([ckey, fkey]), xyz, radius)
+    cstart, cc, cr, _, _ = _group_spheres(ckey[fstart[:-1]], fc, fr)
+    c = np.ascontiguousarray
+    return PointClusters(c(xyz), c(radius), c(fc), c(fr), fstart, c(cc), c(cr), cstart, flo, fhi)
+
+
 def _axis_angle(axis, angle) -> np.ndarray:
     x, y, z = axis
     c, s = math.cos(angle), math.sin(angle)
@@ -313,6 +371,7 @@ def _call_every_kernel(tier: "SphereTier") -> None:
         tier.body_clearance(Q, np.full((len(Q), 8), 0.1))
         tier.advance(Q, Q + 1e-3, np.zeros(len(Q)), 1e-3)
         tier.classify_paths(Q, np.array([0, len(Q)]))
+        tier.point_clearance(Q)
 
 
 class SphereTier:
@@ -363,12 +422,22 @@ class SphereTier:
         self._robot = (c(m.X_WBase), c(m.X_PF), c(m.axes), c(bc), c(br), bprim, c(np.array(pc)), c(np.array(pr)),
                        np.array(pout, np.int64), np.array(pin, np.int64), c(np.vstack(oc)), c(np.concatenate(orad)),
                        c(np.vstack(ic)), c(np.concatenate(irad)))
+        # each primitive's exact shape for the point balls: sdf kind (0 box, 1 cylinder, 2
+        # sphere) and its parameters (half-extents; radius, half length; radius)
+        self._gkind = np.array([int(m.primitive_type[g]) for g in prims], np.int64)
+        self._gprm = np.array([m.primitive_half[g] if m.primitive_type[g] == 0 else
+                               [m.primitive_half[g][0], m.primitive_half[g][2], 0.0] if m.primitive_type[g] == 1 else
+                               [m.primitive_half[g][0], 0.0, 0.0] for g in prims], float)
         self.reach_matrix = m.reach_matrix
+        base = m.X_WBase @ m.X_PF[0]
+        #: joint 1's origin and the farthest any point of the arm gets from it (m)
+        self._origin, self._reach = base[:3, 3].copy(), float(self.reach_matrix[0].max())
         self.set_scene(None)
         _warm_up(self)
 
     def set_scene(self, scene) -> None:
-        """Add the cuboids of ``scene`` (or none) to the fixed geometry."""
+        """Add the cuboids of ``scene`` (or none) to the fixed geometry and its point balls to
+        the point clusters."""
         self.scene = scene
         m = self.model
         types, Rs, ps, prms, masks, pads = [m.fixed_type], [m.fixed_R], [m.fixed_p], [m.fixed_param], [m.fixed_mask], \
@@ -396,14 +465,42 @@ class SphereTier:
         (X_WBase, X_PF, axes, bc, br, bprim, pc, pr, pout, pin, oc, orad, ic, irad) = self._robot
         eh = np.where((etype == 1)[:, None], np.column_stack([eprm[:, 0], eprm[:, 0], eprm[:, 1]]), eprm)
         eobb = np.where(etype == 0, 1, np.where(etype == 1, 2, 0))
+        pts = point_clusters(*self._scene_points(scene))
+        self.points = pts
         floats = [X_WBase, X_PF, axes, bc, br, pc, pr, oc, orad, ic, irad, eR[order], ep[order], eprm[order],
-                  epad[order], cc, cr, cpad, self._gR, self._gp, self._gh, eh[order]]
-        sizes = [len(pc), len(oc), len(ic), len(etype), len(cc), len(m.self_pairs)]
+                  epad[order], cc, cr, cpad, self._gR, self._gp, self._gh, eh[order],
+                  pts.xyz, pts.radius, pts.fine_centre, pts.fine_radius, pts.coarse_centre, pts.coarse_radius,
+                  self._gprm]
+        sizes = [len(pc), len(oc), len(ic), len(etype), len(cc), len(m.self_pairs), len(pts.xyz),
+                 len(pts.fine_radius), len(pts.coarse_radius)]
         ints = [np.array(sizes), bprim, pout, pin, etype[order], emask[order], m.self_pairs, cstart, cmask,
-                self._gobb, eobb[order]]
+                self._gobb, eobb[order], pts.fine_start, pts.coarse_start, self._gkind, m.scene_mask]
         # two flat buffers: numba unboxes two arrays per call instead of a tuple of 26
         self._F = np.concatenate([np.asarray(a, float).ravel() for a in floats])
         self._I = np.concatenate([np.asarray(a).astype(np.int64).ravel() for a in ints])
+
+    def _scene_points(self, scene) -> tuple[np.ndarray, np.ndarray]:
+        """The scene's point balls the arm can reach: centres (N, 3) and radii plus the padding
+        (N,). A ball farther from joint 1's origin than the arm's reach plus the clearance cap
+        can never be near the arm and is left out (no answer changes)."""
+        if scene is None or not scene.points:
+            return np.zeros((0, 3)), np.zeros(0)
+        xyz = np.vstack([p.xyz for p in scene.points])
+        rad = np.concatenate([np.full(len(p), p.radius + self.padding) for p in scene.points])
+        near = np.linalg.norm(xyz - self._origin, axis=1) - rad <= self._reach + CLEARANCE_CAP
+        return xyz[near], rad[near]
+
+    @property
+    def num_points(self) -> int:
+        """Point balls in the kernels' structure (those the arm can reach)."""
+        return len(self.points.xyz)
+
+    def point_clearance(self, Q, cap: float = CLEARANCE_CAP) -> np.ndarray:
+        """(N, 8) the exact clearance (m) of each moving body's primitives to the scene's point
+        balls (signed distance at each point, less its radius and the padding), at most ``cap``:
+        no bound is involved, this is the exact tier for points."""
+        Q = np.ascontiguousarray(Q, dtype=float)
+        return self._call("point_bodies", len(Q), Q, np.full((len(Q), 8), float(cap)), self._F, self._I)
 
     #: batches smaller than this run on the calling thread (a parallel launch costs ~50 us)
     PARALLEL_MIN = 64
@@ -453,4 +550,4 @@ class SphereTier:
                           np.ascontiguousarray(offsets, dtype=np.int64), self._F, self._I, MARGIN, bool(first_only))
 
 
-__all__ = ["SphereModel", "SphereTier", "MARGIN", "FREE", "COLLIDING", "UNKNOWN", "CERTIFIED", "STUCK"]
+__all__ = ["SphereModel", "SphereTier", "PointClusters", "point_clusters", "MARGIN", "FREE", "COLLIDING", "UNKNOWN", "CERTIFIED", "STUCK"]

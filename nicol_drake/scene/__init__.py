@@ -20,9 +20,10 @@ from .families import (
                        validate_family_weights,
 )
 from .format import SCENE_FAMILIES, SCENE_FORMAT_VERSION, Cuboid, Scene, rpy_to_matrix
+from .points import PointSet, load_points
 from .sampling import SceneSamplingConfig, draw_table_cuboids
 
 __all__ = ["SCENE_FAMILIES", "SCENE_FORMAT_VERSION", "Cuboid", "Scene", "rpy_to_matrix", "SceneSamplingConfig",
            "draw_table_cuboids", "sample_scene", "sample_family_scene", "FamilyScene", "GraspRegion", "GraspTargets",
            "FAMILY_BLOCKED_FRACTION", "DEFAULT_FAMILY_WEIGHTS", "family_code", "scene_family", "shard_families",
-           "validate_family_weights"]
+           "validate_family_weights", "PointSet", "load_points"]

@@ -1,12 +1,18 @@
-"""The scene format: cuboids in the world frame, as JSON (pure data; no Drake at import).
+"""The scene format: cuboids and point obstacles in the world frame, as JSON (pure data; no
+Drake at import).
 
-JSON format (version 1)::
+JSON format (version 2; version 1 is the same without ``points`` and is still read)::
 
-    {"version": 1,
-     "cuboids": [{"name": "box0", "size": [sx, sy, sz], "translation": [x, y, z], "rpy": [r, p, y]}]}
+    {"version": 2,
+     "cuboids": [{"name": "box0", "size": [sx, sy, sz], "translation": [x, y, z], "rpy": [r, p, y]}],
+     "points": {"path": "cloud.ply", "radius": 0.005}}
 
 ``size`` holds full edge lengths (m, > 0), ``translation`` the centre in the world frame (m),
-``rpy`` roll-pitch-yaw (rad, extrinsic x-y-z as in URDF/Drake). Unknown keys are errors.
+``rpy`` roll-pitch-yaw (rad, extrinsic x-y-z as in URDF/Drake). ``points`` (optional) is one
+point set or a list of them: ``{"path": FILE, "radius": R}`` (a ``.npy`` (N, 3) array, a
+``.ply``, a ``.pcd`` or a mesh, the path absolute or relative to the scene file) or
+``{"xyz": [[x, y, z], ...], "radius": R}``; every point is a ball of radius ``R`` (m)
+(:mod:`.points`). Unknown keys are errors. A scene without points is written as version 1.
 """
 
 from __future__ import annotations
@@ -19,12 +25,15 @@ import numpy as np
 
 from ..errors import ConfigError, FormatError, InputError
 from ..io import atomic_write_text, loads_json, read_text
+from .points import PointSet
 
-SCENE_FORMAT_VERSION = 1
+SCENE_FORMAT_VERSION = 2
+#: The versions :meth:`Scene.from_dict` reads.
+READ_VERSIONS = (1, 2)
 #: The kinds of random scene :func:`sample_scene` draws (``SceneSamplingConfig.family``).
 SCENE_FAMILIES = ("tabletop", "clutter", "shelf", "bin")
 _CUBOID_KEYS = {"name", "size", "translation", "rpy"}
-_SCENE_KEYS = {"version", "cuboids"}
+_SCENE_KEYS = {"version", "cuboids", "points"}
 
 
 #: The largest magnitude of a cuboid's size or translation component (m) and of its rpy (rad):
@@ -112,9 +121,11 @@ class Cuboid:
 
 @dataclass(frozen=True)
 class Scene:
-    """A set of cuboids in NICOL's world frame."""
+    """Obstacles in NICOL's world frame: cuboids and point sets (:class:`~.points.PointSet`,
+    each point a ball)."""
 
     cuboids: tuple[Cuboid, ...] = ()
+    points: tuple[PointSet, ...] = ()
 
     def __post_init__(self):
         try:
@@ -129,35 +140,77 @@ class Scene:
         names = [c.name for c in self.cuboids]
         if len(set(names)) != len(names):
             raise InputError(f"cuboids: names must be unique, got {names}")
+        points = (self.points,) if isinstance(self.points, PointSet) else self.points
+        try:
+            points = tuple(points)
+        except TypeError:
+            raise InputError(f"points: expected a sequence of PointSet, got {type(self.points).__name__}") from None
+        for i, p in enumerate(points):
+            if not isinstance(p, PointSet):
+                raise InputError(f"points[{i}]: expected a PointSet, got {type(p).__name__}: {p!r:.80}")
+        object.__setattr__(self, "points", points)
+
+    @property
+    def num_points(self) -> int:
+        return sum(len(p) for p in self.points)
+
+    def with_points(self, *points: PointSet) -> "Scene":
+        """This scene with ``points`` added."""
+        return Scene(self.cuboids, self.points + tuple(points))
+
+    def describe(self) -> str:
+        """What the obstacles are, in words ("3 cuboids", "2 cuboids and 20,000 points (cloud.ply)")."""
+        parts = [f"{len(self.cuboids)} cuboid{'s' * (len(self.cuboids) != 1)}"]
+        if self.points:
+            labels = ", ".join(p.label for p in self.points)
+            parts.append(f"{self.num_points:,} points ({labels})")
+        return " and ".join(parts)
 
     # --- serialisation -------------------------------------------------------------------
     def to_dict(self) -> dict:
-        return {"version": SCENE_FORMAT_VERSION, "cuboids": [c.to_dict() for c in self.cuboids]}
+        d = {"version": 2 if self.points else 1, "cuboids": [c.to_dict() for c in self.cuboids]}
+        if self.points:
+            sets = [p.to_dict() for p in self.points]
+            d["points"] = sets[0] if len(sets) == 1 else sets
+        return d
 
     def to_json(self) -> str:
         return json.dumps(self.to_dict(), indent=1)
 
     @classmethod
-    def from_dict(cls, d) -> "Scene":
+    def from_dict(cls, d, *, base_dir=None) -> "Scene":
+        """Read a scene's JSON object; ``base_dir``: where relative point-file paths start (the
+        scene file's folder; default the working directory)."""
         if not isinstance(d, dict):
             raise InputError(f"scene: expected an object, got {type(d).__name__}")
         unknown = set(d) - _SCENE_KEYS
         if unknown:
             raise ConfigError(f"scene: unknown key(s) {sorted(unknown)}; allowed {sorted(_SCENE_KEYS)}")
-        if d.get("version") != SCENE_FORMAT_VERSION:
-            raise FormatError(f"scene.version: expected {SCENE_FORMAT_VERSION}, got {d.get('version')!r}")
+        version = d.get("version")
+        if isinstance(version, bool) or version not in READ_VERSIONS:
+            raise FormatError(f"scene.version: expected one of {list(READ_VERSIONS)}, got {version!r}")
+        if "points" in d and version < 2:
+            raise FormatError("scene.points: point obstacles need scene version 2, the scene says version 1")
         cuboids = d.get("cuboids")
         if not isinstance(cuboids, list):
             raise InputError(f"scene.cuboids: expected a list, got {cuboids!r}")
-        return cls(tuple(Cuboid.from_dict(c, i) for i, c in enumerate(cuboids)))
+        raw = d.get("points", [])
+        raw = [raw] if isinstance(raw, dict) else raw
+        if not isinstance(raw, list):
+            raise InputError(f"scene.points: expected an object or a list of them, got {type(raw).__name__}")
+        points = tuple(PointSet.from_dict(p, base_dir=base_dir, field="scene.points" if len(raw) == 1 else
+                                          f"scene.points[{i}]") for i, p in enumerate(raw))
+        return cls(tuple(Cuboid.from_dict(c, i) for i, c in enumerate(cuboids)), points)
 
     @classmethod
-    def from_json(cls, text: str) -> "Scene":
-        return cls.from_dict(loads_json(text, "scene"))
+    def from_json(cls, text: str, *, base_dir=None) -> "Scene":
+        return cls.from_dict(loads_json(text, "scene"), base_dir=base_dir)
 
     @classmethod
     def load(cls, path) -> "Scene":
-        return cls.from_dict(loads_json(read_text(path, "scene"), f"scene: {path}"))
+        from pathlib import Path
+
+        return cls.from_dict(loads_json(read_text(path, "scene"), f"scene: {path}"), base_dir=Path(path).parent)
 
     def save(self, path) -> None:
         """Write atomically (temp file, fsync, rename)."""
@@ -171,9 +224,16 @@ class Scene:
 
         if not isinstance(n, (int, np.integer)) or n <= 0:
             raise InputError(f"n: expected a positive integer, got {n!r}")
-        if not self.cuboids:
-            raise InputError("scene: a point cloud needs at least one cuboid")
+        if not self.cuboids and not self.points:
+            raise InputError("scene: a point cloud needs at least one cuboid or point")
         rng = np.random.default_rng(rng)
+        if self.points:  # the scene's own points (and, with cuboids, half from their faces)
+            xyz = np.vstack([p.xyz for p in self.points])
+            k = n if not self.cuboids else n - n // 2
+            own = xyz[rng.choice(len(xyz), size=k, replace=len(xyz) < k)].astype(np.float32)
+            if not self.cuboids:
+                return own
+            return np.vstack([Scene(self.cuboids).point_cloud(n // 2, rng), own]) if n // 2 else own
         meshes = []
         for c in self.cuboids:
             T = np.eye(4)
