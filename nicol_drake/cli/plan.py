@@ -24,7 +24,7 @@ from ..planning import DEFAULT_CHECKPOINT, PlannerSpec, planner_names
 from ..planning.batch import run_plan_queries
 from ..robot import ARM_LOWER, ARM_UPPER, validate_q
 from ..robot.ik import HAND_FRAME, SideGraspSampler
-from ..scene import Scene
+from ..scene import Scene, load_points
 from ..timing import time_parameterize
 from .common import DEFAULT_PLANNER, add_command, floats, planner_spec
 
@@ -37,6 +37,8 @@ STATUS_REASONS = {
 }
 #: A ``.json`` batch's results list is rewritten at most this often (s), and at the end.
 JSON_REWRITE_PERIOD = 2.0
+#: Radius (m) of a --cloud's balls unless given.
+DEFAULT_CLOUD_RADIUS = 0.005
 #: Initial guesses of the IK of a hand pose: the nominal posture first, then random ones.
 POSE_IK_GUESSES = 20
 _POSE_METAVAR = ("X Y Z", "R P Y")
@@ -54,6 +56,13 @@ def add_parser(subparsers) -> None:
     goal = p.add_mutually_exclusive_group()
     goal.add_argument("--goal", help="goal configuration: 8 numbers (rad)")
     goal.add_argument("--goal-pose", nargs="+", metavar=_POSE_METAVAR, help=f"goal as {pose}")
+    p.add_argument("--cloud", action="append", metavar="FILE",
+                   help="point obstacles added to every query's scene: a cloud (.npy (N, 3), .ply, .pcd; each point "
+                        "a ball of --cloud-radius) or a mesh (.stl, .obj, .off, .glb: points on its surface, the "
+                        "sampling gap added to the radius); repeatable. With --cloud, --scene may be left out (the "
+                        "table alone)")
+    p.add_argument("--cloud-radius", type=float, default=DEFAULT_CLOUD_RADIUS,
+                   help="radius (m) of the balls of --cloud's points")
     p.add_argument("--queries", help="JSON list of {scene, q_start, q_goal}; each query gets its own result "
                                      "(a malformed one the status invalid_input)")
     p.add_argument("--planner", default=DEFAULT_PLANNER, help="planner name: " + ", ".join(planner_names()))
@@ -195,6 +204,16 @@ def run(args) -> int:
         raise ConfigError(f"--timed-dt: expected a number of seconds > 0, got {args.timed_dt!r}")
     checker = None  # built from the settings once: the IK's (with the scene) or below
     poses = {}
+    clouds = tuple(load_points(Path(f), args.cloud_radius, field="--cloud") for f in args.cloud or ())
+    if args.cloud_radius != DEFAULT_CLOUD_RADIUS and not clouds:
+        raise ConfigError("--cloud-radius: given without --cloud")
+    for c in clouds:
+        print(f"--cloud {c.source}: {len(c):,} points, balls of {1e3 * c.radius:.3g} mm")
+
+    def load_scene(path):
+        scene = Scene() if path is None else Scene.load(path)
+        return scene.with_points(*clouds)
+
     if args.queries:
         if args.start_pose or args.goal_pose:
             raise ConfigError("--start-pose/--goal-pose: for one query (--scene), not with --queries")
@@ -204,22 +223,23 @@ def run(args) -> int:
         queries = read_json(path, "--queries", expect=list)
         spec = planner_spec(args)
     else:
-        if not (args.scene and (args.start or args.start_pose) and (args.goal or args.goal_pose)):
-            raise argparse.ArgumentTypeError("--scene, --start (or --start-pose) and --goal (or --goal-pose) are "
-                                             "needed without --queries")
+        if not ((args.scene or clouds) and (args.start or args.start_pose) and (args.goal or args.goal_pose)):
+            raise argparse.ArgumentTypeError("--scene (or --cloud), --start (or --start-pose) and --goal (or "
+                                             "--goal-pose) are needed without --queries")
         q = {"start": _configuration(args.start, "--start") if args.start else None,
              "goal": _configuration(args.goal, "--goal") if args.goal else None}
         wanted = {end: parse_pose(tokens, f"--{end}-pose")
                   for end, tokens in (("start", args.start_pose), ("goal", args.goal_pose)) if tokens}
         spec = planner_spec(args)
         if wanted:
-            checker = CheckerSettings().make_checker(Scene.load(args.scene))
+            checker = CheckerSettings().make_checker(load_scene(args.scene))
             for end, (position, rpy) in wanted.items():
                 poses[end] = solve_pose(checker, position, rpy, f"--{end}-pose")
                 q[end] = poses[end]["q"]
                 print(f"--{end}-pose: q = [{', '.join(f'{v:.4f}' for v in q[end])}] (IK error "
                       f"{1e3 * poses[end]['position_error']:.2f} mm, {poses[end]['orientation_error']:.4f} rad)")
-        queries = [{"scene": args.scene, "q_start": q["start"], "q_goal": q["goal"]}]
+        queries = [{"scene": args.scene if args.scene else {"version": 1, "cuboids": []}, "q_start": q["start"],
+                    "q_goal": q["goal"]}]
     done: list[dict] = []
     jsonl = out.suffix == ".jsonl"
     # a .json batch: each result is appended to a .jsonl sidecar at once (a killed batch keeps
@@ -262,7 +282,8 @@ def run(args) -> int:
                                                else f": {t['message']}"), flush=True)
 
     checker = CheckerSettings().make_checker() if checker is None else checker  # one for the IK, plans, timing
-    results = run_plan_queries(queries, spec, on_result=write, strict=not args.queries, checker=checker)
+    results = run_plan_queries(queries, spec, on_result=write, strict=not args.queries, checker=checker,
+                               points=clouds)
     if not args.queries and not jsonl:
         atomic_write_text(out, json.dumps(results[0], indent=1))
     if sidecar is not None:

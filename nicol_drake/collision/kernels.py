@@ -139,10 +139,10 @@ def unpack(F, I):
     kstart = I[o:o + Ck + 1]; o += Ck + 1  # noqa: E702
     gkind = I[o:o + G]; o += G  # noqa: E702
     smask = I[o:o + 8]; o += 8  # noqa: E702
-    pts = (xp, xr, fc, fr, fstart, kc, kr, kstart, gkind, gprm, smask)
+    # flat: a parallel loop cannot take a tuple nested in its arguments
     return (X_WBase, X_PF, axes, bc, br, bprim, pc, pr, pout, pin, oc, orad, ic, irad,
             etype, eR, ep, eprm, emask, epad, pairs, cc, cr, cstart, cmask, cpad,
-            gR, gp, gh, eh, gobb, eobb, pts)
+            gR, gp, gh, eh, gobb, eobb, xp, xr, fc, fr, fstart, kc, kr, kstart, gkind, gprm, smask)
 
 @njit
 def sat_gap(Ra, pa, ha, Rb, pb, hb):
@@ -214,6 +214,9 @@ def points_min(k, R, p, B, br, bprim, pc, pr, P, pdone, gR, gp, OR, Op, odone, p
                         - fr[f] - pr[g] >= best:
                     continue
                 obb_world(R, p, k, g, gR, gp, OR, Op, odone)
+                # the cluster's sphere against the primitive itself (exact for the sphere)
+                if sdf(gkind[g], OR[g], Op[g], gprm[g], fc[f, 0], fc[f, 1], fc[f, 2]) - fr[f] >= best:
+                    continue
                 for i in range(fstart[f], fstart[f + 1]):
                     d = sdf(gkind[g], OR[g], Op[g], gprm[g], xp[i, 0], xp[i, 1], xp[i, 2]) - xr[i]
                     if d < best:
@@ -239,7 +242,8 @@ def outer_min_bodies(q, M, stop_below, caps, S, best):
     to earlier checked bodies); True (early) once some best[k] < stop_below."""
     (X_WBase, X_PF, axes, bc, br, bprim, pc, pr, pout, pin, oc, orad, ic, irad,
      etype, eR, ep, eprm, emask, epad, pairs, cc, cr, cstart, cmask, cpad,
-     gR, gp, gh, eh, gobb, eobb, pts) = M
+     gR, gp, gh, eh, gobb, eobb, xp, xr, fc, fr, fstart, kc, kr, kstart, gkind, gprm, smask) = M
+    pts = (xp, xr, fc, fr, fstart, kc, kr, kstart, gkind, gprm, smask)
     R, p, B, P, pdone, W, wdone, Wi, OR, Op, odone, caps_, best_ = S
     fk(q, X_WBase, X_PF, axes, R, p)
     for k in range(8):
@@ -332,7 +336,8 @@ def inner_hit(q, M, margin, S):
     after proven_free(q, ...) with the same q and S: its kinematics and placed centres are reused."""
     (X_WBase, X_PF, axes, bc, br, bprim, pc, pr, pout, pin, oc, orad, ic, irad,
      etype, eR, ep, eprm, emask, epad, pairs, cc, cr, cstart, cmask, cpad,
-     gR, gp, gh, eh, gobb, eobb, pts) = M
+     gR, gp, gh, eh, gobb, eobb, xp, xr, fc, fr, fstart, kc, kr, kstart, gkind, gprm, smask) = M
+    pts = (xp, xr, fc, fr, fstart, kc, kr, kstart, gkind, gprm, smask)
     R, p, B, P, pdone, W0, wdone, W, OR, Op, odone, caps_, best_ = S
     for k in range(8):
         for g in range(bprim[k], bprim[k + 1]):
@@ -421,7 +426,8 @@ def _points_rows(Q, caps, M, lo, hi, out):
     points: no bound is involved)."""
     (X_WBase, X_PF, axes, bc, br, bprim, pc, pr, pout, pin, oc, orad, ic, irad,
      etype, eR, ep, eprm, emask, epad, pairs, cc, cr, cstart, cmask, cpad,
-     gR, gp, gh, eh, gobb, eobb, pts) = M
+     gR, gp, gh, eh, gobb, eobb, xp, xr, fc, fr, fstart, kc, kr, kstart, gkind, gprm, smask) = M
+    pts = (xp, xr, fc, fr, fstart, kc, kr, kstart, gkind, gprm, smask)
     S = scratch(M)
     R, p, B, P, pdone, W, wdone, Wi, OR, Op, odone, caps_, best_ = S
     for i in range(lo, hi):

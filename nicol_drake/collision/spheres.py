@@ -272,8 +272,8 @@ class PointClusters:
 
 #: Edge (m) of the voxels that group point balls into fine clusters, and how many fine voxels
 #: along each axis make a coarse one (``experiments/bench_points.py`` compares choices).
-FINE_VOXEL = 0.04
-COARSE_FACTOR = 4
+FINE_VOXEL = 0.02
+COARSE_FACTOR = 8
 
 
 def _group_spheres(keys, centres, radii):

@@ -39,7 +39,8 @@ class SphereCost:
             self.set_obstacles(tier)
 
     def set_obstacles(self, tier) -> None:
-        """The current boxes of ``tier`` (its fixed boxes and scene cuboids; cylinders boxed)."""
+        """The current boxes of ``tier`` (its fixed boxes and scene cuboids; cylinders boxed; the
+        boxes of its point clusters)."""
         torch = self.torch
         m = tier.model
         R, p, half, mask = [m.fixed_R], [m.fixed_p], [], [m.fixed_mask]
@@ -51,6 +52,14 @@ class SphereCost:
             p.append(np.array([c.translation for c in scene.cuboids], float))
             half += [list(np.asarray(c.size) / 2) for c in scene.cuboids]
             mask.append(np.repeat(m.scene_mask[None], len(scene.cuboids), axis=0))
+        points = getattr(tier, "points", None)
+        if points is not None and len(points.fine_radius):
+            # point balls: each fine cluster's box of its balls (a cost, not a proof)
+            n = len(points.fine_radius)
+            R.append(np.repeat(np.eye(3)[None], n, axis=0))
+            p.append((points.fine_lo + points.fine_hi) / 2)
+            half += list((points.fine_hi - points.fine_lo) / 2)
+            mask.append(np.repeat(m.scene_mask[None], n, axis=0))
         self.R = torch.tensor(np.concatenate(R), dtype=torch.float32)
         self.p = torch.tensor(np.concatenate(p), dtype=torch.float32)
         self.half = torch.tensor(np.array(half, float).reshape(-1, 3), dtype=torch.float32)

@@ -34,7 +34,7 @@ def parse_query(d: dict, where: str):
 
 
 def run_plan_queries(queries: list, spec: PlannerSpec, *, on_result=None, strict: bool = False,
-                     checker=None) -> list[dict]:
+                     checker=None, points=()) -> list[dict]:
     """Plan every query with one planner instance built from ``spec`` (one process serves the
     batch).
 
@@ -44,6 +44,8 @@ def run_plan_queries(queries: list, spec: PlannerSpec, *, on_result=None, strict
     each query finishes (the checker still holding that query's scene), so a caller can write
     results out as they come. ``checker``: the one to
     plan on (default: one built from the default :class:`~nicol_drake.collision.CheckerSettings`).
+    ``points``: point sets (:class:`~nicol_drake.scene.PointSet`) added to every query's scene.
+    Each result's ``obstacles`` says what it was planned against (``Scene.describe``).
     """
 
     checker = CheckerSettings().make_checker() if checker is None else checker
@@ -57,8 +59,9 @@ def run_plan_queries(queries: list, spec: PlannerSpec, *, on_result=None, strict
                 raise
             result = {"index": i, "status": "invalid_input", "message": str(exc)}
         else:
+            scene = scene.with_points(*points)
             checker.set_scene(scene)
-            result = {"index": i, **planner.plan(q_start, q_goal).to_dict()}
+            result = {"index": i, **planner.plan(q_start, q_goal).to_dict(), "obstacles": scene.describe()}
         results.append(result)
         if on_result is not None:
             on_result(i, result)

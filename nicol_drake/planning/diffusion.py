@@ -294,8 +294,9 @@ class DiffusionPlanner:
         if not getattr(self.model.config, "use_point_cloud", False):
             return None
         scene = self.checker.scene
-        if scene is None or not scene.cuboids:
-            raise ConfigError("scene: this checkpoint needs the scene's point cloud, but the checker has no cuboids")
+        if scene is None or not (scene.cuboids or scene.points):
+            raise ConfigError("scene: this checkpoint needs the scene's point cloud, but the checker's scene has "
+                              "no cuboids or points")
         if self._cloud_scene is not scene:
             cloud = scene.point_cloud(self.model.config.num_points, np.random.default_rng(0))
             with torch.no_grad():

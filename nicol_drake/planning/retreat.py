@@ -40,8 +40,8 @@ def hand_point(checker, q, context=None) -> np.ndarray:
 
 
 def hand_covered(checker, q, *, height: float = 0.5, context=None) -> bool:
-    """Whether a cuboid of the checker's scene lies above the hand point at ``q``: the vertical
-    ray from it meets a cuboid within ``height`` (m). A grasp inside a shelf's compartment is
+    """Whether an obstacle of the checker's scene lies above the hand point at ``q``: the vertical
+    ray from it meets a cuboid or a point ball within ``height`` (m). A grasp inside a shelf's compartment is
     covered (the board above); one on a tabletop, in clutter, in an open bin or on top of a shelf
     is not. The hybrid retreats only in queries with a covered end (``retreat_where="covered"``):
     elsewhere the -x retreat rarely has a solution or helps (``experiments/retreat_experiment.py``)."""
@@ -49,9 +49,13 @@ def hand_covered(checker, q, *, height: float = 0.5, context=None) -> bool:
     if not (isinstance(height, (int, float)) and not isinstance(height, bool) and np.isfinite(height) and height > 0):
         raise InputError(f"height: expected a positive length (m), got {height!r}")
     scene = checker.scene
-    if scene is None or not scene.cuboids:
+    if scene is None or not (scene.cuboids or scene.points):
         return False
     p = hand_point(checker, q, context)
+    for ps in scene.points:  # a ball the vertical ray meets within the height
+        d = ps.xyz - p
+        if np.any((np.hypot(d[:, 0], d[:, 1]) <= ps.radius) & (d[:, 2] >= -ps.radius) & (d[:, 2] <= height + ps.radius)):
+            return True
     up = np.array([0.0, 0.0, 1.0])
     for c in scene.cuboids:
         R = c.rotation()

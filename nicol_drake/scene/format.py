@@ -218,6 +218,26 @@ class Scene:
         atomic_write_text(path, self.to_json())
 
     # --- geometry ------------------------------------------------------------------------
+    def surface_points(self, spacing: float, radius: float, label: str = "cuboid surfaces") -> PointSet:
+        """The cuboids' faces as a :class:`~.points.PointSet`: points at most ``spacing`` m apart
+        on every face (each face two triangles, split into similar ones), each a ball of
+        ``radius``; the balls cover the faces when ``radius`` is at least the sampling gap
+        (:func:`~.points.sample_triangles`; about ``0.71 * spacing``)."""
+        from .points import sample_triangles
+
+        if not self.cuboids:
+            raise InputError("scene: surface points need at least one cuboid")
+        tris = []
+        for c in self.cuboids:
+            k = c.corners()  # index = 4 sx + 2 sy + sz, each sign 0 (-) or 1 (+)
+            for axis in range(3):
+                for side in (0, 1):
+                    idx = [i for i in range(8) if (i >> (2 - axis)) & 1 == side]
+                    a, b, cc, d = k[idx[0]], k[idx[1]], k[idx[3]], k[idx[2]]  # around the face
+                    tris += [[a, b, cc], [a, cc, d]]
+        xyz, _ = sample_triangles(np.array(tris), spacing)
+        return PointSet(xyz, radius, label=label)
+
     def point_cloud(self, n: int = 4096, rng=None) -> np.ndarray:
         """``n`` points (float32, (n, 3), world frame) uniform by area on the cuboids' faces."""
         import trimesh

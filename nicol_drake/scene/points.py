@@ -98,8 +98,7 @@ class PointSet:
         r = _radius(radius, f"{field}.radius")
         if len(arr) > max_points:
             n = len(arr)
-            extent = float(np.prod(np.maximum(np.ptp(arr, axis=0), r)))
-            voxel = max(r, (extent / max_points) ** (1 / 3))
+            voxel = r / 2  # grown until the voxels are few enough
             while len(arr) > max_points:
                 merged, new_r = cover_downsample(arr, r, voxel)
                 if len(merged) <= max_points:
