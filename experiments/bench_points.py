@@ -164,9 +164,8 @@ def main(argv=None) -> int:
     rows = []
     fams = list(dict.fromkeys(f for f, _, _ in queries)) + ["all"]
     for family in fams:
-        pick = (lambda name: [x for (f, n), v in res.items() if n == name and (family == "all" or f == family)
-                              for x in v])
-        a, b = pick("cuboids"), pick("cloud")
+        a, b = ([x for (f, n), v in res.items() if n == name and family in ("all", f) for x in v]
+                for name in ("cuboids", "cloud"))
         sa, sb = np.mean([x[0] for x in a]), np.mean([x[0] for x in b])
         ta = np.median([x[1] for x in a])
         tb = np.median([x[1] for x in b])

@@ -17,7 +17,7 @@ LAYERS = (
     ("nicol_drake.robot",),
     ("nicol_drake.scene",),
     ("nicol_drake.collision",),
-    ("nicol_drake.queries",),
+    ("nicol_drake.queries", "nicol_drake.perception"),
     ("nicol_drake.learning",),
     ("nicol_drake.planning", "nicol_drake.timing"),
     ("nicol_drake.data",),

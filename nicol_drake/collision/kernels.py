@@ -12,6 +12,11 @@ from numba import prange
 
 njit = nb.njit(cache=True, fastmath=False, nogil=True)
 
+#: The sphere tier's clearance bounds look at point balls one by one only in clusters that may
+#: be nearer than this (m); farther clusters count with their bound (a looser lower bound, far
+#: from the floor, where advancement takes long steps anyway). The exact tier looks at all.
+POINT_EXACT_WITHIN = 0.01
+
 @njit
 def fk(q, X_WBase, X_PF, axes, R_out, p_out):
     R = np.empty((3, 3))
@@ -191,10 +196,14 @@ def obb_world(R, p, k, g, gR, gp, OR, Op, odone):
 
 
 @njit
-def points_min(k, R, p, B, br, bprim, pc, pr, P, pdone, gR, gp, OR, Op, odone, pts, best, stop_below):
-    """min(best, the exact clearance of moving body k's primitives to the point balls) (the
-    signed distance of each primitive at a point, less the ball's radius and the padding),
-    through the two levels of point clusters; returns early once below stop_below."""
+def points_min(k, R, p, B, br, bprim, pc, pr, P, pdone, gR, gp, OR, Op, odone, pts, best, stop_below, exact_within):
+    """min(best, a lower bound of the clearance of moving body k's primitives to the point balls)
+    through the two levels of point clusters; returns early once below stop_below.
+
+    A fine cluster whose bound (the primitive's signed distance at the cluster's centre less the
+    cluster's radius: signed distances are 1-Lipschitz) is at least exact_within counts with that
+    bound; the others point by point (the signed distance of the primitive at each point less
+    the ball's radius and the padding, exact). exact_within = inf: the exact clearance."""
     xp, xr, fc, fr, fstart, kc, kr, kstart, gkind, gprm, smask = pts
     if not smask[k]:
         return best
@@ -215,7 +224,13 @@ def points_min(k, R, p, B, br, bprim, pc, pr, P, pdone, gR, gp, OR, Op, odone, p
                     continue
                 obb_world(R, p, k, g, gR, gp, OR, Op, odone)
                 # the cluster's sphere against the primitive itself (exact for the sphere)
-                if sdf(gkind[g], OR[g], Op[g], gprm[g], fc[f, 0], fc[f, 1], fc[f, 2]) - fr[f] >= best:
+                lb = sdf(gkind[g], OR[g], Op[g], gprm[g], fc[f, 0], fc[f, 1], fc[f, 2]) - fr[f]
+                if lb >= best:
+                    continue
+                if lb >= exact_within:
+                    best = lb
+                    if best < stop_below:
+                        return best
                     continue
                 for i in range(fstart[f], fstart[f + 1]):
                     d = sdf(gkind[g], OR[g], Op[g], gprm[g], xp[i, 0], xp[i, 1], xp[i, 2]) - xr[i]
@@ -290,7 +305,8 @@ def outer_min_bodies(q, M, stop_below, caps, S, best):
                         best[k] = d
                         if d < stop_below:
                             return True
-        best[k] = points_min(k, R, p, B, br, bprim, pc, pr, P, pdone, gR, gp, OR, Op, odone, pts, best[k], stop_below)
+        best[k] = points_min(k, R, p, B, br, bprim, pc, pr, P, pdone, gR, gp, OR, Op, odone, pts, best[k], stop_below,
+                             POINT_EXACT_WITHIN)
         if best[k] < stop_below:
             return True
     for j in range(pairs.shape[0]):
@@ -368,7 +384,8 @@ def inner_hit(q, M, margin, S):
                     for s in range(pin[g], pin[g + 1]):
                         if sdf(etype[e], eR[e], ep[e], eprm[e], W[s, 0], W[s, 1], W[s, 2]) - irad[s] - epad[e] < -margin:
                             return True
-        if points_min(k, R, p, B, br, bprim, pc, pr, P, pdone, gR, gp, OR, Op, odone, pts, -margin, -margin) < -margin:
+        if points_min(k, R, p, B, br, bprim, pc, pr, P, pdone, gR, gp, OR, Op, odone, pts, -margin, -margin,
+                      1e300) < -margin:
             return True
     for j in range(pairs.shape[0]):
         a, b = pairs[j, 0], pairs[j, 1]
@@ -438,7 +455,7 @@ def _points_rows(Q, caps, M, lo, hi, out):
         odone[:] = False
         for k in range(8):
             out[i, k] = points_min(k, R, p, B, br, bprim, pc, pr, P, pdone, gR, gp, OR, Op, odone, pts, caps[i, k],
-                                   -1e300)
+                                   -1e300, 1e300)
 
 
 @njit

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..errors import ConfigError, FormatError, InputError
 from ..io import atomic_write_text, loads_json, read_text
-from .points import PointSet
+from .points import PointSet, sample_triangles
 
 SCENE_FORMAT_VERSION = 2
 #: The versions :meth:`Scene.from_dict` reads.
@@ -223,8 +223,6 @@ class Scene:
         on every face (each face two triangles, split into similar ones), each a ball of
         ``radius``; the balls cover the faces when ``radius`` is at least the sampling gap
         (:func:`~.points.sample_triangles`; about ``0.71 * spacing``)."""
-        from .points import sample_triangles
-
         if not self.cuboids:
             raise InputError("scene: surface points need at least one cuboid")
         tris = []

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import FormatError, InputError
+from ..errors import ConfigError, FormatError, InputError
 from ..io import read_bytes
 
 logger = logging.getLogger(__name__)
@@ -152,8 +152,6 @@ class PointSet:
     def from_dict(cls, d, *, base_dir=None, field: str = "points") -> "PointSet":
         """Read ``{"path": FILE, "radius": R}`` (a path absolute or relative to ``base_dir``)
         or ``{"xyz": [[x, y, z], ...], "radius": R}``."""
-        from ..errors import ConfigError
-
         if not isinstance(d, dict):
             raise InputError(f"{field}: expected an object with 'radius' and 'path' or 'xyz', got {type(d).__name__}")
         unknown = set(d) - {"path", "xyz", "radius"}

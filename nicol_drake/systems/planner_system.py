@@ -29,9 +29,12 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from ..errors import InputError
+from ..perception import DepthCamera, Observation, PerceptionSettings, perceive_points
+from ..perception.camera import depth_from_points
 from ..planning.registry import PlannerSpec, make_planner
 from ..planning.result import PlanResult
 from ..robot import ARM_LOWER, ARM_UPPER, NUM_JOINTS, validate_q
+from ..scene import Scene
 from ..timing import TimedPlan, TimingSettings, import_toppra, time_parameterize
 from ..validate import number
 
@@ -70,7 +73,10 @@ class ExecutionPlan:
         planning_time: wall-clock seconds in ``planner.plan``.
         timing_time: wall-clock seconds in ``time_parameterize``.
         planner_status: the planner's own status.
-        scene: the scene planned in.
+        scene: the scene planned in (the ``scene`` input with the perceived point obstacles).
+        scene_input: the ``scene`` input at the attempt (what a scene change is compared with).
+        obstacles: what was planned against, in words (``Scene.describe`` and, from a camera,
+            ``"head camera, N points"``).
 
     When the attempt failed, the arm holds ``q_start``.
     """
@@ -89,6 +95,8 @@ class ExecutionPlan:
     timing_time: float = 0.0
     planner_status: str = ""
     scene: object = None
+    scene_input: object = None
+    obstacles: str = ""
 
     @property
     def certified(self) -> bool:
@@ -154,6 +162,7 @@ class PlannerSystem(LeafSystem):
         - state
         - goal
         - scene
+        - point_cloud
         output_ports:
         - plan
         - desired_state
@@ -169,6 +178,12 @@ class PlannerSystem(LeafSystem):
             When it differs from the checker's scene it is set on the checker
             (``checker.set_scene``) and, after the first plan, triggers a re-plan. Left
             unconnected, the checker's scene is used as it is.
+        point_cloud: abstract Drake ``PointCloud`` (world frame, e.g. ``DepthImageToPointCloud``'s
+            output; one port ``point_cloud_<name>`` per camera when ``cameras`` has several).
+            When connected, each attempt plans against the scene input plus the obstacles
+            perceived in the latest cloud (:func:`~nicol_drake.perception.perceive_points` with
+            ``perception``, the arm at the state input), the unseen space found from the
+            ``cameras``; a new cloud alone does not trigger a re-plan. Left unconnected: unused.
 
     Output ports:
         plan: abstract :class:`ExecutionPlan`: keypoints, path, timed trajectory, start
@@ -196,12 +211,22 @@ class PlannerSystem(LeafSystem):
         update_period: seconds between the checks for a changed goal or scene.
         goal_tolerance: goal change (rad, max norm) that counts as a new goal.
         replan_on_scene_change: re-plan when the scene input changes.
+        perception: :class:`~nicol_drake.perception.PerceptionSettings` of the point-cloud input.
+        cameras: the :class:`~nicol_drake.perception.DepthCamera` s the clouds come from (their
+            intrinsics and poses: the unseen space behind what they saw); with ``unknown:
+            occupied`` a cloud needs its camera.
     """
 
     def __init__(self, *, planner, checker, timing_checker=None, timing: TimingSettings | None = None,
                  update_period: float = 0.01, goal_tolerance: float = 1e-6,
-                 replan_on_scene_change: bool = True):
+                 replan_on_scene_change: bool = True, perception=None, cameras=()):
         super().__init__()
+        self._perception = perception if perception is not None else PerceptionSettings()
+        if not isinstance(self._perception, PerceptionSettings):
+            raise InputError(f"perception: expected PerceptionSettings, got {type(perception).__name__}")
+        self._cameras = tuple(cameras)
+        if not all(isinstance(c, DepthCamera) for c in self._cameras):
+            raise InputError(f"cameras: expected DepthCamera s, got {cameras!r}")
         if checker is None or not callable(getattr(checker, "set_scene", None)):
             raise InputError("checker: expected a CollisionChecker (with set_scene)")
 
@@ -230,6 +255,12 @@ class PlannerSystem(LeafSystem):
         self.state_input_port = self.DeclareVectorInputPort("state", 2 * NUM_JOINTS)
         self.goal_input_port = self.DeclareVectorInputPort("goal", NUM_JOINTS)
         self.scene_input_port = self.DeclareAbstractInputPort("scene", AbstractValue.Make(None))
+        from pydrake.perception import PointCloud
+
+        names = ["point_cloud"] if len(self._cameras) <= 1 else [f"point_cloud_{c.name}" for c in self._cameras]
+        self.point_cloud_input_ports = [self.DeclareAbstractInputPort(n, AbstractValue.Make(PointCloud()))
+                                        for n in names]
+        self.point_cloud_input_port = self.point_cloud_input_ports[0]
 
         state_ticket = self.abstract_state_ticket(self._state_index)
         time_ticket = self.time_ticket()
@@ -282,7 +313,7 @@ class PlannerSystem(LeafSystem):
         trigger = None
         if np.max(np.abs(goal - current.plan.goal)) > self._goal_tolerance:
             trigger = "goal"
-        elif self._replan_on_scene_change and self._scene_changed(context, current.plan.scene):
+        elif self._replan_on_scene_change and self._scene_changed(context, current.plan.scene_input):
             trigger = "scene"
         if trigger is None:
             return EventStatus.DidNothing()
@@ -303,13 +334,39 @@ class PlannerSystem(LeafSystem):
         scene = self._scene_input(context)
         return not (scene is planned_scene or scene == planned_scene)
 
+    def _perceived_scene(self, context, scene, q):
+        """The scene planned in: ``scene`` plus the obstacles of the connected point clouds."""
+        clouds = [(k, port.Eval(context)) for k, port in enumerate(self.point_cloud_input_ports)
+                  if port.HasValue(context)]
+        base = scene if scene is not None else Scene()
+        if not clouds:
+            return scene, base.describe()
+        xyz, observations = [], []
+        for k, cloud in clouds:
+            pts = np.asarray(cloud.xyzs(), dtype=float).T
+            pts = pts[np.isfinite(pts).all(axis=1)]
+            xyz.append(pts)
+            if k < len(self._cameras):
+                cam = self._cameras[k]
+                X_WC = cam.pose()
+                observations.append(Observation(depth_from_points(pts, cam, X_WC), cam, X_WC))
+        if self._perception.unknown == "occupied" and not observations:
+            raise InputError("point_cloud: unknown='occupied' needs the camera the cloud comes from "
+                             "(PlannerSystem(cameras=...)); or use PerceptionSettings(unknown='free')")
+        label = " + ".join(f"{c.name} camera" for c in self._cameras[: len(clouds)]) or "point cloud"
+        perceived = perceive_points(np.vstack(xyz), self._perception, q=np.clip(q, ARM_LOWER, ARM_UPPER),
+                                    observations=observations, label=label)
+        self.last_perception = perceived
+        return base.with_points(*perceived.sets), perceived.describe()
+
     def _attempt(self, context, *, index: int, trigger: str) -> ExecutionPlan:
         x = np.asarray(self.state_input_port.Eval(context), dtype=float)
         if x.shape != (2 * NUM_JOINTS,) or not np.all(np.isfinite(x)):
             raise InputError(f"state: expected {2 * NUM_JOINTS} finite values, got {x.tolist()}")
         q_start = np.clip(x[:NUM_JOINTS], ARM_LOWER, ARM_UPPER)
         goal = validate_q(self.goal_input_port.Eval(context), "goal")
-        scene = self._scene_input(context)
+        scene_input = self._scene_input(context)
+        scene, obstacles = self._perceived_scene(context, scene_input, x[:NUM_JOINTS])
         for checker in {id(c): c for c in (self._checker, self._timing_checker)}.values():
             if not (scene is checker.scene or scene == checker.scene):
                 checker.set_scene(scene)
@@ -322,7 +379,7 @@ class PlannerSystem(LeafSystem):
             raise InputError(f"planner: plan() returned {type(result).__name__}, expected a PlanResult")
         common = dict(index=index, trigger=trigger, start_time=t, q_start=_frozen(q_start),
                       goal=_frozen(goal), planning_time=planning_time, result=result,
-                      planner_status=str(result.status), scene=scene)
+                      planner_status=str(result.status), scene=scene, scene_input=scene_input, obstacles=obstacles)
         if not result.success:
             plan = ExecutionPlan(status=str(result.status), **common)
         else:

@@ -53,7 +53,9 @@ def run_closed_loop(scenario, *, planner=None, checker=None, timing_checker=None
                              goals=scenario.goal_sequence(),
                              controller=scenario.controller, timing=scenario.timing,
                              time_step=scenario.time_step, planner_period=scenario.planner_period,
-                             meshcat=meshcat)
+                             meshcat=meshcat,
+                             cameras=tuple(scenario.perception.cameras) if scenario.perception else (),
+                             perception=scenario.perception.settings if scenario.perception else None)
     report = simulate_closed_loop(loop, q_start=scenario.start_q(), duration=duration or scenario.duration,
                                   sample_period=scenario.sample_period, goal_tolerance=scenario.goal_tolerance,
                                   record=meshcat is not None)

@@ -35,6 +35,7 @@ from ..collision import CheckerSettings, home_is_free
 from ..configs import dataclass_from_dict
 from ..errors import ConfigError, InputError
 from ..io import read_text
+from ..perception import DepthCamera, PerceptionSettings
 from ..planning.numeric import PlannerSettings
 from ..planning.registry import PlannerSpec, make_planner
 from ..resources import systems_dir
@@ -116,6 +117,29 @@ class ControllerConfig:
 
 
 @dataclass
+class PerceptionConfig:
+    """The cameras a scenario's planner sees the scene through (``perception:`` in YAML): the
+    planner then plans from their clouds, not from the cuboids (the simulated scene keeps
+    them). ``cameras``: the head camera by default (``{name: head}``), external ones with a
+    ``translation`` and ``rpy`` (their optical frame in the world: +z forward, +y down), each
+    optionally with ``noise: {coefficient, dropout}``; ``settings``:
+    :class:`~nicol_drake.perception.PerceptionSettings` (``unknown: occupied | free``, ...)."""
+
+    cameras: list = field(default_factory=lambda: [{"name": "head"}])
+    settings: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if not isinstance(self.cameras, list) or not self.cameras:
+            raise ConfigError(f"perception.cameras: expected a non-empty list, got {self.cameras!r}")
+        self.cameras = [c if isinstance(c, DepthCamera) else DepthCamera.from_dict(c) for c in self.cameras]
+        names = [c.name for c in self.cameras]
+        if len(set(names)) != len(names):
+            raise ConfigError(f"perception.cameras: names must be unique, got {names}")
+        if not isinstance(self.settings, PerceptionSettings):
+            self.settings = PerceptionSettings.from_dict(self.settings)
+
+
+@dataclass
 class Scenario:
     """A closed-loop run. Times in seconds (simulated), angles in rad.
 
@@ -141,6 +165,7 @@ class Scenario:
     planner_period: float = 0.01
     sample_period: float = 0.01
     goal_tolerance: float = 0.01
+    perception: Optional[PerceptionConfig] = None
     #: Where the scenario was loaded from (not a YAML key; set by :func:`scenario_from_yaml`).
     source: Optional[str] = field(default=None, compare=False, init=False)
 
@@ -295,4 +320,4 @@ def load_scenario(path) -> Scenario:
     return scenario_from_yaml(read_text(path, "scenario"), source=str(path))
 
 
-__all__ = ["Scenario", "SceneConfig", "GoalStep", "ControllerConfig", "load_scenario", "scenario_from_yaml"]
+__all__ = ["Scenario", "PerceptionConfig", "SceneConfig", "GoalStep", "ControllerConfig", "load_scenario", "scenario_from_yaml"]
