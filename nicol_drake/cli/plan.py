@@ -24,6 +24,7 @@ from ..planning import DEFAULT_CHECKPOINT, PlannerSpec, planner_names
 from ..planning.batch import run_plan_queries
 from ..robot import ARM_LOWER, ARM_UPPER, validate_q
 from ..robot.ik import HAND_FRAME, SideGraspSampler
+from ..perception import UNKNOWN_POLICIES, PerceptionSettings
 from ..scene import Scene, load_points
 from ..timing import time_parameterize
 from .common import DEFAULT_PLANNER, add_command, floats, planner_spec
@@ -63,6 +64,11 @@ def add_parser(subparsers) -> None:
                         "table alone)")
     p.add_argument("--cloud-radius", type=float, default=DEFAULT_CLOUD_RADIUS,
                    help="radius (m) of the balls of --cloud's points")
+    p.add_argument("--perceive", choices=["head"], help="plan from what NICOL's head camera sees of each scene "
+                                                         "(its cuboids rendered at the start configuration, "
+                                                         "turned into point obstacles), not from the cuboids")
+    p.add_argument("--unknown", choices=list(UNKNOWN_POLICIES), help="with --perceive: what the camera does not "
+                                                                     "see behind what it saw (default occupied)")
     p.add_argument("--queries", help="JSON list of {scene, q_start, q_goal}; each query gets its own result "
                                      "(a malformed one the status invalid_input)")
     p.add_argument("--planner", default=DEFAULT_PLANNER, help="planner name: " + ", ".join(planner_names()))
@@ -210,6 +216,19 @@ def run(args) -> int:
     for c in clouds:
         print(f"--cloud {c.source}: {len(c):,} points, balls of {1e3 * c.radius:.3g} mm")
 
+    if args.unknown is not None and not args.perceive:
+        raise ConfigError("--unknown: given without --perceive")
+    perceive = None
+    if args.perceive:
+        from ..systems.camera import perceive_scene
+
+        settings = PerceptionSettings(unknown=args.unknown or "occupied")
+
+        def perceive(scene, q_start):
+            seen = perceive_scene(scene, q_start, settings)
+            print(f"--perceive {args.perceive}: {seen.describe()}, {1e3 * seen.seconds:.0f} ms", flush=True)
+            return Scene(points=scene.points + seen.sets), seen.describe()
+
     def load_scene(path):
         scene = Scene() if path is None else Scene.load(path)
         return scene.with_points(*clouds)
@@ -283,7 +302,7 @@ def run(args) -> int:
 
     checker = CheckerSettings().make_checker() if checker is None else checker  # one for the IK, plans, timing
     results = run_plan_queries(queries, spec, on_result=write, strict=not args.queries, checker=checker,
-                               points=clouds)
+                               points=clouds, perceive=perceive)
     if not args.queries and not jsonl:
         atomic_write_text(out, json.dumps(results[0], indent=1))
     if sidecar is not None:

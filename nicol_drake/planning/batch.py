@@ -34,7 +34,7 @@ def parse_query(d: dict, where: str):
 
 
 def run_plan_queries(queries: list, spec: PlannerSpec, *, on_result=None, strict: bool = False,
-                     checker=None, points=()) -> list[dict]:
+                     checker=None, points=(), perceive=None) -> list[dict]:
     """Plan every query with one planner instance built from ``spec`` (one process serves the
     batch).
 
@@ -45,6 +45,8 @@ def run_plan_queries(queries: list, spec: PlannerSpec, *, on_result=None, strict
     results out as they come. ``checker``: the one to
     plan on (default: one built from the default :class:`~nicol_drake.collision.CheckerSettings`).
     ``points``: point sets (:class:`~nicol_drake.scene.PointSet`) added to every query's scene.
+    ``perceive(scene, q_start) -> (scene, description)``: replaces each query's scene by what is
+    planned against (e.g. what a camera sees of it) before planning.
     Each result's ``obstacles`` says what it was planned against (``Scene.describe``).
     """
 
@@ -60,8 +62,11 @@ def run_plan_queries(queries: list, spec: PlannerSpec, *, on_result=None, strict
             result = {"index": i, "status": "invalid_input", "message": str(exc)}
         else:
             scene = scene.with_points(*points)
+            described = scene.describe()
+            if perceive is not None:
+                scene, described = perceive(scene, q_start)
             checker.set_scene(scene)
-            result = {"index": i, **planner.plan(q_start, q_goal).to_dict(), "obstacles": scene.describe()}
+            result = {"index": i, **planner.plan(q_start, q_goal).to_dict(), "obstacles": described}
         results.append(result)
         if on_result is not None:
             on_result(i, result)

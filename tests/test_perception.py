@@ -1,0 +1,158 @@
+"""Perception: the head camera, the cloud filters, the unseen space, and planning from a camera."""
+
+import numpy as np
+import pytest
+
+from nicol_drake.collision import CollisionChecker
+from nicol_drake.collision.spheres import SphereModel
+from nicol_drake.errors import ConfigError, InputError
+from nicol_drake.perception import (
+    HEAD_CAMERA,
+    DepthCamera,
+    DepthNoise,
+    PerceptionSettings,
+    depth_to_points,
+    head_camera_pose,
+    perceive_points,
+)
+from nicol_drake.perception.camera import depth_from_points
+from nicol_drake.perception.cloud import body_distance
+from nicol_drake.robot import HOME
+from nicol_drake.scene import Cuboid, Scene
+
+# a side grasp at about (0.56, -0.10, 0.95) m
+GRASP = np.array([1.197, 0.544, 0.214, -0.109, -0.158, -0.107, -0.286, -0.626])
+
+
+@pytest.fixture(scope="module")
+def renderer_of():
+    from nicol_drake.systems.camera import DepthRenderer
+
+    made = {}
+
+    def make(scene):
+        key = scene.to_json()
+        if key not in made:
+            made[key] = DepthRenderer(scene)
+        return made[key]
+
+    return make
+
+
+def box_distance(xyz, c: Cuboid) -> np.ndarray:
+    """Signed distance of points to a cuboid."""
+    a = np.abs((xyz - np.array(c.translation)) @ c.rotation()) - np.array(c.size) / 2
+    return np.linalg.norm(np.maximum(a, 0), axis=1) + np.minimum(a.max(axis=1), 0)
+
+
+def test_head_camera_frame_looks_down_at_the_table():
+    X = head_camera_pose()
+    np.testing.assert_allclose(X[:3, :3] @ X[:3, :3].T, np.eye(3), atol=1e-12)
+    assert np.linalg.det(X[:3, :3]) == pytest.approx(1.0)
+    assert X[2, 3] == pytest.approx(1.95, abs=0.05)
+    assert X[2, 2] < -0.9  # +z_C points down
+    assert X[2, 1] < 0  # +y_C (image down) has the world's -z in it
+    fx, fy, cx, cy = HEAD_CAMERA.intrinsics
+    assert (fx, cx, cy) == pytest.approx((240 / np.tan(np.radians(29)), 423.5, 239.5))
+
+
+def test_depth_points_lie_on_the_scene_and_reproject_to_the_image(renderer_of):
+    box = Cuboid("box", (0.1, 0.2, 0.25), (0.55, -0.3, 0.925))
+    obs = renderer_of(Scene((box,))).observe(HOME)[0]
+    assert obs.depth.shape == (480, 848)
+    xyz = depth_to_points(obs.depth, obs.camera, obs.X_WC)
+    near_box = np.abs(box_distance(xyz, box)) < 2e-3
+    assert near_box.sum() > 1000
+    on_table = np.abs(xyz[:, 2] - 0.8) < 2e-3
+    assert (near_box | on_table).mean() > 0.8  # the rest is NICOL itself
+    again = depth_from_points(xyz, obs.camera, obs.X_WC)
+    seen = np.isfinite(obs.depth)
+    np.testing.assert_allclose(again[seen], obs.depth[seen], atol=1e-6)
+    assert not np.isfinite(again[~seen]).any()
+
+
+def test_self_filter_removes_the_arm_and_keeps_a_box_beside_the_hand(renderer_of):
+    palm = SphereModel.load().body_poses(GRASP)[7, :3, 3]
+    box = Cuboid("beside", (0.06, 0.06, 0.2), (palm[0], palm[1] - 0.12, 0.9))
+    scene = Scene((box,))
+    assert CollisionChecker(scene, threads=1).check_config(GRASP)
+    obs = renderer_of(scene).observe(GRASP)
+    xyz = depth_to_points(obs[0].depth, obs[0].camera, obs[0].X_WC)
+    raw_arm = body_distance(xyz, GRASP) < 0.01
+    assert raw_arm.sum() > 1000  # the camera sees the arm
+    p = perceive_points(xyz, PerceptionSettings(unknown="free"), q=GRASP)
+    kept = p.sets[0].xyz
+    assert body_distance(kept, GRASP).min() > 0.02  # nothing of NICOL is left
+    assert (box_distance(kept, box) < 0.01).sum() > 20  # the box is
+    # the grasp is free in what was seen: the filter took the arm out, not an obstacle at the hand
+    assert CollisionChecker(Scene(points=p.sets), threads=1).check_config(GRASP)
+
+
+def test_unseen_back_of_a_box_blocks_with_unknown_occupied(renderer_of):
+    palm = SphereModel.load().body_poses(GRASP)[7, :3, 3]
+    # a big box whose back half (towards the robot, away from the head camera) holds the hand
+    box = Cuboid("box", (0.3, 0.3, 0.4), (palm[0] + 0.06, palm[1], 1.0))
+    scene = Scene((box,))
+    assert not CollisionChecker(scene, threads=1).check_config(GRASP)  # the truth: inside the box
+    obs = renderer_of(scene).observe(HOME)
+    xyz = depth_to_points(obs[0].depth, obs[0].camera, obs[0].X_WC)
+    free = perceive_points(xyz, PerceptionSettings(unknown="free"), q=HOME, observations=obs)
+    occupied = perceive_points(xyz, PerceptionSettings(unknown="occupied"), q=HOME, observations=obs)
+    assert free.unknown == 0 and occupied.unknown > 100
+    ch_free = CollisionChecker(Scene(points=free.sets), threads=1)
+    ch_occ = CollisionChecker(Scene(points=occupied.sets), threads=1)
+    assert ch_free.check_config(GRASP)  # what was seen alone misses the box's back
+    assert not ch_occ.check_config(GRASP)
+    assert ch_occ.check_config(HOME)  # NICOL's own shadow is not an obstacle to it
+    assert not ch_occ.check_path(np.vstack([HOME, GRASP]))
+
+
+def test_a_camera_that_sees_nothing_says_so():
+    p = perceive_points(np.zeros((0, 3)), PerceptionSettings(), q=HOME, label="head camera")
+    assert p.sets == () and "no obstacles" in p.describe()
+    far = perceive_points(np.array([[5.0, 5.0, 5.0], [np.nan, 0, 0]]), q=HOME)
+    assert far.sets == () and far.seen == 0
+
+
+def test_depth_noise_grows_with_depth_and_drops_pixels():
+    depth = np.full((200, 300), 1.0)
+    depth[:, 150:] = 2.0
+    out = DepthNoise(coefficient=0.002, dropout=0.1).apply(depth, 0)
+    assert 0.08 < np.mean(~np.isfinite(out)) < 0.12
+    near, far = out[:, :150], out[:, 150:]
+    s1, s2 = np.nanstd(np.where(np.isfinite(near), near, np.nan)), np.nanstd(np.where(np.isfinite(far), far, np.nan))
+    assert s1 == pytest.approx(0.002, rel=0.1) and s2 == pytest.approx(0.008, rel=0.1)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"voxel": 0}, "voxel"), ({"unknown": "maybe"}, "unknown"), ({"workspace_lower": (1, 1, 1)}, "below"),
+    ({"unknown_depth": float("nan")}, "unknown_depth"), ({"max_points": 0}, "max_points"),
+])
+def test_bad_perception_settings_are_named(kwargs, match):
+    with pytest.raises(ConfigError, match=match):
+        PerceptionSettings(**kwargs)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"width": 2}, "width"), ({"fov_y": 0}, "fov_y"), ({"far": 0.1}, "far"),
+    ({"translation": (1, 0, 1)}, "both"), ({"noise": {"dropout": 2}}, "dropout"), ({"name": ""}, "name"),
+])
+def test_bad_cameras_are_named(kwargs, match):
+    with pytest.raises(ConfigError, match=match):
+        DepthCamera(**kwargs)
+
+
+def test_depth_of_the_wrong_shape_is_named():
+    with pytest.raises(InputError, match="480 x 848"):
+        depth_to_points(np.zeros((10, 10)), HEAD_CAMERA)
+
+
+def test_closed_loop_plans_from_the_head_camera():
+    from nicol_drake.systems.runner import run_closed_loop
+
+    report = run_closed_loop("camera")
+    assert report.goal_reached
+    plan = report.plans[0]
+    assert "head camera" in plan.obstacles and plan.scene.num_points > 100
+    assert plan.scene.cuboids == ()  # the planner never saw the wall as a cuboid
+    assert not report.arm_contact and not report.self_contact
