@@ -13,8 +13,12 @@
    surface (its depth in a camera beyond the depth seen at its pixel, by up to
    ``unknown_depth``) and that no camera sees in front of a surface is an obstacle too (a ball
    containing the voxel), so the unseen back of a box cannot be hit; voxels at NICOL's body (its
-   own shadow) are left out. Pixels without a depth inside an observed region take the nearest
-   depth around them (the unknown starts sooner: conservative). ``"free"``: only what was seen.
+   own shadow) are left out. A pixel without a depth takes the nearest depth within
+   :data:`DROPOUT_REACH` pixels (a hole inside an observed region: the unknown starts sooner,
+   conservative). ``"free"``: only what was seen.
+
+Steps 1-4 run in one compiled pass over the pixels (:func:`perceive_depth`) or the points
+(:func:`perceive_points`); step 5 in one over the grid's voxels per camera.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -164,61 +169,90 @@ def body_distance(xyz, q=None) -> np.ndarray:
     return _body.distance(np.asarray(xyz, float).reshape(-1, 3), q)
 
 
-def _voxel_centres(xyz: np.ndarray, voxel: float) -> np.ndarray:
-    key = np.floor(xyz / voxel).astype(np.int64)
-    key -= key.min(axis=0)
-    span = key.max(axis=0) + 1
-    flat = (key[:, 0] * span[1] + key[:, 1]) * span[2] + key[:, 2]
-    cells = np.unique(flat)
-    k = np.column_stack([cells // (span[1] * span[2]), (cells // span[2]) % span[1], cells % span[2]])
-    return (k + np.floor(xyz / voxel).astype(np.int64).min(axis=0) + 0.5) * voxel
+def _kernels():
+    from . import kernels
+
+    return kernels
 
 
-def _fill_dropouts(depth: np.ndarray, camera: DepthCamera, passes: int = 3) -> np.ndarray:
-    """Pixels without a depth take the smallest depth of their 3x3 neighbours (repeated
-    ``passes`` times): holes inside an observed region are closed on the near side."""
-    d = np.where(np.isfinite(depth) & (depth >= camera.near) & (depth <= camera.far), depth, np.inf)
-    for _ in range(passes):
-        hole = ~np.isfinite(d)
-        if not hole.any():
-            break
-        pad = np.pad(d, 1, constant_values=np.inf)
-        near = np.min([pad[i:i + d.shape[0], j:j + d.shape[1]] for i in range(3) for j in range(3)], axis=0)
-        d = np.where(hole, near, d)
-    return d
+#: The table top's footprint (plate_link, m): points over it up to ``table_margin`` above its
+#: top are the table.
+TABLE_LO, TABLE_HI = np.array([0.0, -1.0]), np.array([1.0, 1.0])
+
+
+def _grid(settings: PerceptionSettings, voxel: float, above_table: bool = False):
+    lo = np.array(settings.workspace_lower, float)
+    hi = np.array(settings.workspace_upper, float)
+    if above_table:
+        lo[2] = max(lo[2], TABLE_TOP_Z + settings.table_margin)
+    dims = np.maximum(1, np.ceil((hi - lo) / voxel)).astype(np.int64)
+    return lo, dims
+
+
+def _cells(grid: np.ndarray, lo: np.ndarray, voxel: float) -> np.ndarray:
+    return (np.column_stack(np.nonzero(grid)) + 0.5) * voxel + lo
+
+
+def _away(xyz: np.ndarray, q, margin: float) -> np.ndarray:
+    """bool (N,): points farther than ``margin`` from NICOL's body (its fixed geometry exact,
+    the right arm's outer spheres at ``q``) (compiled; :func:`body_distance` in numpy)."""
+    if not len(xyz):
+        return np.zeros(0, bool)
+    m = SphereModel.load()
+    if q is None:
+        c, r = np.zeros((0, 3)), np.zeros(0)
+    else:
+        _, c, r = m.world_spheres(q, "outer")
+    return _kernels().away_from_body(np.ascontiguousarray(xyz, dtype=float), float(margin), m.fixed_type, m.fixed_R,
+                                     m.fixed_p, m.fixed_param, np.ascontiguousarray(c), np.ascontiguousarray(r))
+
+
+@lru_cache(maxsize=4)
+def _grid_centres(lo: tuple, dims: tuple, voxel: float) -> np.ndarray:
+    out = _cells(np.ones(dims, bool), np.array(lo), voxel)
+    out.setflags(write=False)
+    return out
 
 
 def unknown_voxels(observations, settings: PerceptionSettings, q=None) -> np.ndarray:
     """Centres (M, 3) of the voxels of unseen space that count as obstacle (module docstring)."""
     h = settings.unknown_voxel
-    lo = np.array(settings.workspace_lower, float)
-    hi = np.array(settings.workspace_upper, float)
-    lo[2] = max(lo[2], TABLE_TOP_Z + settings.table_margin)
-    axes = [np.arange(lo[i] + h / 2, hi[i], h) for i in range(3)]
-    grid = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
-    hidden = np.zeros(len(grid), bool)
-    seen_free = np.zeros(len(grid), bool)
+    lo, dims = _grid(settings, h, above_table=True)
+    centres = _grid_centres(tuple(lo), tuple(dims), h)
+    hidden = np.zeros(len(centres), bool)
+    seen_free = np.zeros(len(centres), bool)
     slack = h * math.sqrt(3) / 2  # a voxel partly in front of a surface is not "seen free"
+    k = _kernels()
     for ob in observations:
         cam = ob.camera
         fx, fy, cx, cy = cam.intrinsics
-        depth = _fill_dropouts(np.asarray(ob.depth, float), cam)
         X = np.asarray(ob.X_WC, float)
-        p = (grid - X[:3, 3]) @ X[:3, :3]
-        z = p[:, 2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            u = np.rint(p[:, 0] * fx / z + cx)
-            v = np.rint(p[:, 1] * fy / z + cy)
-        inside = (z > cam.near) & (z < cam.far) & (u >= 0) & (u < cam.width) & (v >= 0) & (v < cam.height)
-        idx = np.flatnonzero(inside)
-        d = depth[v[idx].astype(int), u[idx].astype(int)]
-        seen_free[idx[z[idx] + slack < d]] = True
-        behind = (z[idx] + slack >= d) & (z[idx] - slack <= d + settings.unknown_depth)
-        hidden[idx[behind]] = True
-    out = grid[hidden & ~seen_free]
-    if len(out):
-        out = out[body_distance(out, q) > settings.self_margin + slack]
-    return out
+        k.classify_unseen(centres, np.ascontiguousarray(ob.depth, dtype=np.float64), fx, fy, cx, cy, cam.near,
+                          cam.far, np.ascontiguousarray(X[:3, :3]), np.ascontiguousarray(X[:3, 3]), slack,
+                          settings.unknown_depth, DROPOUT_REACH, hidden, seen_free)
+    out = centres[hidden & ~seen_free]
+    return out[_away(out, q, settings.self_margin + slack)]
+
+
+#: A pixel without a depth takes the nearest depth within this many pixels (a hole inside an
+#: observed region; the unseen space then starts at the near side).
+DROPOUT_REACH = 3
+
+
+def _finish(grid, lo, settings, q, observations, seen, label, t0) -> Perceived:
+    xyz = _cells(grid, lo, settings.voxel)
+    xyz = xyz[_away(xyz, q, settings.self_margin)]
+    unknown = np.zeros((0, 3))
+    if settings.unknown == "occupied" and observations:
+        unknown = unknown_voxels(observations, settings, q)
+    sets = []
+    if len(xyz):
+        sets.append(PointSet(xyz, settings.voxel * math.sqrt(3) / 2, label=f"{label} (seen)",
+                             max_points=settings.max_points))
+    if len(unknown):
+        sets.append(PointSet(unknown, settings.unknown_voxel * math.sqrt(3) / 2, label=f"{label} (unseen space)",
+                             max_points=settings.max_points))
+    return Perceived(tuple(sets), seen, len(xyz), len(unknown), time.perf_counter() - t0, label)
 
 
 def perceive_points(points, settings: PerceptionSettings | None = None, *, q=None, observations=(),
@@ -233,31 +267,39 @@ def perceive_points(points, settings: PerceptionSettings | None = None, *, q=Non
         raise InputError(f"points: expected an (N, 3) array, got shape {xyz.shape}")
     if q is not None:
         q = validate_q(q, "q")
-    xyz = xyz[np.isfinite(xyz).all(axis=1)]
-    lo, hi = np.array(settings.workspace_lower), np.array(settings.workspace_upper)
-    xyz = xyz[np.all((xyz >= lo) & (xyz <= hi), axis=1)]
-    seen = len(xyz)
-    # the table top (plate_link: x 0..1, y -1..1 m) is known
-    on_table = (xyz[:, 2] <= TABLE_TOP_Z + settings.table_margin) & (xyz[:, 0] >= 0.0) & (xyz[:, 0] <= 1.0) \
-        & (np.abs(xyz[:, 1]) <= 1.0)
-    xyz = xyz[~on_table]
-    if len(xyz):
-        # a coarse voxel first, so the self filter sees each voxel once
-        xyz = _voxel_centres(xyz, settings.voxel)
-        xyz = xyz[body_distance(xyz, q) > settings.self_margin]
-    kept = len(xyz)
-    unknown = np.zeros((0, 3))
-    if settings.unknown == "occupied" and observations:
-        unknown = unknown_voxels(observations, settings, q)
-    sets = []
-    if len(xyz):
-        sets.append(PointSet(xyz, settings.voxel * math.sqrt(3) / 2, label=f"{label} (seen)",
-                             max_points=settings.max_points))
-    if len(unknown):
-        sets.append(PointSet(unknown, settings.unknown_voxel * math.sqrt(3) / 2, label=f"{label} (unseen space)",
-                             max_points=settings.max_points))
-    return Perceived(tuple(sets), seen, kept, len(unknown), time.perf_counter() - t0, label)
+    lo, dims = _grid(settings, settings.voxel)
+    grid = np.zeros(tuple(dims), bool)
+    seen = _kernels().mark_points(np.ascontiguousarray(xyz), lo, settings.voxel, dims,
+                                  TABLE_TOP_Z + settings.table_margin, TABLE_LO, TABLE_HI, grid)
+    return _finish(grid, lo, settings, q, observations, int(seen), label, t0)
 
 
-__all__ = ["PerceptionSettings", "Observation", "Perceived", "perceive_points", "unknown_voxels", "body_distance",
+def perceive_depth(observations, settings: PerceptionSettings | None = None, *, q=None, stride: int = 1,
+                   label: str = "camera") -> Perceived:
+    """:func:`perceive_points` straight from depth images (:class:`Observation` s): every
+    ``stride``-th pixel back-projected and voxelised in one compiled pass per camera."""
+    t0 = time.perf_counter()
+    settings = settings or PerceptionSettings()
+    if q is not None:
+        q = validate_q(q, "q")
+    integer("stride", stride, low=1, error=InputError)
+    lo, dims = _grid(settings, settings.voxel)
+    grid = np.zeros(tuple(dims), bool)
+    seen = 0
+    for ob in observations:
+        cam = ob.camera
+        depth = np.asarray(ob.depth, dtype=np.float64)
+        if depth.shape != (cam.height, cam.width):
+            raise InputError(f"depth: expected an image of {cam.height} x {cam.width} (camera {cam.name!r}), "
+                             f"got shape {depth.shape}")
+        fx, fy, cx, cy = cam.intrinsics
+        X = np.asarray(ob.X_WC, float)
+        seen += _kernels().mark_depth(np.ascontiguousarray(depth), int(stride), fx, fy, cx, cy, cam.near, cam.far,
+                                      np.ascontiguousarray(X[:3, :3]), np.ascontiguousarray(X[:3, 3]), lo,
+                                      settings.voxel, dims, TABLE_TOP_Z + settings.table_margin, TABLE_LO, TABLE_HI,
+                                      grid)
+    return _finish(grid, lo, settings, q, observations, int(seen), label, t0)
+
+
+__all__ = ["PerceptionSettings", "Observation", "Perceived", "perceive_points", "perceive_depth", "unknown_voxels", "body_distance",
            "UNKNOWN_POLICIES"]

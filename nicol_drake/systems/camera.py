@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..perception.camera import HEAD_CAMERA, HEAD_LINK, DepthCamera
-from ..perception.cloud import Observation
+from ..perception.cloud import Observation, perceive_depth
 from ..robot.model import build_robot_diagram
 from ..scene import Scene
 
@@ -153,17 +153,14 @@ _renderers: dict = {}
 def perceive_scene(scene, q, settings=None, cameras=(HEAD_CAMERA,), rng=None):
     """What ``cameras`` see of ``scene``'s cuboids with the arm at ``q``: a
     :class:`~nicol_drake.perception.Perceived` (renderers are kept for the last few scenes)."""
-    from ..perception import depth_to_points, perceive_points
-
     key = (Scene(scene.cuboids).to_json(), tuple(cameras))
     if key not in _renderers:
         if len(_renderers) >= 4:
             _renderers.pop(next(iter(_renderers)))
         _renderers[key] = DepthRenderer(Scene(scene.cuboids), cameras)
     obs = _renderers[key].observe(q, rng)
-    xyz = np.vstack([depth_to_points(o.depth, o.camera, o.X_WC) for o in obs])
     label = " + ".join(f"{c.name} camera" for c in cameras)
-    return perceive_points(xyz, settings, q=q, observations=obs, label=label)
+    return perceive_depth(obs, settings, q=q, label=label)
 
 
 __all__ = ["perceive_scene", "add_depth_camera", "DepthRenderer", "DepthNoiseSystem", "RENDERER"]

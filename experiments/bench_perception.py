@@ -1,0 +1,186 @@
+"""Planning from NICOL's head camera against planning on the true cuboids, with the ground truth.
+
+For seeded scenes of the four families and seeded blocked side-grasp queries in them, the hybrid
+planner plans each query three ways, side by side: on the true cuboids; from the head camera's
+depth image (rendered with the arm at the query's start, ``perceive_depth``) with ``unknown:
+occupied``; and with ``unknown: free``. Every returned plan is re-checked against the true
+cuboids by Drake alone (``tier="drake"``) every 0.0005 rad, and its TOPPRA-timed trajectory
+every 1 ms. Per family it prints success, median time (perception included for the camera
+rows) and the plans that touch a true cuboid; and the camera frame's costs (render, frame to
+obstacles).
+
+Resumable: each query's rows are appended to ``--out`` (JSON lines) as they finish; a rerun
+skips the queries already there and prints the table over all of them.
+
+    python experiments/bench_perception.py --scenes 63 --queries 4 --out runs/perception.jsonl
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import sys
+import time
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+sys.path.insert(0, os.path.dirname(__file__))
+
+import numpy as np  # noqa: E402
+from common import md_table, pin_threads, quiet_drake  # noqa: E402
+
+MODES = ("cuboids", "occupied", "free")
+
+
+def queries_of(scenes: int, per_scene: int, seed: int):
+    from nicol_drake.collision import CollisionChecker, home_is_free
+    from nicol_drake.queries import QuerySampler
+    from nicol_drake.scene import SCENE_FAMILIES, SceneSamplingConfig, sample_family_scene
+
+    sampler = QuerySampler(CollisionChecker(threads=1))
+    for s in range(scenes):
+        for k, family in enumerate(SCENE_FAMILIES):
+            key = seed + 100_000 * k + s
+            drawn = sample_family_scene(np.random.default_rng(key),
+                                        dataclasses.replace(SceneSamplingConfig(), family=family),
+                                        is_valid=home_is_free)
+            sampler.set_scene(drawn)
+            qs = sampler.sample(np.random.default_rng(key + 1), per_scene, blocked_fraction=1.0)
+            yield [(f"{family}-{s}-{j}", family, drawn.scene, q) for j, q in enumerate(qs)]
+
+
+def ground_truth(truth, keypoints, timed_q, step: float) -> dict:
+    from nicol_drake.collision.paths import interpolate_path
+
+    path_ok = bool(truth.check_configs(interpolate_path(np.asarray(keypoints, float), step)).all())
+    timed_ok = None if timed_q is None else bool(truth.check_configs(np.asarray(timed_q, float)).all())
+    return {"path_touches": not path_ok, "timed_touches": None if timed_ok is None else not timed_ok}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenes", type=int, default=5, help="seeded scenes per family")
+    ap.add_argument("--queries", type=int, default=2, help="blocked side-grasp queries per scene")
+    ap.add_argument("--out", default="runs/perception.jsonl", help="JSON lines, one per query (resumable)")
+    ap.add_argument("--truth-step", type=float, default=0.0005, help="ground-truth path step (rad)")
+    ap.add_argument("--truth-dt", type=float, default=0.001, help="ground-truth trajectory step (s)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--report", action="store_true", help="print the table of --out and stop")
+    args = ap.parse_args(argv)
+    pin_threads(1)
+    quiet_drake()
+    done = {}
+    if os.path.exists(args.out):
+        with open(args.out) as f:
+            for line in f:
+                if line.strip():
+                    row = json.loads(line)
+                    done[row["id"]] = row
+    if not args.report:
+        run(args, done)
+    report(list(done.values()))
+    return 0
+
+
+def run(args, done: dict) -> None:
+    import torch
+
+    from nicol_drake.collision import CollisionChecker
+    from nicol_drake.perception import PerceptionSettings
+    from nicol_drake.planning import PlannerSpec, make_planner
+    from nicol_drake.scene import Scene
+    from nicol_drake.systems.camera import DepthRenderer, perceive_scene
+    from nicol_drake.timing import time_parameterize
+
+    checker = CollisionChecker(threads=1)
+    timing_checker = CollisionChecker(threads=1)
+    truth = CollisionChecker(threads=1, tier="drake")
+    planner = make_planner(PlannerSpec.from_dict({"name": "hybrid"}), checker)
+    settings = {m: PerceptionSettings(unknown=m) for m in ("occupied", "free")}
+    os.makedirs(os.path.dirname(args.out) or ".", exist_ok=True)
+    for batch in queries_of(args.scenes, args.queries, args.seed):
+        todo = [b for b in batch if b[0] not in done]
+        if not todo:
+            continue
+        scene = batch[0][2]
+        truth.set_scene(scene)
+        t = time.perf_counter()
+        DepthRenderer(Scene(scene.cuboids))  # (the renderer's build, timed on its own)
+        build_s = time.perf_counter() - t
+        for qid, family, scene, q in todo:
+            row = {"id": qid, "family": family, "build_s": build_s}
+            for mode in MODES:
+                t = time.perf_counter()
+                if mode == "cuboids":
+                    planned_in, seen = scene, None
+                else:
+                    t1 = time.perf_counter()
+                    seen = perceive_scene(scene, q.q_start, settings[mode])
+                    row["frame_s"] = time.perf_counter() - t1  # render + frame to obstacles
+                    row[f"{mode}_perceive_s"] = seen.seconds
+                    row[f"{mode}_points"] = seen.num_points
+                    planned_in = Scene(points=seen.sets)
+                checker.set_scene(planned_in)
+                timing_checker.set_scene(planned_in)
+                torch.manual_seed(0)
+                r = planner.plan(q.q_start, q.q_goal)
+                row[f"{mode}_s"] = time.perf_counter() - t
+                row[f"{mode}_status"] = r.status
+                if r.status == "success":
+                    timed = time_parameterize(np.asarray(r.keypoints), checker=timing_checker)
+                    qs = None
+                    if timed.status == "success":
+                        ts = np.arange(0.0, timed.duration, args.truth_dt)
+                        qs = np.array([timed.trajectory.value(float(x)).ravel() for x in ts])
+                    row[f"{mode}_timed"] = timed.status
+                    row.update({f"{mode}_{k}": v for k, v in ground_truth(truth, r.keypoints, qs,
+                                                                          args.truth_step).items()})
+            done[qid] = row
+            with open(args.out, "a") as f:
+                f.write(json.dumps(row) + "\n")
+                f.flush()
+                os.fsync(f.fileno())
+        print(f"{len(done)} queries done", file=sys.stderr, flush=True)
+
+
+def report(rows: list[dict]) -> None:
+    if not rows:
+        print("no queries yet")
+        return
+    fams = sorted({r["family"] for r in rows}) + ["all"]
+    table = []
+    for family in fams:
+        sel = [r for r in rows if family in ("all", r["family"])]
+        line = [family, len(sel)]
+        for mode in MODES:
+            ok = [r[f"{mode}_status"] == "success" for r in sel]
+            line.append(f"{100 * np.mean(ok):.1f}%")
+        for mode in MODES:
+            line.append(f"{np.median([r[f'{mode}_s'] for r in sel]):.3f}")
+        for mode in MODES:
+            touch = sum(bool(r.get(f"{mode}_path_touches")) or bool(r.get(f"{mode}_timed_touches")) for r in sel)
+            line.append(touch)
+        table.append(line)
+    print(md_table(["family", "queries", "success: cuboids", "camera, occupied", "camera, free",
+                    "median s: cuboids", "occupied", "free", "touch a true cuboid: cuboids", "occupied", "free"],
+                   table, "lrrrrrrrrrr"))
+    for mode in ("occupied", "free"):
+        st = {}
+        for r in rows:
+            if r[f"{mode}_status"] != "success":
+                st[r[f"{mode}_status"]] = st.get(r[f"{mode}_status"], 0) + 1
+        print(f"camera ({mode}) failures: " + (", ".join(f"{k} {v}" for k, v in sorted(st.items())) or "none"))
+    frame = [r["frame_s"] for r in rows if "frame_s" in r]
+    occ = [r["occupied_perceive_s"] for r in rows]
+    free = [r["free_perceive_s"] for r in rows]
+    print(f"camera frame (render + obstacles) median {1e3 * np.median(frame):.1f} ms; frame to obstacles "
+          f"median {1e3 * np.median(occ):.1f} ms (occupied), {1e3 * np.median(free):.1f} ms (free); points "
+          f"median {int(np.median([r['occupied_points'] for r in rows])):,} (occupied), "
+          f"{int(np.median([r['free_points'] for r in rows])):,} (free)")
+    print("ground truth: each returned plan's path every 0.0005 rad and its timed trajectory every 1 ms, "
+          "against the true cuboids, by Drake alone")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

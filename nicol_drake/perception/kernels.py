@@ -1,0 +1,143 @@
+"""Compiled (numba) kernels of the perception pipeline (:mod:`.cloud`); imported on first use
+and cached on disk by numba."""
+
+import math
+
+import numba as nb
+import numpy as np
+
+njit = nb.njit(cache=True, fastmath=False, nogil=True)
+
+
+@njit
+def mark_depth(depth, stride, fx, fy, cx, cy, near, far, R, t, lo, voxel, dims, table_z, table_lo, table_hi, grid):
+    """Back-project every ``stride``-th pixel of ``depth`` into the world (R, t: X_WC) and mark
+    its voxel (edge ``voxel``, origin ``lo``, ``dims`` cells) in ``grid``; pixels outside the
+    grid or on the table top (z <= table_z over the table's footprint) are skipped. Returns the
+    number of pixels inside the grid."""
+    H, W = depth.shape
+    seen = 0
+    for v in range(0, H, stride):
+        for u in range(0, W, stride):
+            z = depth[v, u]
+            if not (z >= near and z <= far):
+                continue
+            xc = (u - cx) * z / fx
+            yc = (v - cy) * z / fy
+            x = R[0, 0] * xc + R[0, 1] * yc + R[0, 2] * z + t[0]
+            y = R[1, 0] * xc + R[1, 1] * yc + R[1, 2] * z + t[1]
+            w = R[2, 0] * xc + R[2, 1] * yc + R[2, 2] * z + t[2]
+            i = int(math.floor((x - lo[0]) / voxel))
+            j = int(math.floor((y - lo[1]) / voxel))
+            k = int(math.floor((w - lo[2]) / voxel))
+            if i < 0 or j < 0 or k < 0 or i >= dims[0] or j >= dims[1] or k >= dims[2]:
+                continue
+            seen += 1
+            if w <= table_z and x >= table_lo[0] and x <= table_hi[0] and y >= table_lo[1] and y <= table_hi[1]:
+                continue
+            grid[i, j, k] = True
+    return seen
+
+
+@njit
+def mark_points(xyz, lo, voxel, dims, table_z, table_lo, table_hi, grid):
+    """Mark the voxel of every point (N, 3) in ``grid`` (as :func:`mark_depth`); returns the
+    number of points inside the grid."""
+    seen = 0
+    for n in range(xyz.shape[0]):
+        x, y, w = xyz[n, 0], xyz[n, 1], xyz[n, 2]
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(w)):
+            continue
+        i = int(math.floor((x - lo[0]) / voxel))
+        j = int(math.floor((y - lo[1]) / voxel))
+        k = int(math.floor((w - lo[2]) / voxel))
+        if i < 0 or j < 0 or k < 0 or i >= dims[0] or j >= dims[1] or k >= dims[2]:
+            continue
+        seen += 1
+        if w <= table_z and x >= table_lo[0] and x <= table_hi[0] and y >= table_lo[1] and y <= table_hi[1]:
+            continue
+        grid[i, j, k] = True
+    return seen
+
+
+@njit
+def _depth_at(depth, u, v, near, far, reach):
+    """Depth at pixel (u, v); where it has none, the nearest depth within ``reach`` pixels (a
+    hole inside an observed region), else inf."""
+    z = depth[v, u]
+    if z >= near and z <= far:
+        return z
+    H, W = depth.shape
+    best = np.inf
+    for dv in range(-reach, reach + 1):
+        for du in range(-reach, reach + 1):
+            vv, uu = v + dv, u + du
+            if 0 <= vv < H and 0 <= uu < W:
+                zz = depth[vv, uu]
+                if zz >= near and zz <= far and zz < best:
+                    best = zz
+    return best
+
+
+@njit
+def classify_unseen(centres, depth, fx, fy, cx, cy, near, far, R, t, slack, band, reach, hidden, seen_free):
+    """For voxel centres (M, 3) in one camera (R, t: X_WC): ``seen_free`` where the voxel is in
+    front of the surface the camera saw, ``hidden`` where it lies behind it by at most ``band``."""
+    H, W = depth.shape
+    for m in range(centres.shape[0]):
+        d0 = centres[m, 0] - t[0]
+        d1 = centres[m, 1] - t[1]
+        d2 = centres[m, 2] - t[2]
+        xc = R[0, 0] * d0 + R[1, 0] * d1 + R[2, 0] * d2
+        yc = R[0, 1] * d0 + R[1, 1] * d1 + R[2, 1] * d2
+        z = R[0, 2] * d0 + R[1, 2] * d1 + R[2, 2] * d2
+        if not (z > near and z < far):
+            continue
+        u = int(round(xc * fx / z + cx))
+        v = int(round(yc * fy / z + cy))
+        if u < 0 or v < 0 or u >= W or v >= H:
+            continue
+        d = _depth_at(depth, u, v, near, far, reach)
+        if z + slack < d:
+            seen_free[m] = True
+        elif z - slack <= d + band:
+            hidden[m] = True
+
+
+@njit
+def _sdf(kind, R, p, prm, x0, x1, x2):
+    d0, d1, d2 = x0 - p[0], x1 - p[1], x2 - p[2]
+    l0 = R[0, 0] * d0 + R[1, 0] * d1 + R[2, 0] * d2
+    l1 = R[0, 1] * d0 + R[1, 1] * d1 + R[2, 1] * d2
+    l2 = R[0, 2] * d0 + R[1, 2] * d1 + R[2, 2] * d2
+    if kind == 0:
+        a = abs(l0) - prm[0]
+        b = abs(l1) - prm[1]
+        c = abs(l2) - prm[2]
+        return math.sqrt(max(a, 0.0) ** 2 + max(b, 0.0) ** 2 + max(c, 0.0) ** 2) + min(max(a, max(b, c)), 0.0)
+    if kind == 1:
+        a = math.sqrt(l0 * l0 + l1 * l1) - prm[0]
+        b = abs(l2) - prm[1]
+        return math.sqrt(max(a, 0.0) ** 2 + max(b, 0.0) ** 2) + min(max(a, b), 0.0)
+    return math.sqrt(l0 * l0 + l1 * l1 + l2 * l2) - prm[0]
+
+
+@njit
+def away_from_body(xyz, margin, ftype, fR, fp, fprm, sc, sr):
+    """bool (N,): each point farther than ``margin`` from every fixed primitive (exact signed
+    distance) and every sphere (centres ``sc``, radii ``sr``)."""
+    n = xyz.shape[0]
+    out = np.ones(n, np.bool_)
+    for i in range(n):
+        x0, x1, x2 = xyz[i, 0], xyz[i, 1], xyz[i, 2]
+        for s in range(sc.shape[0]):
+            if math.sqrt((x0 - sc[s, 0]) ** 2 + (x1 - sc[s, 1]) ** 2 + (x2 - sc[s, 2]) ** 2) - sr[s] <= margin:
+                out[i] = False
+                break
+        if not out[i]:
+            continue
+        for f in range(ftype.shape[0]):
+            if _sdf(ftype[f], fR[f], fp[f], fprm[f], x0, x1, x2) <= margin:
+                out[i] = False
+                break
+    return out
