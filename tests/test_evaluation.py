@@ -240,3 +240,42 @@ def test_the_default_shootout_measures_the_default_planners():
     from nicol_drake.evaluation.run import _shootout
 
     assert list(_shootout(("rrtconnect", "hybrid"), EvalConfig(), None)) == ["rrtconnect", "hybrid"]
+
+
+def test_the_recheck_sees_each_querys_true_scene():
+    """A planner that returns a certified-looking plan through a cuboid is caught by the
+    independent re-check (it is given the query's scene, not the robot alone)."""
+    from nicol_drake.collision import CheckerSettings, CollisionChecker
+    from nicol_drake.evaluation.run import _Recheck, _run
+    from nicol_drake.planning.result import PlanResult
+    from nicol_drake.robot import HOME
+    from nicol_drake.scene import Cuboid, Scene
+
+    q2 = HOME.copy()
+    q2[0] += 0.9
+    checker = CollisionChecker(threads=1)
+    mid = checker.spheres.model.body_poses(HOME + 0.5 * (q2 - HOME))[7, :3, 3]
+    scene = Scene((Cuboid("wall", (0.3, 0.02, 0.3), tuple(mid)),))
+
+    class Liar:
+        def plan(self, q_start, q_goal):
+            path = np.vstack([q_start, q_goal])
+            return PlanResult(status="success", path=path, keypoints=path, certified=True, planner="liar")
+
+    queries = {"scenes": [scene], "scene_index": np.array([0]), "start": HOME[None], "goal": q2[None]}
+    recheck = _Recheck(CheckerSettings(tier="drake").make_checker(threads=1), 0.005)
+    rows = _run(Liar(), checker, queries, 1, recheck)
+    assert not rows[0]["success"] and recheck.failed == 1
+
+
+def test_evaluation_from_the_head_camera(tiny):
+    root, data, ckpt = tiny
+    config = EvalConfig.from_dict({"max_queries": 2, "shootout_queries": 2, "perceive": "head",
+                                   "diffusion": {"batch_size": 4, "steps": 2, "max_rounds": 1},
+                                   "numeric": {"time_budget": 1.0}})
+    report = evaluate(data, root / "report_head", variants={}, shootout=("rrtconnect",), config=config,
+                      progress=False)
+    assert report["config"]["perceive"] == "head"
+    assert report["dense_recheck_failures"] == 0
+    with pytest.raises(Exception, match="perceive"):
+        EvalConfig.from_dict({"perceive": "tail"})

@@ -26,6 +26,11 @@ def add_parser(subparsers) -> None:
     p.add_argument("--shootout-spec", nargs="*", help='further shoot-out rows, LABEL=JSON of a PlannerSpec, e.g. '
                                                       '\'hybrid-1step={"name": "hybrid", "checkpoint": "runs/student"}\'')
     p.add_argument("--config", help=f"JSON object of EvalConfig fields: {field_names(EvalConfig)}")
+    p.add_argument("--perceive", choices=["head"], help="every planner plans from what the head camera sees of "
+                                                         "each scene (the re-check has the true cuboids); the same "
+                                                         "as --config '{\"perceive\": \"head\"}'")
+    p.add_argument("--unknown", choices=["occupied", "free"], help="with --perceive: the unseen space "
+                                                                   "(default occupied)")
     p.set_defaults(func=run)
 
 
@@ -43,7 +48,15 @@ def run(args) -> int:
             hint = (f" ({name!r} is the paper's name of the variant {ours[name]!r})" if name in ours else "")
             raise ConfigError(f"--variants: unknown variant {name!r}{hint}; expected {list(VARIANTS)} or NAME=CHECKPOINT")
         variants[name] = ckpt or VARIANTS[name]
-    config = EvalConfig.from_dict(json_option(args.config, "--config"))
+    given = json_option(args.config, "--config")
+    if args.unknown and not args.perceive:
+        raise ConfigError("--unknown: given without --perceive")
+    if args.perceive:
+        for key, value in (("perceive", args.perceive), ("unknown", args.unknown)):
+            if value is not None and key in given and given[key] != value:
+                raise ConfigError(f"--{key} {value} and --config's {key} {given[key]!r} disagree")
+        given = {**given, "perceive": args.perceive, **({"unknown": args.unknown} if args.unknown else {})}
+    config = EvalConfig.from_dict(given)
     shootout = tuple(args.shootout.split(",")) if args.shootout else SHOOTOUT
 
     extra = {}

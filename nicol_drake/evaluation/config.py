@@ -4,6 +4,7 @@ compares by default (:data:`VARIANTS`, :func:`shootout_specs`)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import Optional
 
 from ..collision import CheckerSettings
 from ..configs import dataclass_from_dict
@@ -28,6 +29,10 @@ SHOOTOUT = ("diffusion-ddpm", "diffusion-ddim", "diffusion-ddim-repair", "diffus
 REPAIR_STEPS = 20
 
 
+#: What the planners may be given instead of the true cuboids (``EvalConfig.perceive``).
+PERCEIVE = (None, "head")
+
+
 @dataclass(frozen=True)
 class EvalConfig:
     """What the evaluation runs.
@@ -49,8 +54,13 @@ class EvalConfig:
             0.085 s); ``--shootout-spec`` rows take their own ``numeric`` settings.
         collision: the planners' checker (its padding, clearance floor and tier); the re-check
             is Drake's alone on the true geometry whatever this says.
-        recheck_step: the step (rad) of Drake's independent re-check of every success.
+        recheck_step: the step (rad) of Drake's independent re-check of every success (in the
+            query's true scene).
         seed: the seed of the query sample.
+        perceive: ``None`` (plan on the true cuboids) or ``"head"``: every planner plans from
+            what the head camera sees of the scene with the arm at the query's start
+            (:func:`~nicol_drake.systems.camera.perceive_scene`); the re-check has the truth.
+        unknown: with ``perceive``, ``"occupied"`` or ``"free"`` (the unseen space).
     """
 
     max_queries: int = 300
@@ -62,6 +72,8 @@ class EvalConfig:
     collision: CheckerSettings = field(default_factory=CheckerSettings)
     recheck_step: float = 0.0005
     seed: int = 0
+    perceive: Optional[str] = None
+    unknown: str = "occupied"
 
     def __post_init__(self):
         for name in ("max_queries", "shootout_queries"):
@@ -69,6 +81,10 @@ class EvalConfig:
         seed("seed", self.seed)
         number("recheck_step", self.recheck_step, low=0, high=1, low_open=True, high_open=True, numpy=False,
                unit="rad")
+        if self.perceive not in PERCEIVE:
+            raise ConfigError(f"perceive: expected one of {list(PERCEIVE)}, got {self.perceive!r}")
+        if self.unknown not in ("occupied", "free"):
+            raise ConfigError(f"unknown: expected 'occupied' or 'free', got {self.unknown!r}")
         if self.diffusion.sampler != "ddim":
             raise ConfigError("diffusion.sampler: the variants run DDIM (the shoot-out adds its own DDPM row)")
 

@@ -12,7 +12,10 @@ from pathlib import Path
 from ..collision import CheckerSettings
 from ..errors import ConfigError
 from ..io import atomic_write_text
+from ..perception import PerceptionSettings
 from ..planning.registry import PlannerSpec, make_planner
+from ..scene import Scene
+from ..systems.camera import perceive_scene
 from .config import SHOOTOUT, VARIANTS, EvalConfig, shootout_specs
 from .metrics import (
     family_indices,
@@ -29,7 +32,8 @@ logger = logging.getLogger(__name__)
 
 class _Recheck:
     """An independent check of every success: it must be certified, and Drake alone (no sphere
-    tier) must find every sample of it free at ``step`` rad."""
+    tier) must find every sample of it free at ``step`` rad in the query's true scene (set by
+    :func:`_run` before each query)."""
 
     def __init__(self, checker, step):
         self.checker, self.step, self.failed, self.uncertified = checker, step, 0, 0
@@ -46,10 +50,14 @@ class _Recheck:
         return False
 
 
-def _run(planner, checker, queries, n, recheck: _Recheck):
+def _run(planner, checker, queries, n, recheck: _Recheck, perceive=None):
+    """Plan the first ``n`` queries; ``perceive(scene, q_start) -> scene`` replaces each true
+    scene by what the planner is given (a camera's view); the re-check always has the truth."""
     rows = []
     for i in range(n):
-        checker.set_scene(queries["scenes"][int(queries["scene_index"][i])])
+        scene = queries["scenes"][int(queries["scene_index"][i])]
+        recheck.checker.set_scene(scene)
+        checker.set_scene(scene if perceive is None else perceive(scene, queries["start"][i]))
         res = planner.plan(queries["start"][i], queries["goal"][i])
         rows.append({"success": recheck.ok(res), "status": res.status, "length": res.length,
                      "rate": res.statistics.get("in_batch_success_rate", float("nan")),
@@ -95,6 +103,12 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
     recheck = _Recheck(CheckerSettings(tier="drake").make_checker(threads=2), config.recheck_step)
     ddim = config.diffusion
     rnd = queries["random"]
+    perceive = None
+    if config.perceive is not None:
+        settings = PerceptionSettings(unknown=config.unknown)
+
+        def perceive(scene, q_start):
+            return Scene(points=perceive_scene(scene, q_start, settings).sets)
 
     report = {"config": asdict(config), "data": str(data_dir), "queries": int(rnd.sum()),
               "queries_by_family": {f: int(rnd[idx].sum()) for f, idx in family_indices(queries, n).items()},
@@ -104,7 +118,7 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
     for name, ckpt in variants.items():
         t = time.perf_counter()
         planner = make_planner(PlannerSpec("diffusion", str(ckpt), diffusion=ddim), checker)
-        rows = _run(planner, checker, queries, n, recheck)
+        rows = _run(planner, checker, queries, n, recheck, perceive)
         report["variants"][name] = {"checkpoint": str(ckpt), **variant_metrics(rows, queries),
                                     "by_family": variant_metrics_by_family(rows, queries),
                                     "seconds": time.perf_counter() - t}
@@ -124,7 +138,7 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
         for name, spec in specs.items():
             planner = make_planner(spec, checker)
             t = time.perf_counter()
-            shoot_rows[name] = _run(planner, checker, queries, m, recheck)
+            shoot_rows[name] = _run(planner, checker, queries, m, recheck, perceive)
             if progress:
                 print(f"[evaluate] shoot-out {name}: {time.perf_counter() - t:.0f} s", flush=True)
         label = None if ckpt is None else str(ckpt)
