@@ -61,8 +61,9 @@ $(STAMP): pyproject.toml
 	$(PIP) install --quiet -e ".[test]"
 	@# numba compiles the sphere tier's kernels on their first use (about a minute on a new
 	@# machine, cached beside them): once here, not inside the first plan
-	@echo "compiling the sphere tier's kernels (numba, once)"
+	@echo "compiling the sphere tier's and the perception's kernels (numba, once)"
 	$(VENV_PYTHON) -c "from nicol_drake.collision import CollisionChecker; CollisionChecker(threads=1)"
+	$(VENV_PYTHON) -c "from nicol_drake.perception.cloud import warm_up; warm_up()"
 	@touch "$@"
 
 clean-venv:

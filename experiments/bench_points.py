@@ -27,7 +27,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 sys.path.insert(0, os.path.dirname(__file__))
 
 import numpy as np  # noqa: E402
-from common import md_table, pin_threads, quiet_drake, ratio  # noqa: E402
+from common import md_table, pin_threads, quiet_drake  # noqa: E402
 
 
 def family_queries(scenes: int, per_scene: int, seed: int):
@@ -169,13 +169,15 @@ def main(argv=None) -> int:
         sa, sb = np.mean([x[0] for x in a]), np.mean([x[0] for x in b])
         ta = np.median([x[1] for x in a])
         tb = np.median([x[1] for x in b])
+        both = [y[1] / x[1] for x, y in zip(a, b) if x[0] and y[0]]
         rows.append([family, len(a), f"{100 * sa:.0f}%", f"{100 * sb:.0f}%", f"{ta:.3f}", f"{tb:.3f}",
-                     f"{ratio(tb, ta):.2f}", sum(x[2] for x in a), sum(x[2] for x in b)])
+                     f"{np.median(both):.2f} ({len(both)})" if both else "-", sum(x[2] for x in a),
+                     sum(x[2] for x in b)])
     print()
     print(f"hybrid planner, the same blocked queries; ground truth: every plan re-checked against the true cuboids "
           f"by Drake alone every {args.truth_step:g} rad:")
     print(md_table(["family", "queries", "success (cuboids)", "(cloud)", "median s (cuboids)", "(cloud)",
-                    "cloud x cuboids", "touch a true cuboid (cuboids)", "(cloud)"], rows, "lrrrrrrrr"))
+                    "cloud x cuboids, paired median (queries both solved)", "touch a true cuboid (cuboids)", "(cloud)"], rows, "lrrrrrrrr"))
     for name, counts in statuses.items():
         print(f"statuses ({name}): " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
     print(f"\n{time.perf_counter() - t0:.0f} s in all")

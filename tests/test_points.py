@@ -1,9 +1,12 @@
 """Point obstacles: the scene format, both tiers of the checker, and certification."""
 
 import json
+import re
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from nicol_drake.collision import CollisionChecker
 from nicol_drake.collision.spheres import FREE, UNKNOWN, point_clusters
@@ -279,3 +282,59 @@ def test_unreachable_points_are_left_out_and_padding_counts():
     padded = CollisionChecker(ch.scene, threads=1, padding=0.02)
     Q = random_arm_configs(50, seed=1)
     np.testing.assert_allclose(padded.point_clearance(Q, 5.0), ch.point_clearance(Q, 5.0) - 0.02, atol=1e-12)
+
+
+# --- the CLI -------------------------------------------------------------------------------
+START = "1.57,0,0,0,0,0,0,0"
+GOAL = "2.0,0,0,0,0,0,0,0"
+
+
+def _plan(capsys, tmp_path, *extra):
+    from conftest import run_cli
+
+    return run_cli(capsys, ["plan", "--start", START, "--goal", GOAL, "--planner", "rrtconnect",
+                            "--out", str(tmp_path / "r.json"), *extra])
+
+
+@pytest.mark.parametrize("make, match", [
+    (lambda p: np.save(p / "c.npy", np.array([[0.5, 0.0, 1.0], [np.nan, 0, 0]])), "NaN or inf"),
+    (lambda p: np.save(p / "c.npy", np.zeros((3, 2))), r"\(N, 3\)"),
+    (lambda p: (p / "c.npy").write_bytes(b""), "c.npy"),
+    (lambda p: (p / "c.npy").write_bytes(b"\x93NUMPY\x01\x00v\x00{'descr'"), "c.npy"),
+    (lambda p: np.save(p / "c.npy", np.array([[5e3, 0.0, 0.0]])), "beyond"),
+])
+def test_plan_with_a_bad_cloud_exits_2_naming_it(capsys, tmp_path, make, match):
+    make(tmp_path)
+    code, out, err = _plan(capsys, tmp_path, "--cloud", str(tmp_path / "c.npy"))
+    assert code == 2 and re.search(match, err), err
+
+
+@pytest.mark.parametrize("radius", ["0", "-1", "nan", "inf"])
+def test_plan_with_a_bad_cloud_radius_exits_2(capsys, tmp_path, radius):
+    np.save(tmp_path / "c.npy", np.array([[0.5, 0.0, 1.0]]))
+    code, out, err = _plan(capsys, tmp_path, "--cloud", str(tmp_path / "c.npy"), "--cloud-radius", radius)
+    assert code == 2 and "radius" in err, err
+
+
+def test_plan_with_a_cloud_says_what_it_planned_against(capsys, tmp_path):
+    far = board_points((0.3, 0.6, 1.5), (0.1, 0.1, 0.1), 0.01)  # beside the robot, out of this motion's way
+    np.save(tmp_path / "c.npy", far)
+    code, out, err = _plan(capsys, tmp_path, "--cloud", str(tmp_path / "c.npy"))
+    assert code == 0, err
+    result = json.loads((tmp_path / "r.json").read_text())
+    assert result["status"] == "success" and f"{len(far):,} points (c.npy)" in result["obstacles"]
+    code, out, err = _plan(capsys, tmp_path, "--cloud-radius", "0.01")
+    assert code == 2 and "--cloud-radius" in err
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.recursive(st.one_of(st.none(), st.booleans(), st.floats(allow_nan=True), st.integers(), st.text(max_size=5)),
+                    lambda c: st.one_of(st.lists(c, max_size=4), st.dictionaries(st.sampled_from(
+                        ["xyz", "radius", "path", "x"]), c, max_size=3)), max_leaves=12))
+def test_scene_points_from_garbage_raise_named_errors(value):
+    from nicol_drake.errors import NicolDrakeError
+
+    try:
+        Scene.from_dict({"version": 2, "cuboids": [], "points": value})
+    except NicolDrakeError as exc:
+        assert str(exc)

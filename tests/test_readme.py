@@ -51,3 +51,10 @@ def test_the_scene_snippet_builds_a_scene_and_plans(tmp_path, monkeypatch, capsy
 
     assert Scene.load(tmp_path / "scene.json") == namespace["scene"]
     assert capsys.readouterr().out.startswith("success ")
+
+
+def test_the_cloud_snippet_plans_around_points(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    exec(compile(_snippet("cloud"), "README.md:cloud", "exec"), {})
+    out = capsys.readouterr().out
+    assert "0 cuboids and" in out and "points (cuboid surfaces) success True" in out

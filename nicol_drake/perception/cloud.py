@@ -301,5 +301,16 @@ def perceive_depth(observations, settings: PerceptionSettings | None = None, *, 
     return _finish(grid, lo, settings, q, observations, int(seen), label, t0)
 
 
-__all__ = ["PerceptionSettings", "Observation", "Perceived", "perceive_points", "perceive_depth", "unknown_voxels", "body_distance",
+def warm_up() -> None:
+    """Call every compiled kernel once on tiny inputs (numba compiles them on a new machine,
+    about 20 s, and caches them beside this file)."""
+    cam = DepthCamera(width=8, height=8)
+    depth = np.full((8, 8), 1.0)
+    depth[0, 0] = np.inf
+    ob = Observation(depth, cam, np.eye(4))
+    perceive_depth([ob], PerceptionSettings(), q=np.zeros(8))
+    perceive_points(np.array([[0.5, 0.0, 1.0]]), PerceptionSettings(), q=np.zeros(8), observations=[ob])
+
+
+__all__ = ["warm_up", "PerceptionSettings", "Observation", "Perceived", "perceive_points", "perceive_depth", "unknown_voxels", "body_distance",
            "UNKNOWN_POLICIES"]
