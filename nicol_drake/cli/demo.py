@@ -11,7 +11,7 @@ from .common import DEFAULT_PLANNER, add_command, check_out_directory, check_pla
 def add_parser(subparsers) -> None:
     p = add_command(subparsers, "demo", help="plan with the shipped checkpoint, run the closed loop, write a replay")
     p.add_argument("--seed", type=seed_type, default=0, help="seed of the scene and the query")
-    p.add_argument("--out", default="demo", help="folder for demo.html, joints.png, summary.json")
+    p.add_argument("--out", default="demo", help="folder for demo.html, demo_camera.html, joints.png, summary.json")
     p.add_argument("--planner", default=DEFAULT_PLANNER, help="planner name")
     p.add_argument("--checkpoint", default=None, help=f"checkpoint name or directory (default: the planners' "
                                                       f"default, {DEFAULT_CHECKPOINT})")
@@ -34,6 +34,10 @@ def run(args) -> int:
               f" + collision {1e3 * t.get('collision', 0):.1f} ms + numeric {1e3 * t.get('numeric', 0):.1f} ms"
               f" + smoothing {1e3 * t.get('smoothing', 0):.1f} ms")
     print(s["text"])
+    c = s["camera"]
+    print(f"from the head camera ({c['obstacles']}): plan {c['plan_status']}, certified against what was seen: "
+          f"{c['certified_against_what_was_seen']}, goal reached: {c['goal_reached']}, arm contact with the true "
+          f"scene: {c['arm_contact_with_the_true_scene']} ({c['replay']})")
     print(f"wrote {s['files']['replay']} (Meshcat replay), {s['files']['render']} (rendered plan), "
           f"{s['files']['plot']} (planned vs executed), {Path(args.out) / 'summary.json'}")
     return 0 if s["closed_loop"]["goal_reached"] and not s["closed_loop"]["arm_contact"] else 1

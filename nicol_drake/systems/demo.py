@@ -1,9 +1,11 @@
 """The demo: a sampled scene, a side-grasp start and goal, the hybrid planner with the shipped
-checkpoint inside the closed loop, a Meshcat replay, a joint plot and a printed summary."""
+checkpoint inside the closed loop, a Meshcat replay, a joint plot and a printed summary; then the
+same query planned from what the head camera sees, in closed loop, with its own replay."""
 
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +19,7 @@ from ..robot.ik import SideGraspSampler
 from ..scene import sample_scene
 from ..validate import seed as validate_seed
 from .plots import plot_joint_trajectories
-from .scenario import DEFAULT_COLLISION, Scenario, SceneConfig
+from .scenario import DEFAULT_COLLISION, PerceptionConfig, Scenario, SceneConfig
 
 
 def pick_query(checker, rng, tries: int = 30):
@@ -68,6 +70,19 @@ def run_demo(seed: int = 0, out_dir="demo", *, planner: str = "hybrid", checkpoi
         "files": {"replay": str(out / "demo.html"), "plot": str(out / "joints.png"),
                   "render": str(out / "render.png")},
     }
+
+    # the same query planned from what the head camera sees (no cuboids given to the planner)
+    seen = replace(scenario, perception=PerceptionConfig())
+    cam = run_closed_loop(seen, meshcat_html=out / "demo_camera.html")
+    cam_first = cam.plans[0] if cam.plans else None
+    summary["camera"] = {
+        "obstacles": cam_first.obstacles if cam_first else "",
+        "plan_status": cam_first.status if cam_first else "none",
+        "certified_against_what_was_seen": bool(cam_first.certified) if cam_first else False,
+        "goal_reached": bool(cam.goal_reached), "arm_contact_with_the_true_scene": bool(cam.arm_contact),
+        "replay": str(out / "demo_camera.html"),
+    }
+    summary["files"]["camera_replay"] = str(out / "demo_camera.html")
 
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))
     summary["text"] = report.summary()
