@@ -71,20 +71,30 @@ def test_depth_points_lie_on_the_scene_and_reproject_to_the_image(renderer_of):
     assert not np.isfinite(again[~seen]).any()
 
 
+def arm_distance(xyz, q) -> np.ndarray:
+    """Distance of points to the right arm's outer spheres at q."""
+    _, c, r = SphereModel.load().world_spheres(q, "outer")
+    return (np.linalg.norm(xyz[:, None] - c[None], axis=2) - r).min(axis=1)
+
+
 def test_self_filter_removes_the_arm_and_keeps_a_box_beside_the_hand(renderer_of):
+    settings = PerceptionSettings(unknown="free")
+    # NICOL alone: the camera sees the arm, and none of it is left
+    obs = renderer_of(Scene()).observe(GRASP)
+    xyz = depth_to_points(obs[0].depth, obs[0].camera, obs[0].X_WC)
+    assert (arm_distance(xyz, GRASP) < 0.001).sum() > 1000
+    alone = perceive_points(xyz, settings, q=GRASP).sets[0].xyz
+    assert arm_distance(alone, GRASP).min() > 0.03  # what is left is NICOL's visual-only frame
+    # a box beside the hand is kept, and the grasp stays free in what was seen
     palm = SphereModel.load().body_poses(GRASP)[7, :3, 3]
     box = Cuboid("beside", (0.06, 0.06, 0.2), (palm[0], palm[1] - 0.12, 0.9))
     scene = Scene((box,))
     assert CollisionChecker(scene, threads=1).check_config(GRASP)
     obs = renderer_of(scene).observe(GRASP)
-    xyz = depth_to_points(obs[0].depth, obs[0].camera, obs[0].X_WC)
-    raw_arm = body_distance(xyz, GRASP) < 0.01
-    assert raw_arm.sum() > 1000  # the camera sees the arm
-    p = perceive_points(xyz, PerceptionSettings(unknown="free"), q=GRASP)
+    p = perceive_points(depth_to_points(obs[0].depth, obs[0].camera, obs[0].X_WC), settings, q=GRASP)
     kept = p.sets[0].xyz
-    assert body_distance(kept, GRASP).min() > 0.02  # nothing of NICOL is left
-    assert (box_distance(kept, box) < 0.01).sum() > 20  # the box is
-    # the grasp is free in what was seen: the filter took the arm out, not an obstacle at the hand
+    assert (box_distance(kept, box) < 0.009).sum() > 20
+    assert len(kept) > len(alone)
     assert CollisionChecker(Scene(points=p.sets), threads=1).check_config(GRASP)
 
 

@@ -15,7 +15,6 @@ from ..io import atomic_write_text
 from ..perception import PerceptionSettings
 from ..planning.registry import PlannerSpec, make_planner
 from ..scene import Scene
-from ..systems.camera import perceive_scene
 from .config import SHOOTOUT, VARIANTS, EvalConfig, shootout_specs
 from .metrics import (
     family_indices,
@@ -105,6 +104,8 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
     rnd = queries["random"]
     perceive = None
     if config.perceive is not None:
+        from ..systems.camera import perceive_scene  # loads Drake's systems
+
         settings = PerceptionSettings(unknown=config.unknown)
 
         def perceive(scene, q_start):

@@ -5,15 +5,18 @@
    over it, are the table and dropped (the checker has the table exactly).
 3. **NICOL's own body**: points within ``self_margin`` of the fixed geometry (torso, frame,
    head, the left arm at rest: exact signed distances) or of the right arm's outer spheres at the
-   arm's current configuration are the robot and dropped.
+   arm's current configuration are the robot and dropped (NICOL's visual-only parts, such as the
+   frame's far posts, are kept as obstacles).
 4. **Downsample**: one ball per occupied voxel of ``voxel`` m, at the voxel's centre with radius
    ``voxel * sqrt(3) / 2``: the ball contains its voxel, so every kept point is inside a ball.
 5. **What the cameras do not see** (``unknown``): with ``"occupied"`` (the default) each voxel of
    a grid of ``unknown_voxel`` m over the workspace above the table that lies behind an observed
    surface (its depth in a camera beyond the depth seen at its pixel, by up to
-   ``unknown_depth``) and that no camera sees in front of a surface is an obstacle too (a ball
+   ``unknown_depth``: by default all the way) and that no camera sees in front of a surface is
+   an obstacle too (a ball
    containing the voxel), so the unseen back of a box cannot be hit; voxels at NICOL's body (its
-   own shadow) are left out. A pixel without a depth takes the nearest depth within
+   own shadow) are left out, and with ``self_shadow="free"`` (the default) so is all that
+   NICOL's body hides (behind its pixels). A pixel without a depth takes the nearest depth within
    :data:`DROPOUT_REACH` pixels (a hole inside an observed region: the unknown starts sooner,
    conservative). ``"free"``: only what was seen.
 
@@ -49,10 +52,19 @@ class PerceptionSettings:
     Attributes:
         voxel: edge of the downsampling voxels (m); each ball's radius is ``voxel * sqrt(3) / 2``.
         workspace_lower, workspace_upper: the box (m, world) points are kept in.
-        table_margin: points up to this high above the table top (m) are the table.
-        self_margin: points this close to NICOL's body (m) are the robot.
+        table_margin: points up to this high above the table top (m) are the table. Below the
+            voxel's edge, the voxel of an object's lowest centimetre is still marked (the voxels
+            start at the table top), so an object resting on the table is covered down to it;
+            with depth noise it must grow to the noise.
+        self_margin: points this close to NICOL's body (m) are the robot. NICOL's rendered
+            points lie within 1 mm of its outer spheres; an obstacle nearer than the margin to
+            the arm at the configuration seen is lost, so keep it to the depth noise.
         unknown: ``"occupied"`` or ``"free"`` (what the cameras do not see).
-        unknown_depth: how far behind an observed surface unseen space counts as obstacle (m).
+        unknown_depth: how far behind an observed surface unseen space counts as obstacle (m;
+            the default: all of it, to the camera's far plane, inside the workspace).
+        self_shadow: what NICOL's own body hides from the cameras: ``"free"`` (the default; the
+            arm is there, and a box hidden under it is not seen) or ``"occupied"`` (counted as
+            unseen space: the arm can then leave only into space a camera saw free).
         unknown_voxel: edge of the grid of unseen space (m).
         max_points: a perceived set keeps at most this many balls (merged beyond it).
     """
@@ -60,20 +72,23 @@ class PerceptionSettings:
     voxel: float = 0.01
     workspace_lower: tuple = (0.0, -1.0, TABLE_TOP_Z - 0.05)
     workspace_upper: tuple = (1.2, 0.7, 1.6)
-    table_margin: float = 0.01
-    self_margin: float = 0.02
+    table_margin: float = 0.004
+    self_margin: float = 0.005
     unknown: str = "occupied"
-    unknown_depth: float = 0.15
+    unknown_depth: float = 3.0
     unknown_voxel: float = 0.02
     max_points: int = 100_000
+    self_shadow: str = "free"
 
     def __post_init__(self):
         number("perception.voxel", self.voxel, low=0.002, high=0.1, numpy=False, unit="m")
         number("perception.table_margin", self.table_margin, low=0, high=0.1, numpy=False, unit="m")
         number("perception.self_margin", self.self_margin, low=0, high=0.2, numpy=False, unit="m")
-        number("perception.unknown_depth", self.unknown_depth, low=0, high=2, numpy=False, unit="m")
+        number("perception.unknown_depth", self.unknown_depth, low=0, high=50, numpy=False, unit="m")
         number("perception.unknown_voxel", self.unknown_voxel, low=0.005, high=0.2, numpy=False, unit="m")
         integer("perception.max_points", self.max_points, low=1, high=10_000_000)
+        if self.self_shadow not in UNKNOWN_POLICIES[::-1]:
+            raise ConfigError(f"perception.self_shadow: expected 'free' or 'occupied', got {self.self_shadow!r}")
         if self.unknown not in UNKNOWN_POLICIES:
             raise ConfigError(f"perception.unknown: expected one of {list(UNKNOWN_POLICIES)}, got {self.unknown!r}")
         for name in ("workspace_lower", "workspace_upper"):
@@ -193,18 +208,68 @@ def _cells(grid: np.ndarray, lo: np.ndarray, voxel: float) -> np.ndarray:
     return (np.column_stack(np.nonzero(grid)) + 0.5) * voxel + lo
 
 
+def _body_arrays(q):
+    """The self filter's geometry: NICOL's fixed primitives (with bounding radii) and the arm's
+    outer spheres at ``q``, grouped by body with each body's bounding sphere."""
+    m = SphereModel.load()
+    fr = np.array([np.linalg.norm(prm) if t == 0 else (np.hypot(prm[0], prm[1]) if t == 1 else prm[0])
+                   for t, prm in zip(m.fixed_type, m.fixed_param)], float) * (1 + 1e-9) + 1e-9
+    if q is None:
+        c, r, b = np.zeros((0, 3)), np.zeros(0), np.zeros(0, np.int64)
+    else:
+        b, c, r = m.world_spheres(q, "outer")
+        order = np.argsort(b, kind="stable")
+        b, c, r = b[order], c[order], r[order]
+    groups = np.unique(b)
+    gstart = np.searchsorted(b, np.append(groups, np.iinfo(np.int64).max)).astype(np.int64) if len(b) else \
+        np.zeros(1, np.int64)
+    gc = np.array([c[b == g].mean(axis=0) for g in groups]).reshape(-1, 3)
+    gr = np.array([np.max(np.linalg.norm(c[b == g] - gc[k], axis=1) + r[b == g]) for k, g in enumerate(groups)])
+    c_ = np.ascontiguousarray
+    return (m.fixed_type, m.fixed_R, m.fixed_p, m.fixed_param, fr, c_(c), c_(r), c_(gc),
+            c_(gr.reshape(-1) * (1 + 1e-9) + 1e-9), gstart)
+
+
+def _rasterise(cells, boxes, lo, dims, voxel) -> None:
+    for a, b in boxes:
+        i0 = np.clip(np.floor((a - lo) / voxel).astype(int), 0, dims)
+        i1 = np.clip(np.floor((b - lo) / voxel).astype(int) + 1, 0, dims)
+        if np.all(i1 > i0):
+            cells[i0[0]:i1[0], i0[1]:i1[1], i0[2]:i1[2]] = True
+
+
+@lru_cache(maxsize=4)
+def _fixed_cells(lo: tuple, dims: tuple, voxel: float, margin: float) -> np.ndarray:
+    m = SphereModel.load()
+    boxes = []
+    for t, R, p, prm in zip(m.fixed_type, m.fixed_R, m.fixed_p, m.fixed_param):
+        half = prm if t == 0 else (np.array([prm[0], prm[0], prm[1]]) if t == 1 else np.full(3, prm[0]))
+        ext = np.abs(R) @ half + margin
+        boxes.append((p - ext, p + ext))
+    cells = np.zeros(dims, bool)
+    _rasterise(cells, boxes, np.array(lo), np.array(dims), voxel)
+    cells.setflags(write=False)
+    return cells
+
+
+def _body_cells(lo, dims, voxel: float, q, margin: float) -> np.ndarray:
+    """bool grid: the voxels a point within ``margin`` of NICOL's body may lie in (each fixed
+    primitive's and each of the arm's outer spheres' bounding box, grown by the margin)."""
+    cells = _fixed_cells(tuple(lo), tuple(int(d) for d in dims), float(voxel), float(margin)).copy()
+    if q is not None:  # one box per moving body, around its spheres
+        b, c, r = SphereModel.load().world_spheres(q, "outer")
+        boxes = [((c[b == k] - r[b == k, None]).min(0) - margin, (c[b == k] + r[b == k, None]).max(0) + margin)
+                 for k in np.unique(b)]
+        _rasterise(cells, boxes, lo, dims, voxel)
+    return cells
+
+
 def _away(xyz: np.ndarray, q, margin: float) -> np.ndarray:
     """bool (N,): points farther than ``margin`` from NICOL's body (its fixed geometry exact,
     the right arm's outer spheres at ``q``) (compiled; :func:`body_distance` in numpy)."""
     if not len(xyz):
         return np.zeros(0, bool)
-    m = SphereModel.load()
-    if q is None:
-        c, r = np.zeros((0, 3)), np.zeros(0)
-    else:
-        _, c, r = m.world_spheres(q, "outer")
-    return _kernels().away_from_body(np.ascontiguousarray(xyz, dtype=float), float(margin), m.fixed_type, m.fixed_R,
-                                     m.fixed_p, m.fixed_param, np.ascontiguousarray(c), np.ascontiguousarray(r))
+    return _kernels().away_from_body(np.ascontiguousarray(xyz, dtype=float), float(margin), *_body_arrays(q))
 
 
 @lru_cache(maxsize=4)
@@ -214,8 +279,9 @@ def _grid_centres(lo: tuple, dims: tuple, voxel: float) -> np.ndarray:
     return out
 
 
-def unknown_voxels(observations, settings: PerceptionSettings, q=None) -> np.ndarray:
-    """Centres (M, 3) of the voxels of unseen space that count as obstacle (module docstring)."""
+def unknown_voxels(observations, settings: PerceptionSettings, q=None, robot_masks=None) -> np.ndarray:
+    """Centres (M, 3) of the voxels of unseen space that count as obstacle (module docstring);
+    with ``self_shadow="free"`` not what NICOL's own body (at ``q``) hides."""
     h = settings.unknown_voxel
     lo, dims = _grid(settings, h, above_table=True)
     centres = _grid_centres(tuple(lo), tuple(dims), h)
@@ -223,13 +289,26 @@ def unknown_voxels(observations, settings: PerceptionSettings, q=None) -> np.nda
     seen_free = np.zeros(len(centres), bool)
     slack = h * math.sqrt(3) / 2  # a voxel partly in front of a surface is not "seen free"
     k = _kernels()
+    if settings.self_shadow == "free" and robot_masks is None:
+        flo, fdims = _grid(settings, settings.voxel)
+        cells = _body_cells(flo, fdims, settings.voxel, q, settings.self_margin)
+        body = _body_arrays(q)
     for ob in observations:
         cam = ob.camera
         fx, fy, cx, cy = cam.intrinsics
         X = np.asarray(ob.X_WC, float)
-        k.classify_unseen(centres, np.ascontiguousarray(ob.depth, dtype=np.float64), fx, fy, cx, cy, cam.near,
-                          cam.far, np.ascontiguousarray(X[:3, :3]), np.ascontiguousarray(X[:3, 3]), slack,
-                          settings.unknown_depth, DROPOUT_REACH, hidden, seen_free)
+        R, t = np.ascontiguousarray(X[:3, :3]), np.ascontiguousarray(X[:3, 3])
+        depth = np.ascontiguousarray(ob.depth, dtype=np.float64)
+        if settings.self_shadow == "free" and robot_masks is not None:
+            robot = robot_masks[len(robot_masks) - len(observations) + observations.index(ob)]
+        elif settings.self_shadow == "free":
+            robot = k.robot_pixels(depth, fx, fy, cx, cy, cam.near, cam.far, R, t, flo, settings.voxel, fdims,
+                                   TABLE_TOP_Z + settings.table_margin, TABLE_LO, TABLE_HI, cells,
+                                   settings.self_margin, *body)
+        else:
+            robot = np.zeros(depth.shape, bool)
+        k.classify_unseen(centres, depth, fx, fy, cx, cy, cam.near, cam.far, R, t, slack, settings.unknown_depth,
+                          DROPOUT_REACH, robot, hidden, seen_free)
     out = centres[hidden & ~seen_free]
     return out[_away(out, q, settings.self_margin + slack)]
 
@@ -239,12 +318,11 @@ def unknown_voxels(observations, settings: PerceptionSettings, q=None) -> np.nda
 DROPOUT_REACH = 3
 
 
-def _finish(grid, lo, settings, q, observations, seen, label, t0) -> Perceived:
-    xyz = _cells(grid, lo, settings.voxel)
-    xyz = xyz[_away(xyz, q, settings.self_margin)]
+def _finish(grid, lo, settings, q, observations, seen, label, t0, robot_masks=None) -> Perceived:
+    xyz = _cells(grid, lo, settings.voxel)  # NICOL's own points were left out point by point
     unknown = np.zeros((0, 3))
     if settings.unknown == "occupied" and observations:
-        unknown = unknown_voxels(observations, settings, q)
+        unknown = unknown_voxels(list(observations), settings, q, robot_masks)
     sets = []
     if len(xyz):
         sets.append(PointSet(xyz, settings.voxel * math.sqrt(3) / 2, label=f"{label} (seen)",
@@ -269,8 +347,10 @@ def perceive_points(points, settings: PerceptionSettings | None = None, *, q=Non
         q = validate_q(q, "q")
     lo, dims = _grid(settings, settings.voxel)
     grid = np.zeros(tuple(dims), bool)
+    cells = _body_cells(lo, dims, settings.voxel, q, settings.self_margin)
     seen = _kernels().mark_points(np.ascontiguousarray(xyz), lo, settings.voxel, dims,
-                                  TABLE_TOP_Z + settings.table_margin, TABLE_LO, TABLE_HI, grid)
+                                  TABLE_TOP_Z + settings.table_margin, TABLE_LO, TABLE_HI, grid, cells,
+                                  settings.self_margin, *_body_arrays(q))
     return _finish(grid, lo, settings, q, observations, int(seen), label, t0)
 
 
@@ -285,7 +365,10 @@ def perceive_depth(observations, settings: PerceptionSettings | None = None, *, 
     integer("stride", stride, low=1, error=InputError)
     lo, dims = _grid(settings, settings.voxel)
     grid = np.zeros(tuple(dims), bool)
+    cells = _body_cells(lo, dims, settings.voxel, q, settings.self_margin)
+    body = _body_arrays(q)
     seen = 0
+    masks = []
     for ob in observations:
         cam = ob.camera
         depth = np.asarray(ob.depth, dtype=np.float64)
@@ -294,11 +377,13 @@ def perceive_depth(observations, settings: PerceptionSettings | None = None, *, 
                              f"got shape {depth.shape}")
         fx, fy, cx, cy = cam.intrinsics
         X = np.asarray(ob.X_WC, float)
+        robot = np.zeros(depth.shape, bool)  # NICOL's own pixels (its shadow: self_shadow)
         seen += _kernels().mark_depth(np.ascontiguousarray(depth), int(stride), fx, fy, cx, cy, cam.near, cam.far,
                                       np.ascontiguousarray(X[:3, :3]), np.ascontiguousarray(X[:3, 3]), lo,
                                       settings.voxel, dims, TABLE_TOP_Z + settings.table_margin, TABLE_LO, TABLE_HI,
-                                      grid)
-    return _finish(grid, lo, settings, q, observations, int(seen), label, t0)
+                                      grid, cells, settings.self_margin, *body, robot)
+        masks.append(robot)
+    return _finish(grid, lo, settings, q, observations, int(seen), label, t0, masks)
 
 
 def warm_up() -> None:

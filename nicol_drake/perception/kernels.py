@@ -10,11 +10,49 @@ njit = nb.njit(cache=True, fastmath=False, nogil=True)
 
 
 @njit
-def mark_depth(depth, stride, fx, fy, cx, cy, near, far, R, t, lo, voxel, dims, table_z, table_lo, table_hi, grid):
+def _sdf(kind, R, p, prm, x0, x1, x2):
+    d0, d1, d2 = x0 - p[0], x1 - p[1], x2 - p[2]
+    l0 = R[0, 0] * d0 + R[1, 0] * d1 + R[2, 0] * d2
+    l1 = R[0, 1] * d0 + R[1, 1] * d1 + R[2, 1] * d2
+    l2 = R[0, 2] * d0 + R[1, 2] * d1 + R[2, 2] * d2
+    if kind == 0:
+        a = abs(l0) - prm[0]
+        b = abs(l1) - prm[1]
+        c = abs(l2) - prm[2]
+        return math.sqrt(max(a, 0.0) ** 2 + max(b, 0.0) ** 2 + max(c, 0.0) ** 2) + min(max(a, max(b, c)), 0.0)
+    if kind == 1:
+        a = math.sqrt(l0 * l0 + l1 * l1) - prm[0]
+        b = abs(l2) - prm[1]
+        return math.sqrt(max(a, 0.0) ** 2 + max(b, 0.0) ** 2) + min(max(a, b), 0.0)
+    return math.sqrt(l0 * l0 + l1 * l1 + l2 * l2) - prm[0]
+
+
+@njit
+def _near_body(x0, x1, x2, margin, ftype, fR, fp, fprm, fr, sc, sr, gc, gr, gstart):
+    """Whether the point is within ``margin`` of a fixed primitive (bounding radius ``fr``) or a
+    sphere; the spheres come in groups (``gstart``) with bounding spheres (``gc``, ``gr``)."""
+    for g in range(gc.shape[0]):
+        if math.sqrt((x0 - gc[g, 0]) ** 2 + (x1 - gc[g, 1]) ** 2 + (x2 - gc[g, 2]) ** 2) - gr[g] > margin:
+            continue
+        for s in range(gstart[g], gstart[g + 1]):
+            if math.sqrt((x0 - sc[s, 0]) ** 2 + (x1 - sc[s, 1]) ** 2 + (x2 - sc[s, 2]) ** 2) - sr[s] <= margin:
+                return True
+    for f in range(ftype.shape[0]):
+        if math.sqrt((x0 - fp[f, 0]) ** 2 + (x1 - fp[f, 1]) ** 2 + (x2 - fp[f, 2]) ** 2) - fr[f] > margin:
+            continue
+        if _sdf(ftype[f], fR[f], fp[f], fprm[f], x0, x1, x2) <= margin:
+            return True
+    return False
+
+
+@njit
+def mark_depth(depth, stride, fx, fy, cx, cy, near, far, R, t, lo, voxel, dims, table_z, table_lo, table_hi, grid,
+               body_cells, margin, ftype, fR, fp, fprm, fr, sc, sr, gc, gr, gstart, robot):
     """Back-project every ``stride``-th pixel of ``depth`` into the world (R, t: X_WC) and mark
     its voxel (edge ``voxel``, origin ``lo``, ``dims`` cells) in ``grid``; pixels outside the
-    grid or on the table top (z <= table_z over the table's footprint) are skipped. Returns the
-    number of pixels inside the grid."""
+    grid, on the table top (z <= table_z over the table's footprint) or within ``margin`` of
+    NICOL's body (tested point by point in the voxels ``body_cells`` marks as near it) are
+    skipped (and marked in ``robot`` (H, W)). Returns the number of pixels inside the grid."""
     H, W = depth.shape
     seen = 0
     for v in range(0, H, stride):
@@ -35,12 +73,16 @@ def mark_depth(depth, stride, fx, fy, cx, cy, near, far, R, t, lo, voxel, dims, 
             seen += 1
             if w <= table_z and x >= table_lo[0] and x <= table_hi[0] and y >= table_lo[1] and y <= table_hi[1]:
                 continue
+            if body_cells[i, j, k] and _near_body(x, y, w, margin, ftype, fR, fp, fprm, fr, sc, sr, gc, gr, gstart):
+                robot[v, u] = True
+                continue
             grid[i, j, k] = True
     return seen
 
 
 @njit
-def mark_points(xyz, lo, voxel, dims, table_z, table_lo, table_hi, grid):
+def mark_points(xyz, lo, voxel, dims, table_z, table_lo, table_hi, grid, body_cells, margin, ftype, fR, fp, fprm,
+                fr, sc, sr, gc, gr, gstart):
     """Mark the voxel of every point (N, 3) in ``grid`` (as :func:`mark_depth`); returns the
     number of points inside the grid."""
     seen = 0
@@ -55,6 +97,10 @@ def mark_points(xyz, lo, voxel, dims, table_z, table_lo, table_hi, grid):
             continue
         seen += 1
         if w <= table_z and x >= table_lo[0] and x <= table_hi[0] and y >= table_lo[1] and y <= table_hi[1]:
+            continue
+        if grid[i, j, k]:
+            continue
+        if body_cells[i, j, k] and _near_body(x, y, w, margin, ftype, fR, fp, fprm, fr, sc, sr, gc, gr, gstart):
             continue
         grid[i, j, k] = True
     return seen
@@ -80,9 +126,39 @@ def _depth_at(depth, u, v, near, far, reach):
 
 
 @njit
-def classify_unseen(centres, depth, fx, fy, cx, cy, near, far, R, t, slack, band, reach, hidden, seen_free):
+def robot_pixels(depth, fx, fy, cx, cy, near, far, R, t, lo, voxel, dims, table_z, table_lo, table_hi, body_cells,
+                 margin, ftype, fR, fp, fprm, fr, sc, sr, gc, gr, gstart):
+    """bool (H, W): the pixels whose point lies within ``margin`` of NICOL's body (not the
+    table top's, which is known)."""
+    H, W = depth.shape
+    out = np.zeros((H, W), np.bool_)
+    for v in range(H):
+        for u in range(W):
+            z = depth[v, u]
+            if not (z >= near and z <= far):
+                continue
+            xc = (u - cx) * z / fx
+            yc = (v - cy) * z / fy
+            x = R[0, 0] * xc + R[0, 1] * yc + R[0, 2] * z + t[0]
+            y = R[1, 0] * xc + R[1, 1] * yc + R[1, 2] * z + t[1]
+            w = R[2, 0] * xc + R[2, 1] * yc + R[2, 2] * z + t[2]
+            i = int(math.floor((x - lo[0]) / voxel))
+            j = int(math.floor((y - lo[1]) / voxel))
+            k = int(math.floor((w - lo[2]) / voxel))
+            if i < 0 or j < 0 or k < 0 or i >= dims[0] or j >= dims[1] or k >= dims[2]:
+                continue
+            if w <= table_z and x >= table_lo[0] and x <= table_hi[0] and y >= table_lo[1] and y <= table_hi[1]:
+                continue
+            if body_cells[i, j, k] and _near_body(x, y, w, margin, ftype, fR, fp, fprm, fr, sc, sr, gc, gr, gstart):
+                out[v, u] = True
+    return out
+
+
+@njit
+def classify_unseen(centres, depth, fx, fy, cx, cy, near, far, R, t, slack, band, reach, robot, hidden, seen_free):
     """For voxel centres (M, 3) in one camera (R, t: X_WC): ``seen_free`` where the voxel is in
-    front of the surface the camera saw, ``hidden`` where it lies behind it by at most ``band``."""
+    front of the surface the camera saw, ``hidden`` where it lies behind it by at most ``band``
+    (not behind a pixel marked in ``robot``: what NICOL's own body hides)."""
     H, W = depth.shape
     for m in range(centres.shape[0]):
         d0 = centres[m, 0] - t[0]
@@ -100,44 +176,15 @@ def classify_unseen(centres, depth, fx, fy, cx, cy, near, far, R, t, slack, band
         d = _depth_at(depth, u, v, near, far, reach)
         if z + slack < d:
             seen_free[m] = True
-        elif z - slack <= d + band:
+        elif z - slack <= d + band and not robot[v, u]:
             hidden[m] = True
 
 
 @njit
-def _sdf(kind, R, p, prm, x0, x1, x2):
-    d0, d1, d2 = x0 - p[0], x1 - p[1], x2 - p[2]
-    l0 = R[0, 0] * d0 + R[1, 0] * d1 + R[2, 0] * d2
-    l1 = R[0, 1] * d0 + R[1, 1] * d1 + R[2, 1] * d2
-    l2 = R[0, 2] * d0 + R[1, 2] * d1 + R[2, 2] * d2
-    if kind == 0:
-        a = abs(l0) - prm[0]
-        b = abs(l1) - prm[1]
-        c = abs(l2) - prm[2]
-        return math.sqrt(max(a, 0.0) ** 2 + max(b, 0.0) ** 2 + max(c, 0.0) ** 2) + min(max(a, max(b, c)), 0.0)
-    if kind == 1:
-        a = math.sqrt(l0 * l0 + l1 * l1) - prm[0]
-        b = abs(l2) - prm[1]
-        return math.sqrt(max(a, 0.0) ** 2 + max(b, 0.0) ** 2) + min(max(a, b), 0.0)
-    return math.sqrt(l0 * l0 + l1 * l1 + l2 * l2) - prm[0]
-
-
-@njit
-def away_from_body(xyz, margin, ftype, fR, fp, fprm, sc, sr):
-    """bool (N,): each point farther than ``margin`` from every fixed primitive (exact signed
-    distance) and every sphere (centres ``sc``, radii ``sr``)."""
-    n = xyz.shape[0]
-    out = np.ones(n, np.bool_)
-    for i in range(n):
-        x0, x1, x2 = xyz[i, 0], xyz[i, 1], xyz[i, 2]
-        for s in range(sc.shape[0]):
-            if math.sqrt((x0 - sc[s, 0]) ** 2 + (x1 - sc[s, 1]) ** 2 + (x2 - sc[s, 2]) ** 2) - sr[s] <= margin:
-                out[i] = False
-                break
-        if not out[i]:
-            continue
-        for f in range(ftype.shape[0]):
-            if _sdf(ftype[f], fR[f], fp[f], fprm[f], x0, x1, x2) <= margin:
-                out[i] = False
-                break
+def away_from_body(xyz, margin, ftype, fR, fp, fprm, fr, sc, sr, gc, gr, gstart):
+    """bool (N,): each point farther than ``margin`` from NICOL's body (:func:`_near_body`)."""
+    out = np.ones(xyz.shape[0], np.bool_)
+    for i in range(xyz.shape[0]):
+        out[i] = not _near_body(xyz[i, 0], xyz[i, 1], xyz[i, 2], margin, ftype, fR, fp, fprm, fr, sc, sr, gc, gr,
+                                gstart)
     return out
