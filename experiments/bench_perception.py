@@ -66,6 +66,7 @@ def main(argv=None) -> int:
     ap.add_argument("--truth-step", type=float, default=0.0005, help="ground-truth path step (rad)")
     ap.add_argument("--truth-dt", type=float, default=0.001, help="ground-truth trajectory step (s)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--voxel", type=float, default=None, help="PerceptionSettings.voxel (default its default)")
     ap.add_argument("--report", action="store_true", help="print the table of --out and stop")
     args = ap.parse_args(argv)
     pin_threads(1)
@@ -97,7 +98,8 @@ def run(args, done: dict) -> None:
     timing_checker = CollisionChecker(threads=1)
     truth = CollisionChecker(threads=1, tier="drake")
     planner = make_planner(PlannerSpec.from_dict({"name": "hybrid"}), checker)
-    settings = {m: PerceptionSettings(unknown=m) for m in ("occupied", "free")}
+    extra = {} if args.voxel is None else {"voxel": args.voxel}
+    settings = {m: PerceptionSettings(unknown=m, **extra) for m in ("occupied", "free")}
     os.makedirs(os.path.dirname(args.out) or ".", exist_ok=True)
     for batch in queries_of(args.scenes, args.queries, args.seed):
         todo = [b for b in batch if b[0] not in done]
@@ -171,6 +173,10 @@ def report(rows: list[dict]) -> None:
             if r[f"{mode}_status"] != "success":
                 st[r[f"{mode}_status"]] = st.get(r[f"{mode}_status"], 0) + 1
         print(f"camera ({mode}) failures: " + (", ".join(f"{k} {v}" for k, v in sorted(st.items())) or "none"))
+    occluded = sum(r["occupied_status"] == "goal_invalid" and r["free_status"] != "goal_invalid" for r in rows)
+    inflated = sum(r["free_status"] == "goal_invalid" and r["cuboids_status"] != "goal_invalid" for r in rows)
+    print(f"goals the camera makes unreachable: {occluded} in unseen space (valid with unknown: free), {inflated} "
+          f"within the seen voxels' balls (invalid even with unknown: free, valid among the true cuboids)")
     frame = [r["frame_s"] for r in rows if "frame_s" in r]
     occ = [r["occupied_perceive_s"] for r in rows]
     free = [r["free_perceive_s"] for r in rows]

@@ -177,6 +177,13 @@ SECTIONS = (
             + (Step("python experiments/bench_data.py --scenes 4 --plans-per-scene 3 --family bin --label-planner "
                     "'{\"name\": \"hybrid\"}' --label-clearance 0.008"),),
             time="about 10 min (estimated)", note=""),
+    Section("points", "Point obstacles: cuboid scenes given as face points, against the cuboids",
+            (Step("python experiments/bench_points.py --scenes 5 --queries 2 --configs 5000"),),
+            time="about 2 min", note="Ratios in one run, side by side."),
+    Section("perception", "Planning from the head camera against the true cuboids, with the ground truth",
+            (Step("python experiments/bench_perception.py --scenes 63 --queries 4 --out {work}/perception.jsonl"),),
+            time="about 2 hours on one core (1,008 queries; resumable)",
+            note="Every returned plan re-checked against the true cuboids by Drake alone."),
     # -- need a dataset -------------------------------------------------------------------
     Section("shootout", "The default planners, all 300 test queries, one planner after another (OMPL seeded)",
             (Step("bash experiments/retreat_shootout.sh 13 {work}/shootout", None),

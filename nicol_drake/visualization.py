@@ -72,6 +72,20 @@ def write_scene_html(scene, q=None, out="scene.html", *, trajectory=None) -> Pat
         model.plant.SetPositions(plant_context, q)
         viz.ForcedPublish(viz_context)
 
+    draw_points(meshcat, scene)
     out = Path(out)
     atomic_write_text(out, meshcat.StaticHtml())
     return out
+
+
+def draw_points(meshcat, scene, path: str = "scene/points") -> None:
+    """Draw a scene's point sets into ``meshcat`` (each point at its ball's size)."""
+    if scene is None or not scene.points:
+        return
+    from pydrake.geometry import Rgba
+    from pydrake.perception import PointCloud
+
+    for k, ps in enumerate(scene.points):
+        cloud = PointCloud(len(ps))
+        cloud.mutable_xyzs()[:] = ps.xyz.T
+        meshcat.SetObject(f"{path}/{k}", cloud, point_size=float(2 * ps.radius), rgba=Rgba(0.9, 0.45, 0.1, 1.0))

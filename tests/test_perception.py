@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from nicol_drake.collision import CollisionChecker
 from nicol_drake.collision.spheres import SphereModel
@@ -166,3 +168,56 @@ def test_closed_loop_plans_from_the_head_camera():
     assert "head camera" in plan.obstacles and plan.scene.num_points > 100
     assert plan.scene.cuboids == ()  # the planner never saw the wall as a cuboid
     assert not report.arm_contact and not report.self_contact
+
+
+_garbage = st.recursive(st.one_of(st.none(), st.booleans(), st.floats(allow_nan=True, allow_infinity=True),
+                                  st.integers(), st.text(max_size=4)),
+                        lambda c: st.one_of(st.lists(c, max_size=3), st.dictionaries(st.text(max_size=12), c,
+                                                                                     max_size=3)), max_leaves=8)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.dictionaries(st.sampled_from(["voxel", "unknown", "workspace_lower", "table_margin", "self_margin",
+                                        "unknown_depth", "max_points", "self_shadow", "bogus"]), _garbage, max_size=3))
+def test_perception_settings_from_garbage_raise_named_errors(d):
+    from nicol_drake.errors import NicolDrakeError
+
+    try:
+        PerceptionSettings.from_dict(d)
+    except NicolDrakeError as exc:
+        assert str(exc)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.dictionaries(st.sampled_from(["name", "width", "height", "fov_y", "near", "far", "translation", "rpy",
+                                        "noise", "bogus"]), _garbage, max_size=3))
+def test_cameras_from_garbage_raise_named_errors(d):
+    from nicol_drake.errors import NicolDrakeError
+
+    try:
+        DepthCamera.from_dict(d)
+    except NicolDrakeError as exc:
+        assert str(exc)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.lists(st.floats(allow_nan=True, allow_infinity=True, width=32), min_size=3, max_size=3),
+                max_size=30))
+def test_perceive_points_takes_any_finite_or_not_cloud(rows):
+    xyz = np.array(rows, dtype=float).reshape(-1, 3)
+    p = perceive_points(xyz, PerceptionSettings(unknown="free"), q=HOME)
+    for s in p.sets:
+        assert np.isfinite(s.xyz).all() and len(s) <= len(xyz)
+
+
+def test_a_scenario_names_a_bad_perception_key():
+    from nicol_drake.systems.scenario import scenario_from_yaml
+
+    text = "goal: [1.2, 0.5, 0.2, -0.1, -0.2, -0.1, -0.3, -0.6]\nperception: {{cameras: [{cam}], settings: {{{st}}}}}\n"
+    with pytest.raises(ConfigError, match="perception.cameras"):
+        scenario_from_yaml(text.format(cam="{name: head, zoom: 2}", st=""))
+    with pytest.raises(ConfigError, match="unknown"):
+        scenario_from_yaml(text.format(cam="{name: head}", st="unknown: maybe"))
+    ok = scenario_from_yaml(text.format(cam="{name: head}, {name: side, translation: [1.5, 0, 1.5], rpy: [0, 2.5, 1.57]}",
+                                        st="unknown: free"))
+    assert [c.name for c in ok.perception.cameras] == ["head", "side"] and ok.perception.settings.unknown == "free"

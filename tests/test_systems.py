@@ -89,7 +89,7 @@ def test_planner_system_plans_from_state_to_goal(numeric_planner, checker):
     assert isinstance(numeric_planner, Planner)
     system = PlannerSystem(planner=numeric_planner, checker=checker)
     assert [system.get_input_port(i).get_name() for i in range(system.num_input_ports())] == \
-        ["state", "goal", "scene"]
+        ["state", "goal", "scene", "point_cloud"]
     assert [system.get_output_port(i).get_name() for i in range(system.num_output_ports())] == \
         ["plan", "desired_state", "desired_acceleration", "status"]
     start = HOME + 0.01

@@ -208,13 +208,15 @@ def run(args) -> int:
         raise ConfigError("--timed-dt: given without --timed")
     if args.timed_dt is not None and not (math.isfinite(args.timed_dt) and args.timed_dt > 0):
         raise ConfigError(f"--timed-dt: expected a number of seconds > 0, got {args.timed_dt!r}")
-    checker = None  # built from the settings once: the IK's (with the scene) or below
     poses = {}
     clouds = tuple(load_points(Path(f), args.cloud_radius, field="--cloud") for f in args.cloud or ())
     if args.cloud_radius != DEFAULT_CLOUD_RADIUS and not clouds:
         raise ConfigError("--cloud-radius: given without --cloud")
+    checker = CheckerSettings().make_checker() if clouds else None
     for c in clouds:
-        print(f"--cloud {c.source}: {len(c):,} points, balls of {1e3 * c.radius:.3g} mm")
+        far = int((~checker.spheres.reachable(c)).sum())
+        print(f"--cloud {c.source or c.label}: {len(c):,} points, balls of {1e3 * c.radius:.3g} mm"
+              + (f"; {far:,} of them beyond the arm's reach, left out of the checks" if far else ""))
 
     if args.unknown is not None and not args.perceive:
         raise ConfigError("--unknown: given without --perceive")
@@ -251,7 +253,8 @@ def run(args) -> int:
                   for end, tokens in (("start", args.start_pose), ("goal", args.goal_pose)) if tokens}
         spec = planner_spec(args)
         if wanted:
-            checker = CheckerSettings().make_checker(load_scene(args.scene))
+            checker = checker or CheckerSettings().make_checker()
+            checker.set_scene(load_scene(args.scene))
             for end, (position, rpy) in wanted.items():
                 poses[end] = solve_pose(checker, position, rpy, f"--{end}-pose")
                 q[end] = poses[end]["q"]

@@ -25,5 +25,5 @@ def run(args) -> int:
     # a joint outside its limits: an error naming the option, the joint and the value
     q = validate_q(floats(args.q, "--q"), "--q", check_limits=True) if args.q else None
     out = write_scene_html(scene, q, args.out)
-    print(f"wrote {out} ({len(scene.cuboids)} cuboids); open it in a browser")
+    print(f"wrote {out} ({scene.describe()}); open it in a browser")
     return 0

@@ -479,6 +479,12 @@ class SphereTier:
         self._F = np.concatenate([np.asarray(a, float).ravel() for a in floats])
         self._I = np.concatenate([np.asarray(a).astype(np.int64).ravel() for a in ints])
 
+    def reachable(self, points) -> np.ndarray:
+        """bool (N,): which balls of a :class:`~nicol_drake.scene.PointSet` the arm can come
+        within the clearance cap of (the others are left out of the checks)."""
+        return np.linalg.norm(points.xyz - self._origin, axis=1) - points.radius - self.padding \
+            <= self._reach + CLEARANCE_CAP
+
     def _scene_points(self, scene) -> tuple[np.ndarray, np.ndarray]:
         """The scene's point balls the arm can reach: centres (N, 3) and radii plus the padding
         (N,). A ball farther from joint 1's origin than the arm's reach plus the clearance cap

@@ -96,8 +96,8 @@ class DepthCamera:
             raise ConfigError(f"camera {self.name!r}.noise: expected an object or null, got {self.noise!r}")
 
     @classmethod
-    def from_dict(cls, d) -> "DepthCamera":
-        return dataclass_from_dict(cls, d, "camera")
+    def from_dict(cls, d, what: str = "camera") -> "DepthCamera":
+        return dataclass_from_dict(cls, d, what)
 
     @property
     def intrinsics(self) -> tuple[float, float, float, float]:

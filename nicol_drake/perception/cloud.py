@@ -98,8 +98,8 @@ class PerceptionSettings:
                               f"workspace_upper {list(self.workspace_upper)} on every axis")
 
     @classmethod
-    def from_dict(cls, d) -> "PerceptionSettings":
-        return dataclass_from_dict(cls, d, "perception")
+    def from_dict(cls, d, what: str = "perception") -> "PerceptionSettings":
+        return dataclass_from_dict(cls, d, what)
 
 
 @dataclass(frozen=True)

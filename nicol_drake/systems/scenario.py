@@ -131,12 +131,13 @@ class PerceptionConfig:
     def __post_init__(self):
         if not isinstance(self.cameras, list) or not self.cameras:
             raise ConfigError(f"perception.cameras: expected a non-empty list, got {self.cameras!r}")
-        self.cameras = [c if isinstance(c, DepthCamera) else DepthCamera.from_dict(c) for c in self.cameras]
+        self.cameras = [c if isinstance(c, DepthCamera) else DepthCamera.from_dict(c, f"perception.cameras[{i}]")
+                        for i, c in enumerate(self.cameras)]
         names = [c.name for c in self.cameras]
         if len(set(names)) != len(names):
             raise ConfigError(f"perception.cameras: names must be unique, got {names}")
         if not isinstance(self.settings, PerceptionSettings):
-            self.settings = PerceptionSettings.from_dict(self.settings)
+            self.settings = PerceptionSettings.from_dict(self.settings, "perception.settings")
 
 
 @dataclass
