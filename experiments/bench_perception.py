@@ -173,6 +173,15 @@ def report(rows: list[dict]) -> None:
             if r[f"{mode}_status"] != "success":
                 st[r[f"{mode}_status"]] = st.get(r[f"{mode}_status"], 0) + 1
         print(f"camera ({mode}) failures: " + (", ".join(f"{k} {v}" for k, v in sorted(st.items())) or "none"))
+    for mode in ("occupied", "free"):
+        both = [r for r in rows if r["cuboids_status"] == "success" and r[f"{mode}_status"] == "success"]
+        if both:
+            render = [r["frame_s"] - r["free_perceive_s"] for r in both]
+            total = np.median([r[f"{mode}_s"] / r["cuboids_s"] for r in both])
+            planning = np.median([(r[f"{mode}_s"] - g - r[f"{mode}_perceive_s"]) / r["cuboids_s"]
+                                  for r, g in zip(both, render)])
+            print(f"camera ({mode}) over cuboids, paired median over the {len(both)} queries both solved: "
+                  f"{total:.2f}x with the camera frame (render and obstacles), {planning:.2f}x planning alone")
     occluded = sum(r["occupied_status"] == "goal_invalid" and r["free_status"] != "goal_invalid" for r in rows)
     inflated = sum(r["free_status"] == "goal_invalid" and r["cuboids_status"] != "goal_invalid" for r in rows)
     print(f"goals the camera makes unreachable: {occluded} in unseen space (valid with unknown: free), {inflated} "

@@ -144,7 +144,7 @@ def main(argv=None) -> int:
     truth = CollisionChecker(threads=args.threads, tier="drake")
     spec = PlannerSpec.from_dict({"name": "hybrid"})
     planner = make_planner(spec, checker)
-    res, statuses = {}, {}
+    res, statuses, cloud_status, ends_ok = {}, {}, [], []
     for i, (family, scene, q) in enumerate(queries):
         cuboids, cloud = scenes[id(scene)]
         truth.set_scene(cuboids)
@@ -159,6 +159,9 @@ def main(argv=None) -> int:
             res.setdefault((family, name), []).append((ok, dt, bad))
             statuses.setdefault(name, {}).setdefault(r.status, 0)
             statuses[name][r.status] += 1
+            if name == "cloud":
+                cloud_status.append(r.status)
+                ends_ok.append((res[(family, "cuboids")][-1][0], ok))
         print(f"  {i + 1}/{len(queries)} {family}: cuboids {res[(family, 'cuboids')][-1][0]}, cloud "
               f"{res[(family, 'cloud')][-1][0]}", file=sys.stderr, flush=True)
     rows = []
@@ -178,6 +181,12 @@ def main(argv=None) -> int:
           f"by Drake alone every {args.truth_step:g} rad:")
     print(md_table(["family", "queries", "success (cuboids)", "(cloud)", "median s (cuboids)", "(cloud)",
                     "cloud x cuboids, paired median (queries both solved)", "touch a true cuboid (cuboids)", "(cloud)"], rows, "lrrrrrrrr"))
+    valid = [i for i, s in enumerate(cloud_status) if s not in ("start_invalid", "goal_invalid")]
+    if valid:
+        a = np.mean([ends_ok[i][0] for i in valid])
+        b = np.mean([ends_ok[i][1] for i in valid])
+        print(f"the {len(valid)} queries whose ends are free among the balls: success {100 * a:.0f}% (cuboids), "
+              f"{100 * b:.0f}% (cloud)")
     for name, counts in statuses.items():
         print(f"statuses ({name}): " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
     print(f"\n{time.perf_counter() - t0:.0f} s in all")

@@ -221,3 +221,23 @@ def test_a_scenario_names_a_bad_perception_key():
     ok = scenario_from_yaml(text.format(cam="{name: head}, {name: side, translation: [1.5, 0, 1.5], rpy: [0, 2.5, 1.57]}",
                                         st="unknown: free"))
     assert [c.name for c in ok.perception.cameras] == ["head", "side"] and ok.perception.settings.unknown == "free"
+
+
+def test_a_drake_camera_with_depth_noise_drops_pixels():
+    from pydrake.planning import RobotDiagramBuilder
+
+    from nicol_drake.robot.model import build_robot_diagram
+    from nicol_drake.systems.camera import add_depth_camera
+
+    counts = []
+    for noise in (None, DepthNoise(coefficient=0.002, dropout=0.2)):
+        builder = RobotDiagramBuilder(time_step=0.0)
+        model = build_robot_diagram(Scene(), builder=builder)
+        cam = DepthCamera(width=160, height=90, noise=noise)
+        _, to_cloud = add_depth_camera(builder.builder(), model.plant, builder.scene_graph(), cam)
+        diagram = builder.Build()
+        context = diagram.CreateDefaultContext()
+        cloud = to_cloud.point_cloud_output_port().Eval(to_cloud.GetMyContextFromRoot(context))
+        xyz = np.asarray(cloud.xyzs()).T
+        counts.append(int(np.isfinite(xyz).all(axis=1).sum()))
+    assert counts[0] > 1000 and 0.7 * counts[0] < counts[1] < 0.9 * counts[0]
