@@ -33,13 +33,13 @@ from common import md_table, pin_threads, quiet_drake  # noqa: E402
 MODES = ("cuboids", "occupied", "free")
 
 
-def queries_of(scenes: int, per_scene: int, seed: int):
+def queries_of(scenes: int, per_scene: int, seed: int, first: int = 0):
     from nicol_drake.collision import CollisionChecker, home_is_free
     from nicol_drake.queries import QuerySampler
     from nicol_drake.scene import SCENE_FAMILIES, SceneSamplingConfig, sample_family_scene
 
     sampler = QuerySampler(CollisionChecker(threads=1))
-    for s in range(scenes):
+    for s in range(first, scenes):
         for k, family in enumerate(SCENE_FAMILIES):
             key = seed + 100_000 * k + s
             drawn = sample_family_scene(np.random.default_rng(key),
@@ -61,6 +61,8 @@ def ground_truth(truth, keypoints, timed_q, step: float) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenes", type=int, default=5, help="seeded scenes per family")
+    ap.add_argument("--first-scene", type=int, default=0, help="start at this scene (a second process on the "
+                                                               "same --out takes a later range)")
     ap.add_argument("--queries", type=int, default=2, help="blocked side-grasp queries per scene")
     ap.add_argument("--out", default="runs/perception.jsonl", help="JSON lines, one per query (resumable)")
     ap.add_argument("--truth-step", type=float, default=0.0005, help="ground-truth path step (rad)")
@@ -72,14 +74,18 @@ def main(argv=None) -> int:
     pin_threads(1)
     quiet_drake()
     done = {}
-    if os.path.exists(args.out):
-        with open(args.out) as f:
-            for line in f:
-                if line.strip():
-                    row = json.loads(line)
-                    done[row["id"]] = row
+    def read():
+        if os.path.exists(args.out):
+            with open(args.out) as f:
+                for line in f:
+                    if line.strip():
+                        row = json.loads(line)
+                        done[row["id"]] = row
+
+    read()
     if not args.report:
         run(args, done)
+        read()  # with the rows of any other process on the same file
     report(list(done.values()))
     return 0
 
@@ -101,7 +107,7 @@ def run(args, done: dict) -> None:
     extra = {} if args.voxel is None else {"voxel": args.voxel}
     settings = {m: PerceptionSettings(unknown=m, **extra) for m in ("occupied", "free")}
     os.makedirs(os.path.dirname(args.out) or ".", exist_ok=True)
-    for batch in queries_of(args.scenes, args.queries, args.seed):
+    for batch in queries_of(args.scenes, args.queries, args.seed, args.first_scene):
         todo = [b for b in batch if b[0] not in done]
         if not todo:
             continue

@@ -176,26 +176,20 @@ _garbage = st.recursive(st.one_of(st.none(), st.booleans(), st.floats(allow_nan=
                                                                                      max_size=3)), max_leaves=8)
 
 
-@settings(max_examples=80, deadline=None)
-@given(st.dictionaries(st.sampled_from(["voxel", "unknown", "workspace_lower", "table_margin", "self_margin",
-                                        "unknown_depth", "max_points", "self_shadow", "bogus"]), _garbage, max_size=3))
-def test_perception_settings_from_garbage_raise_named_errors(d):
-    from nicol_drake.errors import NicolDrakeError
-
-    try:
-        PerceptionSettings.from_dict(d)
-    except NicolDrakeError as exc:
-        assert str(exc)
+_SETTINGS_KEYS = ["voxel", "unknown", "workspace_lower", "table_margin", "self_margin", "unknown_depth", "max_points",
+                  "self_shadow", "bogus"]
+_CAMERA_KEYS = ["name", "width", "height", "fov_y", "near", "far", "translation", "rpy", "noise", "bogus"]
 
 
 @settings(max_examples=80, deadline=None)
-@given(st.dictionaries(st.sampled_from(["name", "width", "height", "fov_y", "near", "far", "translation", "rpy",
-                                        "noise", "bogus"]), _garbage, max_size=3))
-def test_cameras_from_garbage_raise_named_errors(d):
+@given(st.sampled_from([(PerceptionSettings, _SETTINGS_KEYS), (DepthCamera, _CAMERA_KEYS)]).flatmap(
+    lambda ck: st.tuples(st.just(ck[0]), st.dictionaries(st.sampled_from(ck[1]), _garbage, max_size=3))))
+def test_settings_and_cameras_from_garbage_raise_named_errors(made):
     from nicol_drake.errors import NicolDrakeError
 
+    cls, d = made
     try:
-        DepthCamera.from_dict(d)
+        cls.from_dict(d)
     except NicolDrakeError as exc:
         assert str(exc)
 

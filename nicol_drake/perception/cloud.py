@@ -301,10 +301,11 @@ def unknown_voxels(observations, settings: PerceptionSettings, q=None, robot_mas
         depth = np.ascontiguousarray(ob.depth, dtype=np.float64)
         if settings.self_shadow == "free" and robot_masks is not None:
             robot = robot_masks[len(robot_masks) - len(observations) + observations.index(ob)]
-        elif settings.self_shadow == "free":
-            robot = k.robot_pixels(depth, fx, fy, cx, cy, cam.near, cam.far, R, t, flo, settings.voxel, fdims,
-                                   TABLE_TOP_Z + settings.table_margin, TABLE_LO, TABLE_HI, cells,
-                                   settings.self_margin, *body)
+        elif settings.self_shadow == "free":  # NICOL's pixels, from a marking pass of their own
+            robot = np.zeros(depth.shape, bool)
+            k.mark_depth(depth, 1, fx, fy, cx, cy, cam.near, cam.far, R, t, flo, settings.voxel, fdims,
+                         TABLE_TOP_Z + settings.table_margin, TABLE_LO, TABLE_HI, np.zeros(tuple(fdims), bool), cells,
+                         settings.self_margin, *body, robot)
         else:
             robot = np.zeros(depth.shape, bool)
         k.classify_unseen(centres, depth, fx, fy, cx, cy, cam.near, cam.far, R, t, slack, settings.unknown_depth,

@@ -6,25 +6,9 @@ import math
 import numba as nb
 import numpy as np
 
+from ..collision.kernels import sdf
+
 njit = nb.njit(cache=True, fastmath=False, nogil=True)
-
-
-@njit
-def _sdf(kind, R, p, prm, x0, x1, x2):
-    d0, d1, d2 = x0 - p[0], x1 - p[1], x2 - p[2]
-    l0 = R[0, 0] * d0 + R[1, 0] * d1 + R[2, 0] * d2
-    l1 = R[0, 1] * d0 + R[1, 1] * d1 + R[2, 1] * d2
-    l2 = R[0, 2] * d0 + R[1, 2] * d1 + R[2, 2] * d2
-    if kind == 0:
-        a = abs(l0) - prm[0]
-        b = abs(l1) - prm[1]
-        c = abs(l2) - prm[2]
-        return math.sqrt(max(a, 0.0) ** 2 + max(b, 0.0) ** 2 + max(c, 0.0) ** 2) + min(max(a, max(b, c)), 0.0)
-    if kind == 1:
-        a = math.sqrt(l0 * l0 + l1 * l1) - prm[0]
-        b = abs(l2) - prm[1]
-        return math.sqrt(max(a, 0.0) ** 2 + max(b, 0.0) ** 2) + min(max(a, b), 0.0)
-    return math.sqrt(l0 * l0 + l1 * l1 + l2 * l2) - prm[0]
 
 
 @njit
@@ -40,9 +24,23 @@ def _near_body(x0, x1, x2, margin, ftype, fR, fp, fprm, fr, sc, sr, gc, gr, gsta
     for f in range(ftype.shape[0]):
         if math.sqrt((x0 - fp[f, 0]) ** 2 + (x1 - fp[f, 1]) ** 2 + (x2 - fp[f, 2]) ** 2) - fr[f] > margin:
             continue
-        if _sdf(ftype[f], fR[f], fp[f], fprm[f], x0, x1, x2) <= margin:
+        if sdf(ftype[f], fR[f], fp[f], fprm[f], x0, x1, x2) <= margin:
             return True
     return False
+
+
+@njit
+def _cell(x, y, w, lo, voxel, dims, table_z, table_lo, table_hi):
+    """(i, j, k, where): the voxel of a world point; where is 0 outside the grid, 1 on the table
+    top (z <= table_z over its footprint), 2 inside."""
+    i = int(math.floor((x - lo[0]) / voxel))
+    j = int(math.floor((y - lo[1]) / voxel))
+    k = int(math.floor((w - lo[2]) / voxel))
+    if i < 0 or j < 0 or k < 0 or i >= dims[0] or j >= dims[1] or k >= dims[2]:
+        return i, j, k, 0
+    if w <= table_z and x >= table_lo[0] and x <= table_hi[0] and y >= table_lo[1] and y <= table_hi[1]:
+        return i, j, k, 1
+    return i, j, k, 2
 
 
 @njit
@@ -65,13 +63,9 @@ def mark_depth(depth, stride, fx, fy, cx, cy, near, far, R, t, lo, voxel, dims, 
             x = R[0, 0] * xc + R[0, 1] * yc + R[0, 2] * z + t[0]
             y = R[1, 0] * xc + R[1, 1] * yc + R[1, 2] * z + t[1]
             w = R[2, 0] * xc + R[2, 1] * yc + R[2, 2] * z + t[2]
-            i = int(math.floor((x - lo[0]) / voxel))
-            j = int(math.floor((y - lo[1]) / voxel))
-            k = int(math.floor((w - lo[2]) / voxel))
-            if i < 0 or j < 0 or k < 0 or i >= dims[0] or j >= dims[1] or k >= dims[2]:
-                continue
-            seen += 1
-            if w <= table_z and x >= table_lo[0] and x <= table_hi[0] and y >= table_lo[1] and y <= table_hi[1]:
+            i, j, k, where = _cell(x, y, w, lo, voxel, dims, table_z, table_lo, table_hi)
+            seen += where > 0
+            if where < 2:
                 continue
             if body_cells[i, j, k] and _near_body(x, y, w, margin, ftype, fR, fp, fprm, fr, sc, sr, gc, gr, gstart):
                 robot[v, u] = True
@@ -90,15 +84,9 @@ def mark_points(xyz, lo, voxel, dims, table_z, table_lo, table_hi, grid, body_ce
         x, y, w = xyz[n, 0], xyz[n, 1], xyz[n, 2]
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(w)):
             continue
-        i = int(math.floor((x - lo[0]) / voxel))
-        j = int(math.floor((y - lo[1]) / voxel))
-        k = int(math.floor((w - lo[2]) / voxel))
-        if i < 0 or j < 0 or k < 0 or i >= dims[0] or j >= dims[1] or k >= dims[2]:
-            continue
-        seen += 1
-        if w <= table_z and x >= table_lo[0] and x <= table_hi[0] and y >= table_lo[1] and y <= table_hi[1]:
-            continue
-        if grid[i, j, k]:
+        i, j, k, where = _cell(x, y, w, lo, voxel, dims, table_z, table_lo, table_hi)
+        seen += where > 0
+        if where < 2 or grid[i, j, k]:
             continue
         if body_cells[i, j, k] and _near_body(x, y, w, margin, ftype, fR, fp, fprm, fr, sc, sr, gc, gr, gstart):
             continue
@@ -123,35 +111,6 @@ def _depth_at(depth, u, v, near, far, reach):
                 if zz >= near and zz <= far and zz < best:
                     best = zz
     return best
-
-
-@njit
-def robot_pixels(depth, fx, fy, cx, cy, near, far, R, t, lo, voxel, dims, table_z, table_lo, table_hi, body_cells,
-                 margin, ftype, fR, fp, fprm, fr, sc, sr, gc, gr, gstart):
-    """bool (H, W): the pixels whose point lies within ``margin`` of NICOL's body (not the
-    table top's, which is known)."""
-    H, W = depth.shape
-    out = np.zeros((H, W), np.bool_)
-    for v in range(H):
-        for u in range(W):
-            z = depth[v, u]
-            if not (z >= near and z <= far):
-                continue
-            xc = (u - cx) * z / fx
-            yc = (v - cy) * z / fy
-            x = R[0, 0] * xc + R[0, 1] * yc + R[0, 2] * z + t[0]
-            y = R[1, 0] * xc + R[1, 1] * yc + R[1, 2] * z + t[1]
-            w = R[2, 0] * xc + R[2, 1] * yc + R[2, 2] * z + t[2]
-            i = int(math.floor((x - lo[0]) / voxel))
-            j = int(math.floor((y - lo[1]) / voxel))
-            k = int(math.floor((w - lo[2]) / voxel))
-            if i < 0 or j < 0 or k < 0 or i >= dims[0] or j >= dims[1] or k >= dims[2]:
-                continue
-            if w <= table_z and x >= table_lo[0] and x <= table_hi[0] and y >= table_lo[1] and y <= table_hi[1]:
-                continue
-            if body_cells[i, j, k] and _near_body(x, y, w, margin, ftype, fR, fp, fprm, fr, sc, sr, gc, gr, gstart):
-                out[v, u] = True
-    return out
 
 
 @njit
