@@ -3,14 +3,15 @@
 For seeded scenes of the four families and seeded blocked side-grasp queries in them, the hybrid
 planner plans each query three ways, side by side: on the true cuboids; from the head camera's
 depth image (rendered with the arm at the query's start, ``perceive_depth``) with ``unknown:
-occupied``; and with ``unknown: free``. Every returned plan is re-checked against the true
+occupied`` (the defaults: NICOL's own shadow counts as unseen too); with ``self_shadow: free``;
+and with ``unknown: free``. Every returned plan is re-checked against the true
 cuboids by Drake alone (``tier="drake"``) every 0.0005 rad, and its TOPPRA-timed trajectory
 every 1 ms. Per family it prints success, median time (perception included for the camera
 rows) and the plans that touch a true cuboid; and the camera frame's costs (render, frame to
 obstacles).
 
-Resumable: each query's rows are appended to ``--out`` (JSON lines) as they finish; a rerun
-skips the queries already there and prints the table over all of them.
+Resumable: each query's row is appended to ``--out`` (JSON lines) as it finishes (the last line
+of a query counts); a rerun plans only what is missing and prints the table over all of them.
 
     python experiments/bench_perception.py --scenes 63 --queries 4 --out runs/perception.jsonl
 """
@@ -30,7 +31,10 @@ sys.path.insert(0, os.path.dirname(__file__))
 import numpy as np  # noqa: E402
 from common import md_table, pin_threads, quiet_drake  # noqa: E402
 
-MODES = ("cuboids", "occupied", "free")
+#: cuboids: the truth; occupied: the defaults (unseen space and NICOL's own shadow are obstacle);
+#: shadow_free: unseen space is obstacle, what NICOL's body hides is free; free: only what is seen.
+MODES = ("cuboids", "occupied", "shadow_free", "free")
+SETTINGS = {"occupied": {}, "shadow_free": {"self_shadow": "free"}, "free": {"unknown": "free"}}
 
 
 def queries_of(scenes: int, per_scene: int, seed: int, first: int = 0):
@@ -105,10 +109,10 @@ def run(args, done: dict) -> None:
     truth = CollisionChecker(threads=1, tier="drake")
     planner = make_planner(PlannerSpec.from_dict({"name": "hybrid"}), checker)
     extra = {} if args.voxel is None else {"voxel": args.voxel}
-    settings = {m: PerceptionSettings(unknown=m, **extra) for m in ("occupied", "free")}
+    settings = {m: PerceptionSettings(**SETTINGS[m], **extra) for m in SETTINGS}
     os.makedirs(os.path.dirname(args.out) or ".", exist_ok=True)
     for batch in queries_of(args.scenes, args.queries, args.seed, args.first_scene):
-        todo = [b for b in batch if b[0] not in done]
+        todo = [b for b in batch if b[0] not in done or any(f"{m}_status" not in done[b[0]] for m in MODES)]
         if not todo:
             continue
         scene = batch[0][2]
@@ -117,15 +121,16 @@ def run(args, done: dict) -> None:
         DepthRenderer(Scene(scene.cuboids))  # (the renderer's build, timed on its own)
         build_s = time.perf_counter() - t
         for qid, family, scene, q in todo:
-            row = {"id": qid, "family": family, "build_s": build_s}
-            for mode in MODES:
+            row = dict(done.get(qid, {"id": qid, "family": family, "build_s": build_s}))
+            for mode in [m for m in MODES if f"{m}_status" not in row]:
                 t = time.perf_counter()
                 if mode == "cuboids":
                     planned_in, seen = scene, None
                 else:
                     t1 = time.perf_counter()
                     seen = perceive_scene(scene, q.q_start, settings[mode])
-                    row["frame_s"] = time.perf_counter() - t1  # render + frame to obstacles
+                    if mode == "free":
+                        row["frame_s"] = time.perf_counter() - t1  # render + frame to obstacles
                     row[f"{mode}_perceive_s"] = seen.seconds
                     row[f"{mode}_points"] = seen.num_points
                     planned_in = Scene(points=seen.sets)
@@ -153,6 +158,7 @@ def run(args, done: dict) -> None:
 
 
 def report(rows: list[dict]) -> None:
+    rows = [r for r in rows if all(f"{m}_status" in r for m in MODES)]
     if not rows:
         print("no queries yet")
         return
@@ -170,16 +176,16 @@ def report(rows: list[dict]) -> None:
             touch = sum(bool(r.get(f"{mode}_path_touches")) or bool(r.get(f"{mode}_timed_touches")) for r in sel)
             line.append(touch)
         table.append(line)
-    print(md_table(["family", "queries", "success: cuboids", "camera, occupied", "camera, free",
-                    "median s: cuboids", "occupied", "free", "touch a true cuboid: cuboids", "occupied", "free"],
-                   table, "lrrrrrrrrrr"))
-    for mode in ("occupied", "free"):
+    print(md_table(["family", "queries", "success: cuboids", "camera: occupied", "shadow free", "free",
+                    "median s: cuboids", "occupied", "shadow free", "free", "touch a true cuboid: cuboids",
+                    "occupied", "shadow free", "free"], table, "lrrrrrrrrrrrrr"))
+    for mode in MODES[1:]:
         st = {}
         for r in rows:
             if r[f"{mode}_status"] != "success":
                 st[r[f"{mode}_status"]] = st.get(r[f"{mode}_status"], 0) + 1
         print(f"camera ({mode}) failures: " + (", ".join(f"{k} {v}" for k, v in sorted(st.items())) or "none"))
-    for mode in ("occupied", "free"):
+    for mode in MODES[1:]:
         both = [r for r in rows if r["cuboids_status"] == "success" and r[f"{mode}_status"] == "success"]
         if both:
             render = [r["frame_s"] - r["free_perceive_s"] for r in both]
@@ -193,7 +199,7 @@ def report(rows: list[dict]) -> None:
     print(f"goals the camera makes unreachable: {occluded} in unseen space (valid with unknown: free), {inflated} "
           f"within the seen voxels' balls (invalid even with unknown: free, valid among the true cuboids)")
     frame = [r["frame_s"] for r in rows if "frame_s" in r]
-    occ = [r["occupied_perceive_s"] for r in rows]
+    occ = [r["occupied_perceive_s"] for r in rows if "occupied_perceive_s" in r]
     free = [r["free_perceive_s"] for r in rows]
     print(f"camera frame (render + obstacles) median {1e3 * np.median(frame):.1f} ms; frame to obstacles "
           f"median {1e3 * np.median(occ):.1f} ms (occupied), {1e3 * np.median(free):.1f} ms (free); points "

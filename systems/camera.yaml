@@ -1,12 +1,15 @@
 # NICOL reaches around a wall it only sees: its head camera renders the scene, Drake's
 # DepthImageToPointCloud makes the cloud, and the planner plans against the cloud's obstacles
-# (the space behind what the camera saw counts as obstacle); TOPPRA times the plan and an
-# inverse-dynamics controller tracks it. Run:
+# (the space behind what the camera saw, and behind NICOL's own body, counts as obstacle);
+# TOPPRA times the plan and an inverse-dynamics controller tracks it. Run:
 #   nicol-drake simulate --scenario systems/camera.yaml --meshcat-html camera.html
 scene:
   cuboids:
     - {name: wall, size: [0.2, 0.06, 0.3], translation: [0.6, -0.3, 0.95], rpy: [0.0, 0.0, 0.0]}
-start: [1.57, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+# a side grasp at (0.53, -0.77, 1.09) m, on the other side of the wall: the straight line to the
+# goal runs through it. (From home, stretched over the table, the arm hides the way down from the
+# camera, and what it hides counts as unseen space: no plan.)
+start: [1.423, 0.212, -0.654, 0.038, -0.109, 0.039, -0.128, 0.552]
 goal: [1.197, 0.544, 0.214, -0.109, -0.158, -0.107, -0.286, -0.626]
 planner:
   name: rrtconnect

@@ -15,8 +15,8 @@
    ``unknown_depth``: by default all the way) and that no camera sees in front of a surface is
    an obstacle too (a ball
    containing the voxel), so the unseen back of a box cannot be hit; voxels at NICOL's body (its
-   own shadow) are left out, and with ``self_shadow="free"`` (the default) so is all that
-   NICOL's body hides (behind its pixels). A pixel without a depth takes the nearest depth within
+   own shadow) are left out, and with ``self_shadow="free"`` so is all that NICOL's body hides
+   (behind its pixels; by default that counts as unseen space too). A pixel without a depth takes the nearest depth within
    :data:`DROPOUT_REACH` pixels (a hole inside an observed region: the unknown starts sooner,
    conservative). ``"free"``: only what was seen.
 
@@ -62,9 +62,10 @@ class PerceptionSettings:
         unknown: ``"occupied"`` or ``"free"`` (what the cameras do not see).
         unknown_depth: how far behind an observed surface unseen space counts as obstacle (m;
             the default: all of it, to the camera's far plane, inside the workspace).
-        self_shadow: what NICOL's own body hides from the cameras: ``"free"`` (the default; the
-            arm is there, and a box hidden under it is not seen) or ``"occupied"`` (counted as
-            unseen space: the arm can then leave only into space a camera saw free).
+        self_shadow: what NICOL's own body hides from the cameras: ``"occupied"`` (the default:
+            counted as unseen space, so the arm can leave only into space a camera saw free, or
+            that its own body filled) or ``"free"`` (assumed free: a box the arm hides is not
+            there for the planner; measured to let 1 plan in 1,008 touch a box the arm hid).
         unknown_voxel: edge of the grid of unseen space (m).
         max_points: a perceived set keeps at most this many balls (merged beyond it).
     """
@@ -78,7 +79,7 @@ class PerceptionSettings:
     unknown_depth: float = 3.0
     unknown_voxel: float = 0.02
     max_points: int = 100_000
-    self_shadow: str = "free"
+    self_shadow: str = "occupied"
 
     def __post_init__(self):
         number("perception.voxel", self.voxel, low=0.002, high=0.1, numpy=False, unit="m")
