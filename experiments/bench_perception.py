@@ -33,7 +33,7 @@ from common import md_table, pin_threads, quiet_drake  # noqa: E402
 
 #: cuboids: the truth; occupied: the defaults (unseen space and NICOL's own shadow are obstacle);
 #: shadow_free: unseen space is obstacle, what NICOL's body hides is free; free: only what is seen.
-MODES = ("cuboids", "occupied", "shadow_free", "free")
+ALL_MODES = MODES = ("cuboids", "occupied", "shadow_free", "free")
 SETTINGS = {"occupied": {}, "shadow_free": {"self_shadow": "free"}, "free": {"unknown": "free"}}
 
 
@@ -74,7 +74,12 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--voxel", type=float, default=None, help="PerceptionSettings.voxel (default its default)")
     ap.add_argument("--report", action="store_true", help="print the table of --out and stop")
+    ap.add_argument("--modes", default=",".join(ALL_MODES), help="comma-separated, of " + ", ".join(ALL_MODES))
+    ap.add_argument("--cameras", default="head", help="'head', or a JSON list of cameras: \"head\" or "
+                                                      "{\"name\", \"eye\": [x, y, z], \"target\": [x, y, z]} each")
     args = ap.parse_args(argv)
+    global MODES
+    MODES = tuple(m for m in ALL_MODES if m in args.modes.split(","))
     pin_threads(1)
     quiet_drake()
     done = {}
@@ -108,8 +113,14 @@ def run(args, done: dict) -> None:
     timing_checker = CollisionChecker(threads=1)
     truth = CollisionChecker(threads=1, tier="drake")
     planner = make_planner(PlannerSpec.from_dict({"name": "hybrid"}), checker)
+    from nicol_drake.perception import HEAD_CAMERA, DepthCamera
+
+    cams = []
+    for c in (["head"] if args.cameras == "head" else json.loads(args.cameras)):
+        cams.append(HEAD_CAMERA if c == "head" else DepthCamera.looking_at(c["name"], c["eye"], c["target"]))
+    cams = tuple(cams)
     extra = {} if args.voxel is None else {"voxel": args.voxel}
-    settings = {m: PerceptionSettings(**SETTINGS[m], **extra) for m in SETTINGS}
+    settings = {m: PerceptionSettings(**SETTINGS[m], **extra) for m in SETTINGS if m in MODES}
     os.makedirs(os.path.dirname(args.out) or ".", exist_ok=True)
     for batch in queries_of(args.scenes, args.queries, args.seed, args.first_scene):
         todo = [b for b in batch if b[0] not in done or any(f"{m}_status" not in done[b[0]] for m in MODES)]
@@ -118,7 +129,7 @@ def run(args, done: dict) -> None:
         scene = batch[0][2]
         truth.set_scene(scene)
         t = time.perf_counter()
-        DepthRenderer(Scene(scene.cuboids))  # (the renderer's build, timed on its own)
+        DepthRenderer(Scene(scene.cuboids), cams)  # (the renderer's build, timed on its own)
         build_s = time.perf_counter() - t
         for qid, family, scene, q in todo:
             row = dict(done.get(qid, {"id": qid, "family": family, "build_s": build_s}))
@@ -128,9 +139,10 @@ def run(args, done: dict) -> None:
                     planned_in, seen = scene, None
                 else:
                     t1 = time.perf_counter()
-                    seen = perceive_scene(scene, q.q_start, settings[mode])
+                    seen = perceive_scene(scene, q.q_start, settings[mode], cameras=cams)
+                    row[f"{mode}_frame_s"] = time.perf_counter() - t1  # render + frame to obstacles
                     if mode == "free":
-                        row["frame_s"] = time.perf_counter() - t1  # render + frame to obstacles
+                        row["frame_s"] = row[f"{mode}_frame_s"]
                     row[f"{mode}_perceive_s"] = seen.seconds
                     row[f"{mode}_points"] = seen.num_points
                     planned_in = Scene(points=seen.sets)
@@ -176,9 +188,11 @@ def report(rows: list[dict]) -> None:
             touch = sum(bool(r.get(f"{mode}_path_touches")) or bool(r.get(f"{mode}_timed_touches")) for r in sel)
             line.append(touch)
         table.append(line)
-    print(md_table(["family", "queries", "success: cuboids", "camera: occupied", "shadow free", "free",
-                    "median s: cuboids", "occupied", "shadow free", "free", "touch a true cuboid: cuboids",
-                    "occupied", "shadow free", "free"], table, "lrrrrrrrrrrrrr"))
+    names = [m.replace("_", " ") for m in MODES]
+    head = ["family", "queries"] + [f"success: {n}" if i == 0 else n for i, n in enumerate(names)] \
+        + [f"median s: {n}" if i == 0 else n for i, n in enumerate(names)] \
+        + [f"touch a true cuboid: {n}" if i == 0 else n for i, n in enumerate(names)]
+    print(md_table(head, table, "lr" + "r" * (3 * len(MODES))))
     for mode in MODES[1:]:
         st = {}
         for r in rows:
@@ -188,23 +202,27 @@ def report(rows: list[dict]) -> None:
     for mode in MODES[1:]:
         both = [r for r in rows if r["cuboids_status"] == "success" and r[f"{mode}_status"] == "success"]
         if both:
-            render = [r["frame_s"] - r["free_perceive_s"] for r in both]
+            render = [r.get(f"{mode}_frame_s", r.get("frame_s", 0.0))
+                      - (r[f"{mode}_perceive_s"] if f"{mode}_frame_s" in r else r.get("free_perceive_s", 0.0))
+                      for r in both]
             total = np.median([r[f"{mode}_s"] / r["cuboids_s"] for r in both])
             planning = np.median([(r[f"{mode}_s"] - g - r[f"{mode}_perceive_s"]) / r["cuboids_s"]
                                   for r, g in zip(both, render)])
             print(f"camera ({mode}) over cuboids, paired median over the {len(both)} queries both solved: "
                   f"{total:.2f}x with the camera frame (render and obstacles), {planning:.2f}x planning alone")
-    occluded = sum(r["occupied_status"] == "goal_invalid" and r["free_status"] != "goal_invalid" for r in rows)
-    inflated = sum(r["free_status"] == "goal_invalid" and r["cuboids_status"] != "goal_invalid" for r in rows)
-    print(f"goals the camera makes unreachable: {occluded} in unseen space (valid with unknown: free), {inflated} "
-          f"within the seen voxels' balls (invalid even with unknown: free, valid among the true cuboids)")
-    frame = [r["frame_s"] for r in rows if "frame_s" in r]
-    occ = [r["occupied_perceive_s"] for r in rows if "occupied_perceive_s" in r]
-    free = [r["free_perceive_s"] for r in rows]
-    print(f"camera frame (render + obstacles) median {1e3 * np.median(frame):.1f} ms; frame to obstacles "
-          f"median {1e3 * np.median(occ):.1f} ms (occupied), {1e3 * np.median(free):.1f} ms (free); points "
-          f"median {int(np.median([r['occupied_points'] for r in rows])):,} (occupied), "
-          f"{int(np.median([r['free_points'] for r in rows])):,} (free)")
+    if "free" in MODES and "occupied" in MODES:
+        occluded = sum(r["occupied_status"] == "goal_invalid" and r["free_status"] != "goal_invalid" for r in rows)
+        inflated = sum(r["free_status"] == "goal_invalid" and r["cuboids_status"] != "goal_invalid" for r in rows)
+        print(f"goals the camera makes unreachable: {occluded} in unseen space (valid with unknown: free), {inflated} "
+              f"within the seen voxels' balls (invalid even with unknown: free, valid among the true cuboids)")
+    for mode in MODES[1:]:
+        frame = [r.get(f"{mode}_frame_s", r.get("frame_s") if mode == "free" else None) for r in rows]
+        frame = [f for f in frame if f is not None]
+        print(f"camera ({mode}): frame (render + obstacles) median {1e3 * np.median(frame):.1f} ms; to obstacles "
+              f"median {1e3 * np.median([r[f'{mode}_perceive_s'] for r in rows]):.1f} ms; balls median "
+              f"{int(np.median([r[f'{mode}_points'] for r in rows])):,}" if frame else
+              f"camera ({mode}): to obstacles median {1e3 * np.median([r[f'{mode}_perceive_s'] for r in rows]):.1f} "
+              f"ms; balls median {int(np.median([r[f'{mode}_points'] for r in rows])):,}")
     print("ground truth: each returned plan's path every 0.0005 rad and its timed trajectory every 1 ms, "
           "against the true cuboids, by Drake alone")
 

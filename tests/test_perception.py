@@ -235,3 +235,15 @@ def test_a_drake_camera_with_depth_noise_drops_pixels():
         xyz = np.asarray(cloud.xyzs()).T
         counts.append(int(np.isfinite(xyz).all(axis=1).sum()))
     assert counts[0] > 1000 and 0.7 * counts[0] < counts[1] < 0.9 * counts[0]
+
+
+def test_an_external_camera_looking_at_a_target():
+    cam = DepthCamera.looking_at("side", (0.5, -1.5, 1.6), (0.5, -0.4, 0.9))
+    X = cam.pose()
+    np.testing.assert_allclose(X[:3, :3] @ X[:3, :3].T, np.eye(3), atol=1e-9)
+    axis = np.array([0.5, -0.4, 0.9]) - X[:3, 3]
+    np.testing.assert_allclose(X[:3, 2], axis / np.linalg.norm(axis), atol=1e-9)
+    assert X[2, 1] < 0  # image down has the world's -z in it
+    assert DepthCamera.from_dict({"name": "side", "translation": list(cam.translation), "rpy": list(cam.rpy)}) == cam
+    with pytest.raises(ConfigError, match="distinct"):
+        DepthCamera.looking_at("x", (1, 1, 1), (1, 1, 1))

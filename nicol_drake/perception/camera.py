@@ -99,6 +99,25 @@ class DepthCamera:
     def from_dict(cls, d, what: str = "camera") -> "DepthCamera":
         return dataclass_from_dict(cls, d, what)
 
+    @classmethod
+    def looking_at(cls, name: str, eye, target, **kw) -> "DepthCamera":
+        """An external camera at ``eye`` (m, world) whose optical axis passes through ``target``,
+        image "down" as near the world's -z as the axis allows."""
+        eye, target = np.asarray(eye, float), np.asarray(target, float)
+        z = target - eye
+        if not np.all(np.isfinite(z)) or np.linalg.norm(z) < 1e-6:
+            raise ConfigError(f"camera {name!r}: eye and target must be distinct finite points")
+        z /= np.linalg.norm(z)
+        y = np.array([0.0, 0.0, -1.0]) - z * -z[2]
+        if np.linalg.norm(y) < 1e-6:  # looking straight down or up: image down along world -x
+            y = np.array([-1.0, 0.0, 0.0]) - z * -z[0]
+        y /= np.linalg.norm(y)
+        R = np.column_stack([np.cross(y, z), y, z])
+        from pydrake.math import RollPitchYaw, RotationMatrix
+
+        rpy = RollPitchYaw(RotationMatrix(R)).vector()
+        return cls(name=name, translation=tuple(eye), rpy=tuple(float(v) for v in rpy), **kw)
+
     @property
     def intrinsics(self) -> tuple[float, float, float, float]:
         """(fx, fy, cx, cy) as Drake's ``CameraInfo(width, height, fov_y)`` has them."""
