@@ -73,6 +73,7 @@ def main(argv=None) -> int:
     ap.add_argument("--truth-dt", type=float, default=0.001, help="ground-truth trajectory step (s)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--voxel", type=float, default=None, help="PerceptionSettings.voxel (default its default)")
+    ap.add_argument("--perception", default="{}", help="JSON of further PerceptionSettings fields, for every mode")
     ap.add_argument("--report", action="store_true", help="print the table of --out and stop")
     ap.add_argument("--modes", default=",".join(ALL_MODES), help="comma-separated, of " + ", ".join(ALL_MODES))
     ap.add_argument("--cameras", default="head", help="'head', or a JSON list of cameras: \"head\" or "
@@ -119,7 +120,7 @@ def run(args, done: dict) -> None:
     for c in (["head"] if args.cameras == "head" else json.loads(args.cameras)):
         cams.append(HEAD_CAMERA if c == "head" else DepthCamera.looking_at(c["name"], c["eye"], c["target"]))
     cams = tuple(cams)
-    extra = {} if args.voxel is None else {"voxel": args.voxel}
+    extra = {**({} if args.voxel is None else {"voxel": args.voxel}), **json.loads(args.perception)}
     settings = {m: PerceptionSettings(**SETTINGS[m], **extra) for m in SETTINGS if m in MODES}
     os.makedirs(os.path.dirname(args.out) or ".", exist_ok=True)
     for batch in queries_of(args.scenes, args.queries, args.seed, args.first_scene):
