@@ -98,15 +98,32 @@ def test_a_shifted_normaliser_is_refused(good, tmp_path):
     ("horizon", 8, "reference sample"),
 ])
 def test_a_config_that_does_not_describe_the_weights_is_refused(good, tmp_path, field, value, match):
+    from nicol_drake.learning.checkpoint import config_sha256
+
     bad = _copy(good, tmp_path, f"config_{field}")
     _edit_config(bad, lambda d: d["model"].update({field: value}))
+    with pytest.raises(FormatError, match="config_sha256"):
+        load_checkpoint(bad)
+    _edit_config(bad, lambda d: d.update({"config_sha256": config_sha256(d)}))  # a careless tool's renewed seal
     with pytest.raises(FormatError, match=match):
+        load_checkpoint(bad)
+
+
+@pytest.mark.parametrize("section, field, value", [
+    ("model", "sampling_steps", 1), ("model", "line_cap", 10.0), ("extra", "teacher_sha256", "0" * 64),
+])
+def test_a_setting_the_reference_sample_does_not_exercise_is_refused_when_changed(tmp_path, section, field, value):
+    from nicol_drake.resources import models_dir
+
+    bad = shutil.copytree(models_dir() / "checkpoints" / "keypoints_line", tmp_path / "edited")
+    _edit_config(bad, lambda d: d[section].update({field: value}))
+    with pytest.raises(FormatError, match="changed after the checkpoint was sealed"):
         load_checkpoint(bad)
 
 
 def test_an_unsealed_checkpoint_is_refused_until_sealed(good, tmp_path):
     old = _copy(good, tmp_path, "unsealed")
-    _edit_config(old, lambda d: (d.pop("files"), d.pop("reference_sample")))
+    _edit_config(old, lambda d: (d.pop("files"), d.pop("reference_sample"), d.pop("config_sha256")))
     with pytest.raises(FormatError, match="seal"):
         load_checkpoint(old)
     seal_checkpoint(old)

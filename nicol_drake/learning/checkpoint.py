@@ -6,11 +6,13 @@ A checkpoint directory holds::
                          "model": ModelConfig.to_dict(), "schedule": {...}, "normalizer": {"kind", "dim"},
                          "weights": "ema" | "model", "extra": {...: dataset hash, command, ...},
                          "files": {name: sha256 of every other file},
-                         "reference_sample": {fixed seed and query, the plans the model made}}
+                         "reference_sample": {fixed seed and query, the plans the model made},
+                         "config_sha256": sha256 of all of the above but the seal}
     model.safetensors   the model's state dict: U-Net, encoder, normaliser lower/upper
 
-A checkpoint proves it is intact on load: every file must match its SHA-256 (bit flips, a
-replaced file), and the model must reproduce its reference sample (DDIM-2 from a fixed seed and
+A checkpoint proves it is intact on load: ``config.json`` must match its own SHA-256 (a setting
+changed by hand), every file must match its SHA-256 (bit flips, a replaced file), and the model
+must reproduce its reference sample (DDIM-2 from a fixed seed and
 a fixed query, within :data:`REFERENCE_TOLERANCE` rad), so a config that does not describe the
 weights -- a shifted normaliser, another prediction type or horizon, a changed schedule -- is
 refused with a :class:`FormatError` before it plans anything. ``tools/seal_checkpoint.py`` adds
@@ -127,15 +129,44 @@ def file_sha256(path: Path) -> str:
     return h.hexdigest()
 
 
+#: The parts of ``config.json`` that are the seal itself; the seal's ``config_sha256`` covers all
+#: the rest (the model, schedule, normaliser and sampling settings, and ``extra``).
+SEAL_KEYS = ("files", "reference_sample", "config_sha256")
+
+
+def config_sha256(config: dict) -> str:
+    """SHA-256 of ``config`` without :data:`SEAL_KEYS`, as canonical JSON (sorted keys)."""
+    import hashlib
+
+    body = {k: v for k, v in config.items() if k not in SEAL_KEYS}
+    return hashlib.sha256(json.dumps(body, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+
+
 def seal(directory: Path, config: dict, model: KeypointDiffusionModel | None = None) -> dict:
-    """``config`` with the SHA-256 of every file in ``directory`` (but ``config.json``) and, with
-    ``model``, its reference sample."""
+    """``config`` with the SHA-256 of every file in ``directory`` (but ``config.json``), of its
+    own content (``config_sha256``) and, with ``model``, its reference sample."""
     config = dict(config)
     config["files"] = {p.name: file_sha256(p) for p in sorted(Path(directory).iterdir())
                        if p.is_file() and p.name != CONFIG_FILE}
     if model is not None:
         config["reference_sample"] = reference_sample(model)
+    config["config_sha256"] = config_sha256(config)
     return config
+
+
+def verify_config(directory: Path, data: dict) -> None:
+    """The config's content matches its ``config_sha256``; raise FormatError if not (a setting
+    the reference sample does not exercise, such as the sampling steps or the line features'
+    cap, changed by hand)."""
+    where = Path(directory) / CONFIG_FILE
+    stored = data.get("config_sha256")
+    if not isinstance(stored, str):
+        raise FormatError(f"{where}: no seal of its own content ('config_sha256'); seal it with "
+                          f"tools/seal_checkpoint.py")
+    if config_sha256(data) != stored:
+        raise FormatError(f"{where}: its content differs from its seal ('config_sha256'): a setting was changed "
+                          f"after the checkpoint was sealed; restore it, or reseal with tools/seal_checkpoint.py "
+                          f"if the change is meant")
 
 
 def verify_files(directory: Path, data: dict) -> None:
@@ -348,6 +379,7 @@ def load_checkpoint(path_or_name, device="cpu") -> KeypointDiffusionModel:
     """
     directory = resolve_checkpoint(path_or_name)
     config, data = read_checkpoint_config(directory)
+    verify_config(directory, data)
     verify_files(directory, data)
     model = _model_from_files(directory, config, data)
     verify_reference_sample(model, data, directory / CONFIG_FILE)
