@@ -196,7 +196,8 @@ def summary_line(i: int, result: dict) -> str:
         return (f"query {i}: {status} ({result['planner']}), {len(result['keypoints'])} keypoints, "
                 f"length {result['length']:.3f} rad, {result['times']['total']:.3f} s")
     by = f" ({result['planner']})" if result["planner"] else ""
-    return f"query {i}: {status}{by}: {STATUS_REASONS.get(status, status)}, {result['times']['total']:.3f} s"
+    why = result.get("reason") or STATUS_REASONS.get(status, status)
+    return f"query {i}: {status}{by}: {why}, {result['times']['total']:.3f} s"
 
 
 def run(args) -> int:

@@ -59,6 +59,47 @@ class DiagnosticsMixin:
             out = min(out, float(self.point_clearance(q[None], influence_distance).min()))
         return out
 
+    def collisions(self, q) -> list[dict]:
+        """Every penetrating pair at ``q``, deepest first: ``{"a", "b", "depth"}`` (m), naming
+        NICOL's bodies, the scene's cuboids (``cuboid 'box0'``) and its point sets (``points
+        'cloud.ply'``). Drake's penetrations for the geometry, the exact point kernel for points."""
+        q = validate_q(q)
+        checker = self._checker
+        checker.UpdatePositions(q)
+        sg = self.model.scene_graph
+        query = sg.get_query_output_port().Eval(checker.model_context().scene_graph_context())
+        inspector = query.inspector()
+        plant = self.model.plant
+        slot_names = {}
+        scene = self.scene
+        if scene is not None and self._plant_scene is None:
+            for k, g in enumerate(self._slots[: len(scene.cuboids)]):
+                slot_names[g] = f"cuboid {scene.cuboids[k].name!r}"
+
+        def name(g):
+            if g in slot_names:
+                return slot_names[g]
+            body = plant.GetBodyFromFrameId(inspector.GetFrameId(g))
+            if body.name() == "world":
+                text = inspector.GetName(g)
+                return f"cuboid {text.split('/')[-1]!r}" if text.startswith("scene/") or "scene/" in text else text
+            return body.name()
+
+        out = [{"a": name(p.id_A), "b": name(p.id_B), "depth": float(p.depth)}
+               for p in query.ComputePointPairPenetration()]
+        if self.has_points and scene is not None:
+            bodies = SphereModel.load().bodies
+            tier = self.spheres if self.spheres is not None else self._points_only
+            for ps in scene.points:
+                if not ps.xyz.size:
+                    continue
+                one = type(tier)(padding=self.padding, threads=1)
+                one.set_scene(type(scene)(points=(ps,)))
+                d = one.point_clearance(q[None], 1e-3)[0]
+                for k in np.flatnonzero(d < 0):
+                    out.append({"a": bodies[k], "b": f"points {ps.label!r}", "depth": float(-d[k])})
+        return sorted(out, key=lambda c: -c["depth"])
+
     def colliding_pairs(self, q) -> list[tuple[str, str]]:
         """Names of the body pairs in contact at ``q`` (for diagnostics)."""
         q = validate_q(q)

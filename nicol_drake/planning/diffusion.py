@@ -26,7 +26,7 @@ from ..learning.sphere_cost import SphereCost
 from ..robot import validate_q
 from ..validate import boolean, integer, number
 from .repair import RepairSettings, repair
-from .result import PlanResult
+from .result import PlanResult, endpoint_reason
 from .retreat import RETREAT_WHERE, hand_covered, retreat_configuration
 
 #: How a round's certified candidate is chosen (``DiffusionSettings.selection``).
@@ -428,19 +428,19 @@ class DiffusionPlanner:
 
         candidates: list = []
 
-        def done(status, keypoints=None, rate=float("nan"), rounds=0):
+        def done(status, keypoints=None, rate=float("nan"), rounds=0, reason=""):
             times["total"] = time.perf_counter() - t0
             return PlanResult(status=status, keypoints=np.zeros((0, 8)) if keypoints is None else keypoints,
                               planner=self.name, times=dict(times),
                               statistics={"rounds": rounds, "in_batch_success_rate": rate},
                               certified=status == "success", clearance_floor=self.checker.clearance_floor,
-                              candidates=candidates)
+                              candidates=candidates, reason=reason)
 
         valid = self.checker.check_configs(np.array([q_start, q_goal]))  # one batched call
         if not valid[0]:
-            return done("start_invalid")
+            return done("start_invalid", reason=endpoint_reason(self.checker, q_start, "start"))
         if not valid[1]:
-            return done("goal_invalid")
+            return done("goal_invalid", reason=endpoint_reason(self.checker, q_goal, "goal"))
         generator = torch.Generator()
         if s.seed is not None:
             generator.manual_seed(query_seed(s.seed, q_start, q_goal, attempt))
@@ -516,7 +516,9 @@ class DiffusionPlanner:
             repaired = self._repair(failed, q_start, q_goal, times)
             if repaired is not None:
                 return done("success", repaired, rate=0.0, rounds=rounds)
-            return done("no_plan_found", rate=0.0, rounds=rounds)
+            return done("no_plan_found", rate=0.0, rounds=rounds,
+                        reason=f"no candidate of {rounds} round(s) of {B} reached the goal certified"
+                               + (" (repair tried)" if s.repair_steps else ""))
         # every segment of a surviving candidate was certified, and it runs from q_start exactly
         # to q_goal exactly: the shortest is a certified plan as it stands
         lengths = [np.linalg.norm(np.diff(prefixes[b], axis=0), axis=1).sum() for b in success]

@@ -93,12 +93,16 @@ class HybridPlanner:
                                   certified=True, clearance_floor=self.checker.clearance_floor)
         res = self.diffusion.plan(q_start, q_goal)
         res.times["collision"] += direct_time
+        if res.status in ("start_invalid", "goal_invalid"):
+            res.planner = self.name  # the hybrid's own check of its ends, whichever stage made it
         if res.status == "no_plan_found":
             backup = self.numeric.plan(q_start, q_goal)
             for key in ("inference", "collision", "repair", "retreat"):
                 backup.times[key] += res.times[key]
             backup.statistics.update(res.statistics)
             backup.candidates = res.candidates
+            if not backup.success:
+                backup.reason = f"the network: {res.reason}; then the backup: {backup.reason}"
             res = backup
         if res.success and self.smooth:
             _smooth(self.checker, res, self.smooth_rounds, self.corner_rounds)

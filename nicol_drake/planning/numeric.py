@@ -45,7 +45,7 @@ from ..configs import dataclass_from_dict
 from ..errors import ConfigError
 from ..robot import ARM_LOWER, ARM_UPPER, NUM_JOINTS, validate_q
 from ..validate import boolean, integer, number
-from .result import PlanResult
+from .result import PlanResult, endpoint_reason
 
 logger = logging.getLogger(__name__)
 
@@ -328,10 +328,10 @@ class NumericPlanner:
         checks_begin = checker.num_checks
 
         def result(status, path=None, *, planning_time=0.0, simplification_time=0.0,
-                   straight_line=False) -> PlanResult:
+                   straight_line=False, reason="") -> PlanResult:
             total = time.perf_counter() - t_begin
             res = PlanResult(status=status, keypoints=_empty_path() if path is None else path,
-                             planner=settings.planner,
+                             planner=settings.planner, reason=reason,
                              times={"planning": planning_time, "simplification": simplification_time,
                                     "numeric": total, "total": total},
                              statistics={"num_collision_checks": checker.num_checks - checks_begin,
@@ -342,9 +342,9 @@ class NumericPlanner:
             return res
 
         if not checker.check_config(q_start):
-            return result("start_invalid")
+            return result("start_invalid", reason=endpoint_reason(checker, q_start, "start"))
         if not checker.check_config(q_goal):
-            return result("goal_invalid")
+            return result("goal_invalid", reason=endpoint_reason(checker, q_goal, "goal"))
         straight = np.vstack([q_start, q_goal])
         if np.array_equal(q_start, q_goal):
             return result("success", straight, straight_line=True)
@@ -378,7 +378,9 @@ class NumericPlanner:
                 if checker.check_path(straight):
                     return result("success", straight, planning_time=planning_time, straight_line=True)
             logger.debug("%s: OMPL status %r", settings.planner, status.asString())
-            return result("no_plan_found", planning_time=planning_time)
+            return result("no_plan_found", planning_time=planning_time,
+                          reason=f"{settings.planner} found no certified path within its {settings.time_budget:g} s "
+                                 f"budget ({checker.num_checks - checks_begin:,} collision checks)")
 
         raw = path.copy()
         raw[0], raw[-1] = q_start, q_goal
@@ -402,8 +404,9 @@ class NumericPlanner:
             return result("success", raw, planning_time=planning_time,
                           simplification_time=simplification_time)
         logger.warning("%s: the planned path failed its certification", settings.planner)
-        return result("path_invalid", planning_time=planning_time,
-                      simplification_time=simplification_time)
+        return result("path_invalid", planning_time=planning_time, simplification_time=simplification_time,
+                      reason=f"{settings.planner}'s path failed its certification (OMPL's own motion checks "
+                             f"passed it)")
 
     @staticmethod
     def _simplify(simplifier, ompl_path, deadline: float) -> None:

@@ -52,6 +52,9 @@ class PlanResult:
         clearance_floor: the floor of that certificate (m).
         candidates: the diffusion batch's candidates, ``(keypoints (k, 8), round, certified)`` each,
             for plots; empty for other planners; not part of :meth:`to_dict`.
+        reason: on a failure, why, in words a user can act on: the joint outside its limits, or
+            the deepest colliding pair and its penetration (:func:`endpoint_reason`); the stage
+            that found no plan and the budget it spent. Empty on a success.
     """
 
     status: str
@@ -63,6 +66,7 @@ class PlanResult:
     certified: bool = False
     clearance_floor: float = 0.0
     candidates: list = field(default_factory=list, repr=False)
+    reason: str = ""
 
     #: Largest step (rad) between consecutive samples of :attr:`path` when it is computed.
     path_step = 0.05
@@ -109,7 +113,8 @@ class PlanResult:
                 "keypoints": self.keypoints.tolist(), "path": self.path.tolist(), "length": self.length,
                 "times": {k: float(v) for k, v in self.times.items()},
                 "statistics": {k: plain(v) for k, v in self.statistics.items()},
-                "certified": bool(self.certified), "clearance_floor": float(self.clearance_floor)}
+                "certified": bool(self.certified), "clearance_floor": float(self.clearance_floor),
+                "reason": self.reason}
 
     @classmethod
     def from_dict(cls, d) -> "PlanResult":
@@ -117,7 +122,8 @@ class PlanResult:
         if not isinstance(d, dict):
             raise InputError(f"plan result: expected a mapping, got {type(d).__name__}")
         d = {k: v for k, v in d.items() if k not in ("success", "length")}
-        known = {"status", "keypoints", "path", "planner", "times", "statistics", "certified", "clearance_floor"}
+        known = {"status", "keypoints", "path", "planner", "times", "statistics", "certified", "clearance_floor",
+                 "reason"}
         unknown = set(d) - known
         if unknown:
             raise ConfigError(f"plan result: unknown key(s) {sorted(map(str, unknown))}")
@@ -125,6 +131,26 @@ class PlanResult:
         if stats.get("in_batch_success_rate", 0.0) is None:
             stats["in_batch_success_rate"] = float("nan")
         return cls(**{**d, "statistics": stats})
+
+
+def endpoint_reason(checker, q, which: str) -> str:
+    """Why ``q`` (the ``which`` end: ``"start"`` or ``"goal"``) is not a valid configuration in
+    ``checker``'s scene: the joints outside their limits, or the deepest colliding pairs and
+    their penetration."""
+    from ..robot import ARM_LOWER, ARM_UPPER
+    from ..robot.model import ARM_JOINT_NAMES
+
+    q = np.asarray(q, float)
+    out = [f"{ARM_JOINT_NAMES[j]} = {q[j]:.4f} rad outside [{ARM_LOWER[j]:.4f}, {ARM_UPPER[j]:.4f}]"
+           for j in range(len(q)) if not ARM_LOWER[j] <= q[j] <= ARM_UPPER[j]]
+    if out:
+        return f"the {which} is outside the joint limits: " + "; ".join(out)
+    pairs = checker.collisions(q)
+    if not pairs:
+        return f"the {which} is not collision-free by the checker (padding {checker.padding:g} m)"
+    first = pairs[0]
+    more = f" (and {len(pairs) - 1} more pair{'s' * (len(pairs) > 2)})" if len(pairs) > 1 else ""
+    return f"the {which} collides: {first['a']} with {first['b']}, {1e3 * first['depth']:.1f} mm deep{more}"
 
 
 @runtime_checkable

@@ -104,6 +104,13 @@ class ClosedLoopReport:
         for i, (t, st, pt, tt, d, dev) in enumerate(zip(self.plan_times, self.plan_statuses, self.planning_times,
                                                          self.timing_times, self.plan_durations,
                                                          self.plan_deviations)):
-            lines.append(f"  plan {i} at t = {t:.2f} s: {st}, planning {1e3 * pt:.1f} ms, timing {1e3 * tt:.1f} ms, "
-                         f"duration {d:.2f} s, deviation {dev:.4f} rad")
+            plan = self.plans[i] if i < len(self.plans) else None
+            obstacles = f" (against {plan.obstacles})" if plan is not None and plan.obstacles else ""
+            if st == "success":
+                lines.append(f"  plan {i} at t = {t:.2f} s: {st}{obstacles}, planning {1e3 * pt:.1f} ms, timing "
+                             f"{1e3 * tt:.1f} ms, duration {d:.2f} s, deviation {dev:.4f} rad")
+            else:
+                why = plan.result.reason if plan is not None and plan.result is not None else ""
+                lines.append(f"  plan {i} at t = {t:.2f} s: {st}{obstacles}, planning {1e3 * pt:.1f} ms"
+                             + (f": {why}" if why else ""))
         return "\n".join(lines)
