@@ -156,7 +156,7 @@ def test_a_goal_in_collision_says_so(capsys, scene, tmp_path):
     code, printed, _ = run(capsys, ["plan", "--scene", str(scene), "--start", HOME_TEXT, "--goal",
                                     "1.57,1.8,1.5,0,0,0,0,0", "--planner", "rrtconnect", "--out", str(out)])
     assert code == 1
-    assert "query 0: goal_invalid (rrtconnect): the goal configuration is in collision" in printed, printed
+    assert "query 0: goal_invalid (rrtconnect): the goal collides: " in printed and "mm deep" in printed, printed
     assert "0 keypoints" not in printed and json.loads(out.read_text())["status"] == "goal_invalid"
 
 

@@ -338,16 +338,24 @@ def test_corrupt_checkpoints_raise_format_error(tmp_path):
     with pytest.raises(FormatError, match="missing"):
         load_checkpoint(missing)
 
+    from nicol_drake.learning.checkpoint import config_sha256
+
+    def resealed(config):  # a careless tool that renews the config's own hash after an edit
+        return json.dumps({**config, "config_sha256": config_sha256(config)})
+
     mismatched = copy("mismatched")
     config = json.loads((mismatched / "config.json").read_text())
     config["model"]["down_dims"] = [16, 64]
     (mismatched / "config.json").write_text(json.dumps(config))
+    with pytest.raises(FormatError, match="config_sha256"):
+        load_checkpoint(mismatched)
+    (mismatched / "config.json").write_text(resealed(config))
     with pytest.raises(FormatError, match="shape"):
         load_checkpoint(mismatched)
 
     extra_layer = copy("extra_layer")
     config["model"]["down_dims"] = [16, 32, 64]
-    (extra_layer / "config.json").write_text(json.dumps(config))
+    (extra_layer / "config.json").write_text(resealed(config))
     with pytest.raises(FormatError, match="missing keys"):
         load_checkpoint(extra_layer)
 

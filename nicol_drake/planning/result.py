@@ -11,6 +11,7 @@ import numpy as np
 
 from ..collision import interpolate_path
 from ..errors import ConfigError, InputError
+from ..robot.model import ARM_JOINT_NAMES, ARM_LOWER, ARM_UPPER
 
 #: Statuses of a planning query. ``invalid_input`` is only used for batch queries that could
 #: not be read (``nicol-drake plan --queries``); a planner raises for such input instead.
@@ -137,9 +138,6 @@ def endpoint_reason(checker, q, which: str) -> str:
     """Why ``q`` (the ``which`` end: ``"start"`` or ``"goal"``) is not a valid configuration in
     ``checker``'s scene: the joints outside their limits, or the deepest colliding pairs and
     their penetration."""
-    from ..robot import ARM_LOWER, ARM_UPPER
-    from ..robot.model import ARM_JOINT_NAMES
-
     q = np.asarray(q, float)
     out = [f"{ARM_JOINT_NAMES[j]} = {q[j]:.4f} rad outside [{ARM_LOWER[j]:.4f}, {ARM_UPPER[j]:.4f}]"
            for j in range(len(q)) if not ARM_LOWER[j] <= q[j] <= ARM_UPPER[j]]
