@@ -35,9 +35,10 @@ def run(args) -> int:
               f" + smoothing {1e3 * t.get('smoothing', 0):.1f} ms")
     print(s["text"])
     c = s["camera"]
-    print(f"from the head camera ({c['obstacles']}): plan {c['plan_status']}, certified against what was seen: "
-          f"{c['certified_against_what_was_seen']}, goal reached: {c['goal_reached']}, arm contact with the true "
-          f"scene: {c['arm_contact_with_the_true_scene']} ({c['replay']})")
+    why = f" ({c['reason']})" if c["reason"] else ""
+    print(f"from the head camera ({c['obstacles']}): plan {c['plan_status']}{why}, certified against what was "
+          f"seen: {c['certified_against_what_was_seen']}, goal reached: {c['goal_reached']}, arm contact with the "
+          f"true scene: {c['arm_contact_with_the_true_scene']} ({c['replay']})")
     print(f"wrote {s['files']['replay']} (Meshcat replay), {s['files']['render']} (rendered plan), "
           f"{s['files']['plot']} (planned vs executed), {Path(args.out) / 'summary.json'}")
     return 0 if s["closed_loop"]["goal_reached"] and not s["closed_loop"]["arm_contact"] else 1

@@ -58,7 +58,9 @@ class PerceptionSettings:
             with depth noise it must grow to the noise.
         self_margin: points this close to NICOL's body (m) are the robot. NICOL's rendered
             points lie within 1 mm of its outer spheres; an obstacle nearer than the margin to
-            the arm at the configuration seen is lost, so keep it to the depth noise.
+            the arm at the configuration seen is lost, so keep it to the depth noise. The unseen
+            space stops this far (and a voxel) from the arm: a checker padding above it makes the
+            arm's start collide with its own surroundings (plan from a camera without padding).
         unknown: ``"occupied"`` or ``"free"`` (what the cameras do not see).
         unknown_depth: how far behind an observed surface unseen space counts as obstacle (m;
             the default: all of it, to the camera's far plane, inside the workspace).

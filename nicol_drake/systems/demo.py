@@ -72,12 +72,15 @@ def run_demo(seed: int = 0, out_dir="demo", *, planner: str = "hybrid", checkpoi
     }
 
     # the same query planned from what the head camera sees (no cuboids given to the planner)
-    seen = replace(scenario, perception=PerceptionConfig())
+    # (no padding: the perceived balls already cover every voxel they were seen in, and the
+    # unseen space stops 5 mm from the arm, which a padding would close)
+    seen = replace(scenario, perception=PerceptionConfig(), collision=replace(scenario.collision, padding=0.0))
     cam = run_closed_loop(seen, meshcat_html=out / "demo_camera.html")
     cam_first = cam.plans[0] if cam.plans else None
     summary["camera"] = {
         "obstacles": cam_first.obstacles if cam_first else "",
         "plan_status": cam_first.status if cam_first else "none",
+        "reason": cam_first.result.reason if cam_first and cam_first.result is not None else "",
         "certified_against_what_was_seen": bool(cam_first.certified) if cam_first else False,
         "goal_reached": bool(cam.goal_reached), "arm_contact_with_the_true_scene": bool(cam.arm_contact),
         "replay": str(out / "demo_camera.html"),
