@@ -356,7 +356,6 @@ class PlannerSystem(LeafSystem):
         label = " + ".join(f"{c.name} camera" for c in self._cameras[: len(clouds)]) or "point cloud"
         perceived = perceive_points(np.vstack(xyz), self._perception, q=np.clip(q, ARM_LOWER, ARM_UPPER),
                                     observations=observations, label=label)
-        self.last_perception = perceived
         return base.with_points(*perceived.sets), perceived.describe()
 
     def _attempt(self, context, *, index: int, trigger: str) -> ExecutionPlan:
