@@ -182,7 +182,8 @@ SECTIONS = (
             time="about 2 min", note="Ratios in one run, side by side."),
     Section("perception", "Planning from the head camera against the true cuboids, with the ground truth",
             (Step("python experiments/bench_perception.py --scenes 63 --queries 4 --out {work}/perception.jsonl"),),
-            time="about 2 hours on one core (1,008 queries; resumable)",
+            time="about 2 hours on one core (1,008 queries, 4 modes; resumable: a second process on the same "
+                 "--out with --first-scene 32 halves it)",
             note="Every returned plan re-checked against the true cuboids by Drake alone."),
     # -- need a dataset -------------------------------------------------------------------
     Section("shootout", "The default planners, all 300 test queries, one planner after another (OMPL seeded)",
