@@ -18,7 +18,6 @@ from nicol_drake.perception import (
     perceive_points,
 )
 from nicol_drake.perception.camera import depth_from_points
-from nicol_drake.perception.cloud import body_distance
 from nicol_drake.robot import HOME
 from nicol_drake.scene import Cuboid, Scene
 
@@ -39,6 +38,42 @@ def renderer_of():
         return made[key]
 
     return make
+
+
+def body_distance(xyz, q=None) -> np.ndarray:
+    """An independent numpy reference of the self filter's distance: the exact signed distance
+    to NICOL's fixed primitives and the distance to the arm's outer spheres at ``q``."""
+    m = SphereModel.load()
+    xyz = np.asarray(xyz, float).reshape(-1, 3)
+    best = np.full(len(xyz), np.inf)
+    for t, R, p, prm in zip(m.fixed_type, m.fixed_R, m.fixed_p, m.fixed_param):
+        local = (xyz - p) @ R
+        if t == 0:
+            a = np.abs(local) - prm
+        elif t == 1:
+            a = np.stack([np.hypot(local[:, 0], local[:, 1]) - prm[0], np.abs(local[:, 2]) - prm[1]], axis=1)
+        else:
+            a = (np.linalg.norm(local, axis=1) - prm[0])[:, None]
+        np.minimum(best, np.linalg.norm(np.maximum(a, 0), axis=1) + np.minimum(a.max(axis=1), 0), out=best)
+    if q is not None:
+        _, c, r = m.world_spheres(q, "outer")
+        np.minimum(best, (np.linalg.norm(xyz[:, None] - c[None], axis=2) - r).min(axis=1), out=best)
+    return best
+
+
+def test_the_compiled_self_filter_agrees_with_the_reference():
+    from nicol_drake.perception.cloud import _away
+
+    rng = np.random.default_rng(4)
+    body = SphereModel.load().body_poses(GRASP)[:, :3, 3]
+    xyz = np.vstack([body[rng.integers(0, 8, 4000)] + rng.normal(0, 0.05, (4000, 3)),
+                     rng.uniform([-0.2, -1.0, 0.7], [1.2, 1.0, 1.9], (4000, 3))])
+    for q, margin in ((GRASP, 0.005), (None, 0.02)):
+        d = body_distance(xyz, q)
+        away = _away(xyz, q, margin)
+        clear = np.abs(d - margin) > 1e-9
+        np.testing.assert_array_equal(away[clear], d[clear] > margin)
+        assert 0.05 < away.mean() < 0.95
 
 
 def box_distance(xyz, c: Cuboid) -> np.ndarray:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..robot.model import validate_q
-from .spheres import CLEARANCE_CAP, SphereModel
+from .spheres import CLEARANCE_CAP, SphereModel, SphereTier
 
 
 class DiagnosticsMixin:
@@ -89,16 +89,24 @@ class DiagnosticsMixin:
                for p in query.ComputePointPairPenetration()]
         if self.has_points and scene is not None:
             bodies = SphereModel.load().bodies
-            tier = self.spheres if self.spheres is not None else self._points_only
-            for ps in scene.points:
-                if not ps.xyz.size:
-                    continue
-                one = type(tier)(padding=self.padding, threads=1)
-                one.set_scene(type(scene)(points=(ps,)))
-                d = one.point_clearance(q[None], 1e-3)[0]
+            for ps, tier in zip(scene.points, self._point_set_tiers()):
+                d = tier.point_clearance(q[None], 1e-3)[0]
                 for k in np.flatnonzero(d < 0):
                     out.append({"a": bodies[k], "b": f"points {ps.label!r}", "depth": float(-d[k])})
         return sorted(out, key=lambda c: -c["depth"])
+
+    def _point_set_tiers(self) -> list:
+        """One sphere tier per point set of the scene (each set's penetrations named on their
+        own), made once per scene."""
+        cached = getattr(self, "_set_tiers", None)
+        if cached is None or cached[0] is not self.scene:
+            tiers = []
+            for ps in self.scene.points:
+                tier = SphereTier(padding=self.padding, threads=1)
+                tier.set_scene(type(self.scene)(points=(ps,)))
+                tiers.append(tier)
+            self._set_tiers = cached = (self.scene, tiers)
+        return cached[1]
 
     def colliding_pairs(self, q) -> list[tuple[str, str]]:
         """Names of the body pairs in contact at ``q`` (for diagnostics)."""

@@ -491,10 +491,9 @@ class SphereTier:
         can never be near the arm and is left out (no answer changes)."""
         if scene is None or not scene.points:
             return np.zeros((0, 3)), np.zeros(0)
-        xyz = np.vstack([p.xyz for p in scene.points])
-        rad = np.concatenate([np.full(len(p), p.radius + self.padding) for p in scene.points])
-        near = np.linalg.norm(xyz - self._origin, axis=1) - rad <= self._reach + CLEARANCE_CAP
-        return xyz[near], rad[near]
+        near = [self.reachable(p) for p in scene.points]
+        return (np.vstack([p.xyz[k] for p, k in zip(scene.points, near)]),
+                np.concatenate([np.full(int(k.sum()), p.radius + self.padding) for p, k in zip(scene.points, near)]))
 
     @property
     def num_points(self) -> int:

@@ -122,8 +122,8 @@ class Perceived:
     Attributes:
         sets: the balls: :class:`~nicol_drake.scene.PointSet` s (the observed points; the unseen
             space, with its own radius), empty when nothing was left.
-        seen / kept / unknown: camera points in the workspace, points kept after the table and
-            self filters, and voxels of unseen space added.
+        seen / kept / unknown: camera points in the workspace, seen voxels kept after the table
+            and self filters, and voxels of unseen space added.
         seconds: the wall time of the conversion.
     """
 
@@ -143,48 +143,6 @@ class Perceived:
             return f"{self.label}: no obstacles seen (the table alone)"
         return (f"{self.label}, {self.num_points:,} points ({self.kept:,} observed voxels"
                 + (f", {self.unknown:,} voxels of unseen space" if self.unknown else "") + ")")
-
-
-class _Body:
-    """NICOL's body for the self filter: the fixed primitives (exact) and the right arm's outer
-    spheres at a configuration."""
-
-    def __init__(self):
-        self.model = SphereModel.load()
-
-    def distance(self, xyz: np.ndarray, q) -> np.ndarray:
-        """(N,) a lower bound of each point's distance to NICOL's body at arm configuration q."""
-        m = self.model
-        best = np.full(len(xyz), np.inf)
-        for t, R, p, prm in zip(m.fixed_type, m.fixed_R, m.fixed_p, m.fixed_param):
-            l = (xyz - p) @ R
-            if t == 0:
-                a = np.abs(l) - prm
-                d = np.linalg.norm(np.maximum(a, 0), axis=1) + np.minimum(a.max(axis=1), 0)
-            elif t == 1:
-                a = np.stack([np.hypot(l[:, 0], l[:, 1]) - prm[0], np.abs(l[:, 2]) - prm[1]], axis=1)
-                d = np.linalg.norm(np.maximum(a, 0), axis=1) + np.minimum(a.max(axis=1), 0)
-            else:
-                d = np.linalg.norm(l, axis=1) - prm[0]
-            np.minimum(best, d, out=best)
-        if q is not None:
-            _, c, r = m.world_spheres(q, "outer")
-            for k in range(0, len(r), 64):
-                d = np.linalg.norm(xyz[:, None, :] - c[None, k:k + 64], axis=2) - r[None, k:k + 64]
-                np.minimum(best, d.min(axis=1), out=best)
-        return best
-
-
-_body = None
-
-
-def body_distance(xyz, q=None) -> np.ndarray:
-    """(N,) a lower bound (m) of each point's distance to NICOL's body (fixed geometry, and the
-    right arm's outer spheres at ``q`` when given)."""
-    global _body
-    if _body is None:
-        _body = _Body()
-    return _body.distance(np.asarray(xyz, float).reshape(-1, 3), q)
 
 
 def _kernels():
@@ -269,7 +227,7 @@ def _body_cells(lo, dims, voxel: float, q, margin: float) -> np.ndarray:
 
 def _away(xyz: np.ndarray, q, margin: float) -> np.ndarray:
     """bool (N,): points farther than ``margin`` from NICOL's body (its fixed geometry exact,
-    the right arm's outer spheres at ``q``) (compiled; :func:`body_distance` in numpy)."""
+    the right arm's outer spheres at ``q``) (compiled)."""
     if not len(xyz):
         return np.zeros(0, bool)
     return _kernels().away_from_body(np.ascontiguousarray(xyz, dtype=float), float(margin), *_body_arrays(q))
@@ -401,5 +359,5 @@ def warm_up() -> None:
     perceive_points(np.array([[0.5, 0.0, 1.0]]), PerceptionSettings(), q=np.zeros(8), observations=[ob])
 
 
-__all__ = ["warm_up", "PerceptionSettings", "Observation", "Perceived", "perceive_points", "perceive_depth", "unknown_voxels", "body_distance",
+__all__ = ["warm_up", "PerceptionSettings", "Observation", "Perceived", "perceive_points", "perceive_depth", "unknown_voxels",
            "UNKNOWN_POLICIES"]
