@@ -9,7 +9,7 @@ Plain numpy; the Drake systems that wrap them are in :mod:`nicol_drake.systems.c
 """
 
 from .camera import HEAD_CAMERA, DepthCamera, DepthNoise, depth_to_points, head_camera_pose
-from .cloud import UNKNOWN_POLICIES, Observation, PerceptionSettings, Perceived, perceive_depth, perceive_points
+from .cloud import UNKNOWN_POLICIES, Observation, Perceived, PerceptionSettings, perceive_depth, perceive_points
 
 __all__ = ["HEAD_CAMERA", "DepthCamera", "DepthNoise", "depth_to_points", "head_camera_pose", "UNKNOWN_POLICIES",
            "Observation", "PerceptionSettings", "Perceived", "perceive_depth", "perceive_points"]

@@ -33,8 +33,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..configs import dataclass_from_dict
 from ..collision.spheres import SphereModel
+from ..configs import dataclass_from_dict
 from ..errors import ConfigError, InputError
 from ..robot.model import TABLE_TOP_Z, validate_q
 from ..scene.format import _vector3
