@@ -180,6 +180,9 @@ SECTIONS = (
     Section("points", "Point obstacles: cuboid scenes given as face points, against the cuboids",
             (Step("python experiments/bench_points.py --scenes 5 --queries 2 --configs 5000"),),
             time="about 2 min", note="Ratios in one run, side by side."),
+    Section("replan", "Re-plans while the arm moves: the brake splice in closed loop, beside the same runs without",
+            (Step("python experiments/bench_replan.py --runs 24"),),
+            time="about 5 min", note="Every run simulated with and without its goal change, side by side."),
     Section("perception", "Planning from the head camera against the true cuboids, with the ground truth",
             (Step("python experiments/bench_perception.py --scenes 63 --queries 4 --out {work}/perception.jsonl"),),
             time="about 2 hours on one core (1,008 queries, 4 modes; resumable: a second process on the same "

@@ -497,4 +497,134 @@ def time_parameterize(path, settings: TimingSettings | None = None, *, checker=N
     return done("success", trajectory=trajectory, duration=float(s_of_t.end_time()), **common)
 
 
-__all__ = ["TimingSettings", "TimedPlan", "time_parameterize", "import_toppra", "TIMING_STATUSES"]
+#: Path step (rad of the chord-length parameter) of the braking profile's grid.
+BRAKE_STEP = 1e-3
+#: Below this path velocity (1/s) a trajectory counts as at rest: there is nothing to brake.
+REST_SPEED = 1e-9
+
+
+def brake(trajectory, tau: float, settings: TimingSettings | None = None, *, checker=None) -> TimedPlan | None:
+    """Stop as soon as the limits allow while staying on ``trajectory``'s path, from time ``tau``.
+
+    ``trajectory`` is a timed plan's ``PathParameterizedTrajectory`` ``q(s(t))`` (a
+    :class:`TimedPlan`'s, or an earlier brake's). The brake keeps its path ``q(s)`` and replaces
+    the time scaling after ``tau``: from ``(s(tau), s'(tau))`` the path velocity falls with the
+    largest deceleration the joint acceleration limits allow (forward over a grid of
+    :data:`BRAKE_STEP` in ``s``, constant path acceleration per grid interval, as toppra's
+    trajectories), to rest at some ``s_stop``. So position and velocity are continuous at
+    ``tau`` (the acceleration jumps, within the limits) and the brake visits a piece of the
+    path the trajectory already visits. The velocity and acceleration limits are checked at
+    quarters of every interval; where they do not hold with a 10 % margin on the deceleration,
+    the margin grows, and after the last try the rest of ``trajectory`` itself is the brake
+    (it ends at rest and keeps the limits).
+
+    With a ``checker`` that can certify trajectories, the spline pieces the brake visits are
+    certified against its current scene (``certified``; the scene may have changed since the
+    trajectory was certified); the brake is returned either way -- a moving arm cannot do better
+    than stop on its path -- and the caller decides what an uncertified brake means.
+
+    Returns:
+        a :class:`TimedPlan` (status ``"success"``, time 0 = ``tau``, keypoints the brake's two
+        ends), or ``None`` when the trajectory is at rest at ``tau`` (ended, or not moving).
+    """
+    from pydrake.trajectories import PathParameterizedTrajectory
+
+    t_begin = time.perf_counter()
+    settings = settings or TimingSettings()
+    path, scaling = trajectory.path(), trajectory.time_scaling()
+    t0, t1 = scaling.start_time(), scaling.end_time()
+    if not math.isfinite(tau):
+        raise InputError(f"tau: expected a finite time, got {tau!r}")
+    if tau >= t1:
+        return None
+    tau = max(float(tau), t0)
+    s0 = float(scaling.value(tau)[0, 0])
+    sd0 = float(scaling.EvalDerivative(tau, 1)[0, 0])
+    s_end = path.end_time()
+    if sd0 <= REST_SPEED or s_end - s0 <= 0:
+        return None
+    result = None
+    for margin in (0.9, 0.97, 0.995):
+        grid = _brake_profile(path, s0, sd0, s_end, margin * settings.acceleration_limits)
+        if grid is None:
+            continue
+        t_grid, s_grid, sd = grid
+        v_ratio, a_ratio = _limit_ratios(path, t_grid, s_grid, sd, settings)
+        if v_ratio <= 1.0 + 1e-9 and a_ratio <= 1.0 + 1e-9:
+            result = PathParameterizedTrajectory(path, _scaling(t_grid, s_grid, sd)), s_grid[-1]
+            break
+    message = ""
+    if result is None:  # the rest of the trajectory: on the path, at rest at its end, within the limits
+        # the old scaling's own breaks after tau: the Hermite pieces reproduce its quadratics
+        breaks = np.asarray(scaling.get_segment_times(), dtype=float)
+        t_abs = np.concatenate([[tau], breaks[breaks > tau + 1e-12]])
+        s_rest = scaling.vector_values(t_abs)[0]
+        sd_rest = np.maximum(scaling.MakeDerivative(1).vector_values(t_abs)[0], 0.0)
+        result = PathParameterizedTrajectory(path, _scaling(t_abs - tau, s_rest, sd_rest)), s_end
+        message = "no faster stop met the limits: the brake is the rest of the trajectory"
+    traj, s_stop = result
+    q_ends = np.vstack([np.asarray(path.value(s0)).ravel(), np.asarray(path.value(s_stop)).ravel()])
+    free = certified = None
+    if checker is not None and hasattr(checker, "certify_trajectory"):
+        first, last = path.get_segment_index(s0), path.get_segment_index(min(s_stop, s_end))
+        free = certified = bool(checker.certify_trajectory(path.slice(first, last - first + 1)).certified)
+    return TimedPlan(status="success", keypoints=q_ends, trajectory=traj, duration=float(traj.end_time()),
+                     max_deviation=0.0, collision_free=free, certified=bool(certified), time_stretch=1.0,
+                     num_tries=1, num_knots=2, compute_time=time.perf_counter() - t_begin, message=message,
+                     clearance_floor=float(getattr(checker, "clearance_floor", 0.0)))
+
+
+def _admissible(b: np.ndarray, c: np.ndarray, x: float, k: np.ndarray, accel: np.ndarray):
+    """``(lo, hi)``: the path accelerations ``u`` with ``|c x + (b + k) u| <= accel`` for every
+    joint (``k`` is the extra coefficient of ``u`` where ``x`` itself depends on ``u``), or
+    ``None`` when there is none."""
+    g = b + k
+    moving = np.abs(g) > 1e-12
+    if np.any(~moving & (np.abs(c * x) > accel)):
+        return None
+    gm = np.where(moving, g, 1.0)
+    lo_j = np.where(g > 0, -accel - c * x, accel - c * x) / gm
+    hi_j = np.where(g > 0, accel - c * x, -accel - c * x) / gm
+    lo, hi = float(np.max(lo_j[moving], initial=-np.inf)), float(np.min(hi_j[moving], initial=np.inf))
+    return (lo, hi) if lo <= hi else None
+
+
+def _brake_profile(path, s0: float, sd0: float, s_end: float, accel: np.ndarray):
+    """``(t_grid, s_grid, sd)`` of the fastest stop from ``(s0, sd0)`` under joint
+    accelerations ``accel`` (8,), or ``None`` when the path ends first or a grid interval has no
+    admissible path acceleration. The path acceleration of each interval keeps the joint
+    accelerations within ``accel`` at both of its ends."""
+    n = max(2, int(math.ceil((s_end - s0) / BRAKE_STEP)) + 1)
+    s = np.linspace(s0, s_end, n)
+    dq = path.MakeDerivative(1).vector_values(s).T  # (n, 8)
+    ddq = path.MakeDerivative(2).vector_values(s).T
+    zero = np.zeros(NUM_JOINTS)
+    s_out, x_out = [s0], [sd0 * sd0]  # x = path velocity squared
+    x = sd0 * sd0
+    for i in range(n - 1):
+        ds = s[i + 1] - s[i]
+        here = _admissible(dq[i], ddq[i], x, zero, accel)
+        # at the interval's end x' = x + 2 u ds, so c' x' + b' u = c' x + (b' + 2 c' ds) u
+        there = _admissible(dq[i + 1], ddq[i + 1], x, 2.0 * ds * ddq[i + 1], accel)
+        if here is None or there is None:
+            return None
+        lo, hi = max(here[0], there[0]), min(here[1], there[1])
+        if not (lo <= hi) or not math.isfinite(lo):
+            return None
+        x_next = x + 2.0 * lo * ds
+        if x_next <= 0.0:  # at rest inside this interval (its end constraint holds a fortiori
+            s_out.append(s[i] + x / (-2.0 * lo))  # for the linear x in between, up to O(ds^2))
+            x_out.append(0.0)
+            break
+        s_out.append(s[i + 1])
+        x_out.append(x_next)
+        x = x_next
+    else:
+        return None
+    s_grid = np.array(s_out)
+    sd = np.sqrt(np.maximum(np.array(x_out), 0.0))
+    t_grid = np.concatenate([[0.0], np.cumsum(2.0 * np.diff(s_grid) / (sd[:-1] + sd[1:]))])
+    return t_grid, s_grid, sd
+
+
+__all__ = ["TimingSettings", "TimedPlan", "time_parameterize", "brake", "import_toppra", "TIMING_STATUSES"]

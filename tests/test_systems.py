@@ -139,8 +139,19 @@ def test_goal_change_triggers_exactly_one_replan(checker):
     replan = state.plan
     assert replan.trigger == "goal" and replan.index == 1 and 0.1 <= replan.start_time <= 0.111
     np.testing.assert_array_equal(replan.goal, second_goal)
-    # the re-plan starts from the (fixed) state input at the time of the change
-    np.testing.assert_allclose(replan.trajectory.value(0).ravel(), HOME, atol=1e-12)
+    # the arm was moving: the re-plan brakes along the first plan's path, then starts where the
+    # brake stops (not at the measured state, which the fixed input holds at HOME)
+    first = state.history[0]
+    lead = replan.lead_in
+    assert lead is not None and lead.duration > 0 and replan.trajectory_start == replan.start_time + lead.duration
+    np.testing.assert_allclose(replan.trajectory.value(0).ravel(), lead.keypoints[-1], atol=1e-12)
+    np.testing.assert_allclose(replan.q_start, lead.keypoints[-1], atol=1e-12)
+    t = replan.start_time
+    q_b, v_b, _ = first.desired(t)  # continuous position and velocity at the splice
+    q_a, v_a, _ = replan.desired(t)
+    np.testing.assert_allclose(q_a, q_b, atol=1e-9)
+    np.testing.assert_allclose(v_a, v_b, atol=1e-9)
+    np.testing.assert_allclose(replan.desired(replan.trajectory_start - 1e-9)[1], 0, atol=1e-6)
 
     # a scene change re-plans too, and reaches the checker
     system.scene_input_port.FixValue(context, SIDE_BOX)
@@ -148,6 +159,38 @@ def test_goal_change_triggers_exactly_one_replan(checker):
     state = system.get_planner_state(context)
     assert state.num_replans == 2 and state.plan.trigger == "scene" and checker.scene == SIDE_BOX
     checker.set_scene(None)
+
+
+def test_failed_replan_while_moving_brakes_then_holds(checker):
+    from pydrake.systems.analysis import Simulator
+
+    from nicol_drake.planning import PlanResult
+
+    class SecondFails(StraightLinePlanner):
+        def plan(self, q_start, q_goal):
+            if self.calls == 1:
+                self.calls += 1
+                return PlanResult("no_plan_found", np.zeros((0, 8)), planner=self.name)
+            return super().plan(q_start, q_goal)
+
+    system = PlannerSystem(planner=SecondFails(), checker=checker, update_period=0.01)
+    checker.set_scene(None)
+    context = _planner_context(system)
+    simulator = Simulator(system, context)
+    simulator.Initialize()
+    simulator.AdvanceTo(0.2)
+    first = system.get_planner_state(context).plan
+    system.goal_input_port.FixValue(context, NEAR_GOAL + 0.05)
+    simulator.AdvanceTo(0.25)
+    failed = system.get_planner_state(context).plan
+    assert failed.status == "no_plan_found" and failed.lead_in is not None
+    t = failed.start_time
+    np.testing.assert_allclose(failed.desired(t)[1], first.desired(t)[1], atol=1e-9)  # no velocity step
+    assert np.linalg.norm(failed.desired(t)[1]) > 0.1  # it was moving
+    context.SetTime(failed.end_time + 0.5)  # after the brake: holds where it stopped, at rest
+    np.testing.assert_allclose(system.desired_state_output_port.Eval(context),
+                               np.r_[failed.lead_in.keypoints[-1], np.zeros(8)], atol=1e-9)
+    assert system.status_output_port.Eval(context) == "no_plan_found"
 
 
 def test_failed_plan_holds_the_start_and_reports_the_status(numeric_planner, checker):
@@ -266,4 +309,9 @@ def test_shipped_replan_scenario_replans_once():
     assert report.plan_statuses == ["success", "success"]
     assert 1.5 <= report.plan_times[1] <= 1.52
     assert report.goal_reached and not report.arm_contact
+    # the re-plan brakes on the first path: the reference stays continuous and within the limits
+    replan = report.plans[1]
+    assert replan.lead_in is not None and replan.lead_in.certified and replan.certified
+    assert report.reference_acceleration_ratio <= 1.0 + 1e-6
+    assert report.max_tracking_error <= 0.001
 

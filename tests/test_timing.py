@@ -173,3 +173,100 @@ def test_bad_input_raises():
         TimingSettings(knot_step=0)
     with pytest.raises(InputError, match="settings"):
         time_parameterize(CORNER_PATH, {"knot_step": 0.1})
+
+
+# --- braking along a timed path (the splice of a re-plan) -----------------------------------
+
+
+def _brake_checks(timed, tau, settings=None):
+    """Brake ``timed`` at ``tau`` and assert what a splice needs; returns the brake."""
+    from nicol_drake.timing import brake
+
+    settings = settings or TimingSettings()
+    b = brake(timed.trajectory, tau, settings)
+    assert b is not None and b.success and b.duration > 0
+    q0, v0, _ = timed.sample([tau])
+    np.testing.assert_allclose(b.position(0.0), q0[0], atol=1e-12)  # continuous position
+    np.testing.assert_allclose(b.velocity(0.0), v0[0], atol=1e-9)  # and velocity
+    np.testing.assert_allclose(b.velocity(b.duration), 0.0, atol=1e-6)  # at rest at the end
+    q, v, a = b.sample(np.linspace(0.0, b.duration, 4000))
+    assert np.all(np.abs(v) <= (1 + 1e-6) * settings.velocity_limits)
+    assert np.all(np.abs(a) <= (1 + 1e-6) * settings.acceleration_limits)
+    # on the path the trajectory was going to visit: each brake sample is a configuration of the
+    # rest of the trajectory (dense samples of it, within their spacing)
+    rest = timed.sample(np.linspace(tau, timed.duration, 20000))[0]
+    gap = np.linalg.norm(q[:, None, :] - rest[None, ::20, :], axis=2).min(axis=1)
+    assert gap.max() < 0.02
+    return b
+
+
+def test_brake_is_continuous_within_the_limits_and_stops_sooner():
+    timed = time_parameterize(CORNER_PATH)
+    for frac in (0.05, 0.2, 0.35, 0.5, 0.7, 0.9):
+        tau = frac * timed.duration
+        b = _brake_checks(timed, tau)
+        assert b.duration <= timed.duration - tau + 1e-9
+    # in full motion (the middle of the first segment) it stops well before the trajectory would
+    mid = 0.25 * timed.duration
+    assert _brake_checks(timed, mid).duration < 0.6 * (timed.duration - mid)
+
+
+def test_brake_at_rest_is_none_and_bad_time_is_an_error():
+    from nicol_drake.timing import brake
+
+    timed = time_parameterize(CORNER_PATH)
+    assert brake(timed.trajectory, timed.duration) is None
+    assert brake(timed.trajectory, timed.duration + 1.0) is None
+    assert brake(timed.trajectory, 0.0) is None  # the trajectory starts at rest
+    with pytest.raises(InputError, match="tau"):
+        brake(timed.trajectory, float("nan"))
+
+
+def test_brake_of_a_brake_and_custom_limits():
+    settings = TimingSettings(velocity_limits=0.5, acceleration_limits=1.0)
+    timed = time_parameterize(CORNER_PATH, settings)
+    first = _brake_checks(timed, 0.3 * timed.duration, settings)
+    # a second re-plan during the first brake brakes along the same path again
+    _brake_checks(first, 0.3 * first.duration, settings)
+
+
+def test_brake_is_certified_against_the_checker_scene():
+    from nicol_drake.robot import build_robot_diagram
+    from nicol_drake.timing import brake
+
+    checker = CollisionChecker()
+    checker.set_scene(None)
+    path = np.array([HOME, HOME + [0.3, -0.2, 0.1, 0, 0, 0, 0.2, 0]])
+    timed = time_parameterize(path, checker=checker)
+    tau = 0.4 * timed.duration
+    b = brake(timed.trajectory, tau, checker=checker)
+    assert b.certified and b.collision_free
+    # a box where the palm is while braking: the same brake is no longer certified
+    q_mid = b.position(0.5 * b.duration)
+    p = build_robot_diagram().forward_kinematics(q_mid, "r_palm").translation()
+    checker.set_scene(Scene((Cuboid("in_the_way", (0.06, 0.06, 0.06), tuple(p)),)))
+    b2 = brake(timed.trajectory, tau, checker=checker)
+    assert not b2.certified and b2.collision_free is False
+    checker.set_scene(None)
+
+
+def test_brake_on_random_paths_and_times():
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    offsets = st.lists(st.floats(-0.6, 0.6), min_size=8, max_size=8)
+
+    @settings(max_examples=15, deadline=None)
+    @given(a=offsets, b=offsets, frac=st.floats(0.01, 0.99))
+    def check(a, b, frac):
+        path = np.array([HOME, HOME + np.array(a), HOME + np.array(a) + np.array(b)])
+        if np.linalg.norm(np.diff(path, axis=0), axis=1).min() < 1e-3:
+            return
+        timed = time_parameterize(path)
+        assert timed.success
+        tau = frac * timed.duration
+        if np.linalg.norm(timed.velocity(tau)) < 1e-6:
+            return
+        _brake_checks(timed, tau)
+
+    check()

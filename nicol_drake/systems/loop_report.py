@@ -20,6 +20,10 @@ class ClosedLoopReport:
         goal_reached: ``final_error <= goal_tolerance``.
         final_error: Euclidean norm of ``q(end) - final goal``.
         max_tracking_error: largest Euclidean norm of ``q - q_desired`` over the samples.
+        reference_acceleration_ratio: largest ``|v_d(t_k) - v_d(t_k-1)| / (t_k - t_k-1)`` over
+            the samples and joints, relative to the joint acceleration limits: at most 1 when the
+            reference velocity is continuous and its acceleration within the limits (a jump, e.g.
+            at a splice, shows as a large ratio).
         arm_contact: any contact of the arm with a scene obstacle or NICOL's fixed parts
             (table included) at a sampled step.
         self_contact: any contact between two moving arm links (not collision-filtered).
@@ -45,6 +49,7 @@ class ClosedLoopReport:
     final_error: float
     goal_tolerance: float
     max_tracking_error: float
+    reference_acceleration_ratio: float
     arm_contact: bool
     self_contact: bool
     contacts: list[ContactRecord]
@@ -72,6 +77,7 @@ class ClosedLoopReport:
         return {
             "goal_reached": bool(self.goal_reached), "final_error": float(self.final_error),
             "goal_tolerance": float(self.goal_tolerance), "max_tracking_error": float(self.max_tracking_error),
+            "reference_acceleration_ratio": float(self.reference_acceleration_ratio),
             "arm_contact": bool(self.arm_contact), "self_contact": bool(self.self_contact),
             "contacts": [vars(c) for c in self.contacts], "execution_time": float(self.execution_time),
             "settle_time": float(self.settle_time), "duration": float(self.duration),
@@ -88,7 +94,8 @@ class ClosedLoopReport:
         lines = [
             f"goal reached: {'yes' if self.goal_reached else 'NO'} (final joint error {self.final_error:.3g} rad, "
             f"tolerance {self.goal_tolerance:g})",
-            f"max tracking error: {self.max_tracking_error:.3g} rad",
+            f"max tracking error: {self.max_tracking_error:.3g} rad; reference acceleration up to "
+            f"{self.reference_acceleration_ratio:.2f}x the limits",
             f"arm contact with obstacles/table: {'YES' if self.arm_contact else 'none'}; "
             f"self contact: {'YES' if self.self_contact else 'none'}",
         ]
@@ -106,9 +113,11 @@ class ClosedLoopReport:
                                                          self.plan_deviations)):
             plan = self.plans[i] if i < len(self.plans) else None
             obstacles = f" (against {plan.obstacles})" if plan is not None and plan.obstacles else ""
+            lead = (f", after braking {plan.lead_in_duration:.2f} s"
+                    if plan is not None and plan.lead_in is not None else "")
             if st == "success":
                 lines.append(f"  plan {i} at t = {t:.2f} s: {st}{obstacles}, planning {1e3 * pt:.1f} ms, timing "
-                             f"{1e3 * tt:.1f} ms, duration {d:.2f} s, deviation {dev:.4f} rad")
+                             f"{1e3 * tt:.1f} ms, duration {d:.2f} s{lead}, deviation {dev:.4f} rad")
             else:
                 why = plan.result.reason if plan is not None and plan.result is not None else ""
                 lines.append(f"  plan {i} at t = {t:.2f} s: {st}{obstacles}, planning {1e3 * pt:.1f} ms"

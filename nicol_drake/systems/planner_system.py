@@ -11,11 +11,19 @@ unpadded timing checker leave the padding as a margin, see :mod:`nicol_drake.tim
 ``certified`` says the timed motion keeps the checker's clearance floor everywhere.
 
 Planning happens in events, never in output calculations: an initialization event plans from
-the ``state`` input to the ``goal`` input, and a periodic event re-plans, from the current
-state, when the goal (or the scene) input changed since the last attempt. The current
-:class:`ExecutionPlan` and the history of attempts are the system's abstract state; the outputs
-only evaluate them. Planning is instantaneous in simulated time: a plan made at time ``t``
-starts at ``t`` (its wall-clock cost is recorded in the plan).
+the ``state`` input to the ``goal`` input, and a periodic event re-plans when the goal (or the
+scene) input changed since the last attempt. The current :class:`ExecutionPlan` and the history
+of attempts are the system's abstract state; the outputs only evaluate them. Planning is
+instantaneous in simulated time: a plan made at time ``t`` starts at ``t`` (its wall-clock cost
+is recorded in the plan).
+
+A re-plan while the arm moves brakes first: the reference keeps to the current trajectory's
+path and slows to rest as fast as the limits allow (:func:`nicol_drake.timing.brake`), and the
+new plan starts where the brake stops. So the reference's position and velocity are continuous
+at the splice, its acceleration stays within the limits, and everything it visits is certified:
+the brake is a piece of the path already executed towards, certified again against the scene of
+the re-plan (``ExecutionPlan.lead_in``). At rest (the first plan, after arriving or after a
+failed attempt) a plan starts from the measured position, as before.
 """
 
 from __future__ import annotations
@@ -35,7 +43,7 @@ from ..planning.registry import PlannerSpec, make_planner
 from ..planning.result import PlanResult
 from ..robot import ARM_LOWER, ARM_UPPER, NUM_JOINTS, validate_q
 from ..scene import Scene
-from ..timing import TimedPlan, TimingSettings, import_toppra, time_parameterize
+from ..timing import TimedPlan, TimingSettings, brake, import_toppra, time_parameterize
 from ..validate import number
 
 logger = logging.getLogger(__name__)
@@ -62,12 +70,17 @@ class ExecutionPlan:
         status: ``"success"`` when planning and timing succeeded, else the planner's status
             (e.g. ``"no_plan_found"``) or the timing status (``"toppra_failed"``, ``"collision"``);
             ``"idle"`` for the placeholder.
-        start_time: simulated time (s) of the attempt; the trajectory's time 0.
-        q_start: (8,) measured arm position the plan starts from (clipped into the joint limits).
+        start_time: simulated time (s) of the attempt; the brake's time 0 (the trajectory's
+            when there is no brake).
+        q_start: (8,) the arm position the plan starts from: the measured position (clipped into
+            the joint limits) at rest, or where the brake stops.
         goal: (8,) the goal input at the attempt.
         path: (M, 8) the planner's dense path (empty on a planner failure).
         keypoints: (K, 8) the planner's keypoints, the polyline that was timed.
         timed: the :class:`~nicol_drake.timing.TimedPlan` (``None`` when the planner failed).
+        lead_in: the brake (a :class:`~nicol_drake.timing.TimedPlan` from
+            :func:`~nicol_drake.timing.brake`) executed before ``timed`` when the attempt was made
+            while the arm moved; ``None`` at rest. A failed attempt brakes too, then holds.
         result: the planner's whole :class:`~nicol_drake.planning.PlanResult` (which planner
             answered, its time split, statistics, certificate).
         planning_time: wall-clock seconds in ``planner.plan``.
@@ -78,7 +91,7 @@ class ExecutionPlan:
         obstacles: what was planned against, in words (``Scene.describe`` and, from a camera,
             ``"head camera, N points"``).
 
-    When the attempt failed, the arm holds ``q_start``.
+    When the attempt failed, the arm holds ``q_start`` (after the brake).
     """
 
     index: int
@@ -97,11 +110,19 @@ class ExecutionPlan:
     scene: object = None
     scene_input: object = None
     obstacles: str = ""
+    lead_in: TimedPlan | None = None
 
     @property
     def certified(self) -> bool:
-        """The timed motion is certified: clearance >= the timing checker's floor for all ``t``."""
-        return self.timed is not None and self.timed.certified
+        """The timed motion is certified, the brake before it included: clearance >= the timing
+        checker's floor for all ``t``."""
+        return (self.timed is not None and self.timed.certified
+                and (self.lead_in is None or self.lead_in.certified))
+
+    @property
+    def lead_in_duration(self) -> float:
+        """Seconds of the brake before the new trajectory (0 at rest)."""
+        return 0.0 if self.lead_in is None else float(self.lead_in.duration)
 
     def __deepcopy__(self, memo):  # immutable: Drake's abstract-value copies may share it
         return self
@@ -112,27 +133,50 @@ class ExecutionPlan:
 
     @property
     def trajectory(self):
-        """The timed Drake trajectory (time 0 = ``start_time``), or ``None`` when holding."""
+        """The new timed Drake trajectory (its time 0 = ``trajectory_start``), or ``None`` when
+        holding."""
         return self.timed.trajectory if self.success else None
 
     @property
+    def trajectory_start(self) -> float:
+        """Simulated time at which the new trajectory starts: ``start_time`` plus the brake."""
+        return self.start_time + self.lead_in_duration
+
+    @property
     def duration(self) -> float:
+        """Seconds of the new trajectory (the brake not included; 0 when holding)."""
         return float(self.timed.duration) if self.success else 0.0
 
     @property
     def end_time(self) -> float:
-        """Simulated time at which the trajectory ends (``start_time`` when holding)."""
-        return self.start_time + self.duration
+        """Simulated time at which the motion ends (after the brake when holding)."""
+        return self.trajectory_start + self.duration
 
     def desired(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(q, v, a), each (8,), at simulated time ``t``: the trajectory clamped to its ends, or
-        ``q_start`` at rest when the attempt failed."""
+        """(q, v, a), each (8,), at simulated time ``t``: the brake, then the trajectory clamped
+        to its ends, or ``q_start`` at rest when the attempt failed."""
+        tau = t - self.start_time
+        lead = self.lead_in
+        if lead is not None and tau < lead.duration:
+            return lead.position(tau), lead.velocity(tau), lead.acceleration(tau)
         if not self.success:
             zero = np.zeros(NUM_JOINTS)
             return np.array(self.q_start), zero, zero
-        tau = t - self.start_time
+        tau -= self.lead_in_duration
         timed = self.timed
         return timed.position(tau), timed.velocity(tau), timed.acceleration(tau)
+
+    def active_trajectory(self, t: float):
+        """``(trajectory, tau)``: the timed trajectory the reference follows at simulated time
+        ``t`` and the time on it, or ``None`` when the reference is at rest (what a re-plan at
+        ``t`` brakes along)."""
+        tau = t - self.start_time
+        if self.lead_in is not None and tau < self.lead_in.duration:
+            return self.lead_in.trajectory, tau
+        tau -= self.lead_in_duration
+        if self.success and self.duration > 0 and tau < self.duration:
+            return self.timed.trajectory, tau
+        return None
 
 
 @dataclass(frozen=True, eq=False)
@@ -171,7 +215,8 @@ class PlannerSystem(LeafSystem):
 
     Input ports:
         state: (16,) plant positions and velocities ``[q, v]`` (the arm's 8 joints); the
-            position is where a plan starts.
+            position is where a plan starts when the reference is at rest (a re-plan while it
+            moves starts where the brake along the current path stops).
         goal: (8,) goal joint positions. A change larger than ``goal_tolerance`` (rad, max
             norm) since the last attempt triggers a re-plan at the next periodic event.
         scene: abstract :class:`~nicol_drake.scene.Scene` (or ``None``: the robot alone).
@@ -294,6 +339,11 @@ class PlannerSystem(LeafSystem):
     def timing_checker(self):
         return self._timing_checker
 
+    @property
+    def timing(self) -> TimingSettings:
+        """The :class:`~nicol_drake.timing.TimingSettings` plans and brakes are timed with."""
+        return self._timing
+
     def get_planner_state(self, context) -> PlannerState:
         """The :class:`PlannerState` (current plan and history) in this system's ``context``."""
         return context.get_abstract_state(self._state_index).get_value()
@@ -370,6 +420,16 @@ class PlannerSystem(LeafSystem):
             if not (scene is checker.scene or scene == checker.scene):
                 checker.set_scene(scene)
         t = float(context.get_time())
+        lead_in = None
+        current = self.get_planner_state(context).plan
+        active = current.active_trajectory(t) if current is not None else None
+        if active is not None:  # moving: stop on the current path, plan from where it stops
+            lead_in = brake(active[0], active[1], self._timing, checker=self._timing_checker)
+            if lead_in is not None:
+                q_start = np.clip(lead_in.keypoints[-1], ARM_LOWER, ARM_UPPER)
+                if not lead_in.certified:
+                    logger.warning("plan %d at t=%.3f s: the brake along the current path is not certified "
+                                   "in the new scene", index, t)
 
         t0 = time.perf_counter()
         result = self._planner.plan(q_start, goal)
@@ -378,7 +438,8 @@ class PlannerSystem(LeafSystem):
             raise InputError(f"planner: plan() returned {type(result).__name__}, expected a PlanResult")
         common = dict(index=index, trigger=trigger, start_time=t, q_start=_frozen(q_start),
                       goal=_frozen(goal), planning_time=planning_time, result=result,
-                      planner_status=str(result.status), scene=scene, scene_input=scene_input, obstacles=obstacles)
+                      planner_status=str(result.status), scene=scene, scene_input=scene_input, obstacles=obstacles,
+                      lead_in=lead_in)
         if not result.success:
             plan = ExecutionPlan(status=str(result.status), **common)
         else:
@@ -388,9 +449,9 @@ class PlannerSystem(LeafSystem):
             timed = time_parameterize(keypoints, self._timing, checker=self._timing_checker)
             plan = ExecutionPlan(status=timed.status, path=path, keypoints=keypoints, timed=timed,
                                  timing_time=time.perf_counter() - t1, **common)
-        logger.info("plan %d (%s) at t=%.3f s: %s; planning %.1f ms, timing %.1f ms, duration %.2f s",
-                    plan.index, trigger, t, plan.status, 1e3 * plan.planning_time, 1e3 * plan.timing_time,
-                    plan.duration)
+        logger.info("plan %d (%s) at t=%.3f s: %s; brake %.2f s, planning %.1f ms, timing %.1f ms, duration %.2f s",
+                    plan.index, trigger, t, plan.status, plan.lead_in_duration, 1e3 * plan.planning_time,
+                    1e3 * plan.timing_time, plan.duration)
         return plan
 
     # --- outputs ---------------------------------------------------------------------

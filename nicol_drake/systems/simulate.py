@@ -42,13 +42,15 @@ def simulate_closed_loop(loop: ClosedLoop, *, q_start, duration: float, sample_p
     if record and loop.visualizer is not None:
         loop.visualizer.StartRecording()
 
-    times, qs, qds = [], [], []
+    times, qs, qds, vds = [], [], [], []
 
     def sample():
         t = root.get_time()
         times.append(t)
         qs.append(loop.plant.GetPositions(plant_context).copy())
-        qds.append(np.asarray(desired_port.Eval(planner_context))[:NUM_JOINTS].copy())
+        desired = np.asarray(desired_port.Eval(planner_context))
+        qds.append(desired[:NUM_JOINTS].copy())
+        vds.append(desired[NUM_JOINTS:].copy())
         monitor.sample(t, query_port.Eval(sg_context))
 
     wall_begin = time.perf_counter()
@@ -64,7 +66,14 @@ def simulate_closed_loop(loop: ClosedLoop, *, q_start, duration: float, sample_p
 
     state = loop.planner_system.get_planner_state(planner_context)
     status = loop.planner_system.status_output_port.Eval(planner_context)
-    times, qs, qds = np.array(times), np.array(qs), np.array(qds)
+    times, qs, qds, vds = np.array(times), np.array(qs), np.array(qds), np.array(vds)
+    # the reference's acceleration as the change of its velocity between samples: a jump in the
+    # velocity (a splice that is not continuous) shows here, where the acceleration output would
+    # not see it; a continuous velocity within the limits gives at most 1
+    limits = loop.planner_system.timing.acceleration_limits
+    dt = np.diff(times)
+    keep = dt > 1e-12
+    ratio = (np.abs(np.diff(vds, axis=0))[keep] / dt[keep, None] / limits) if keep.any() else np.zeros((1, 1))
     errors_to_goal = np.linalg.norm(qs - final_goal, axis=1)
     final_error = float(errors_to_goal[-1])
     outside = np.flatnonzero(errors_to_goal > goal_tolerance)
@@ -78,6 +87,7 @@ def simulate_closed_loop(loop: ClosedLoop, *, q_start, duration: float, sample_p
     return ClosedLoopReport(
         goal_reached=final_error <= goal_tolerance, final_error=final_error, goal_tolerance=float(goal_tolerance),
         max_tracking_error=float(np.linalg.norm(qs - qds, axis=1).max()),
+        reference_acceleration_ratio=float(ratio.max(initial=0.0)),
         arm_contact=any(c.kind != "self" for c in contacts), self_contact=any(c.kind == "self" for c in contacts),
         contacts=contacts, execution_time=successes[-1].end_time if successes else float("nan"),
         settle_time=settle_time, duration=float(times[-1]), wall_time=wall_time, num_plans=len(history), plans=tuple(history),
