@@ -150,7 +150,10 @@ class TimedPlan:
             checker's ``clearance_floor`` for every ``s``, inside the joint limits:
             :meth:`~nicol_drake.collision.CollisionChecker.certify_trajectory`); ``None`` without
             a checker. The timed trajectory visits exactly that path.
-        certified: ``collision_free is True``; clearance_floor: the floor of that proof (m).
+        certified: ``collision_free is True``; clearance_floor: the floor of that proof (m; the
+            lowest of the local floors when the path has some).
+        piece_floors: (pieces,) the floor each piece of the spline was certified with, when the
+            path had local floors (near-contact ends); ``None`` when all keep the checker's.
         knot_step: knot spacing (rad) of the accepted path (or the last one tried).
         num_tries: geometric paths built.
         num_knots: knots of the accepted path.
@@ -176,6 +179,7 @@ class TimedPlan:
     message: str = ""
     certified: bool = False
     clearance_floor: float = 0.0
+    piece_floors: np.ndarray | None = None
 
     def __post_init__(self):
         if self.status not in TIMING_STATUSES:
@@ -397,15 +401,50 @@ def _constant_trajectory(q: np.ndarray):
     return PiecewisePolynomial.ZeroOrderHold([0.0, 1.0], np.column_stack([q, q]))
 
 
-def _polyline_ok(checker, keypoints, step: float) -> bool:
-    """The keypoint polyline certified (a CollisionChecker), or its samples at ``step`` valid
-    (a checker of configurations only)."""
-    if hasattr(checker, "certify_paths"):
+def _polyline_ok(checker, keypoints, step: float, seg_floors=None) -> bool:
+    """The keypoint polyline certified (a CollisionChecker; each segment with its floor of
+    ``seg_floors`` when given), or its samples at ``step`` valid (a checker of configurations
+    only)."""
+    if not hasattr(checker, "certify_paths"):
+        return bool(checker.check_path_sampled(keypoints, step))
+    if seg_floors is None:
         return bool(checker.check_path(keypoints))
-    return bool(checker.check_path_sampled(keypoints, step))
+    for i, f in enumerate(seg_floors):
+        with checker.local_floor(float(f)):
+            if not checker.check_path(keypoints[i:i + 2]):
+                return False
+    return True
 
 
-def time_parameterize(path, settings: TimingSettings | None = None, *, checker=None) -> TimedPlan:
+def _segment_floors(floors, keep: np.ndarray, checker) -> np.ndarray | None:
+    """Per segment of the merged keypoints, the lowest of ``floors`` (one per segment of the
+    given path) over the segments it merges; ``None`` without floors."""
+    if floors is None:
+        return None
+    arr = np.asarray(floors, dtype=float).reshape(-1)
+    if arr.shape != (len(keep) - 1,):
+        raise InputError(f"floors: expected one per segment ({len(keep) - 1}), got shape {arr.shape}")
+    top = float(getattr(checker, "clearance_floor", np.inf))
+    if not np.all(np.isfinite(arr)) or np.any(arr <= 0) or np.any(arr > top):
+        raise InputError(f"floors: expected values in (0, {top:g}] m (the checker's clearance_floor), got "
+                         f"{arr.tolist()}")
+    kept = np.flatnonzero(keep)
+    return np.array([arr[kept[j]:kept[j + 1]].min() for j in range(len(kept) - 1)])
+
+
+def _piece_floors(keypoints: np.ndarray, step: float, seg_floors: np.ndarray) -> np.ndarray:
+    """The floor of each spline piece (knot interval of ``interpolate_path(keypoints, step)``):
+    its segment's, lowered to a neighbouring piece's (the spline rounds the corner between them)."""
+    seg = np.linalg.norm(np.diff(keypoints, axis=0), axis=1)
+    n = np.maximum(1, np.ceil(seg / step - 1e-12).astype(int))
+    pf = seg_floors[np.repeat(np.arange(len(seg)), n)]
+    out = pf.copy()
+    out[1:] = np.minimum(out[1:], pf[:-1])
+    out[:-1] = np.minimum(out[:-1], pf[1:])
+    return out
+
+
+def time_parameterize(path, settings: TimingSettings | None = None, *, checker=None, floors=None) -> TimedPlan:
     """Time ``path`` (K, 8) under the joint limits of ``settings``; check it with ``checker``.
 
     Args:
@@ -413,6 +452,10 @@ def time_parameterize(path, settings: TimingSettings | None = None, *, checker=N
         settings: :class:`TimingSettings` (default: the robot's conservative limits).
         checker: a :class:`~nicol_drake.collision.CollisionChecker` (its current scene), or
             ``None`` to skip the collision check.
+        floors: (K-1,) the clearance floor (m) each segment is certified with, for a plan with
+            near-contact ends (``PlanResult.segment_floors()``); ``None``: the checker's floor
+            everywhere. Each spline piece is certified with its segment's floor, lowered to a
+            neighbour's where the spline rounds the corner between them.
 
     Returns:
         a :class:`TimedPlan`; its status says whether it succeeded.
@@ -428,12 +471,16 @@ def time_parameterize(path, settings: TimingSettings | None = None, *, checker=N
     if len(keypoints) == 0:
         raise InputError("path: expected at least one configuration, got 0")
     keep = np.concatenate([[True], np.linalg.norm(np.diff(keypoints, axis=0), axis=1) > DUPLICATE_TOLERANCE])
+    seg_floors = _segment_floors(floors, keep, checker) if checker is not None else None
     keypoints = keypoints[keep].copy()
     keypoints.setflags(write=False)
+    lowest = float(getattr(checker, "clearance_floor", 0.0))
+    if seg_floors is not None and len(seg_floors):
+        lowest = min(lowest, float(seg_floors.min()))
 
     def done(status, **kw) -> TimedPlan:
         plan = TimedPlan(status=status, keypoints=keypoints, compute_time=time.perf_counter() - t_begin,
-                         clearance_floor=float(getattr(checker, "clearance_floor", 0.0)), **kw)
+                         clearance_floor=lowest, **kw)
         logger.debug("timing: %s, duration %.3f s, deviation %.4f rad, %d tries, %.1f ms", plan.status,
                      plan.duration, plan.max_deviation, plan.num_tries, 1e3 * plan.compute_time)
         return plan
@@ -452,6 +499,7 @@ def time_parameterize(path, settings: TimingSettings | None = None, *, checker=N
     step = settings.knot_step
     tries = 0
     knots = keypoints
+    piece_floors = None
     for tries in range(1, settings.max_tries + 1):
         step = settings.knot_step / 2 ** (tries - 1)
         knots = interpolate_path(keypoints, step)
@@ -459,16 +507,18 @@ def time_parameterize(path, settings: TimingSettings | None = None, *, checker=N
         samples = _dense_samples(path_s, settings.deviation_step)
         deviation = float(_distance_to_polyline(samples, keypoints).max())
         certified = False
+        if seg_floors is not None:
+            piece_floors = _piece_floors(keypoints, step, seg_floors)
         if checker is None:
             free = None
         elif hasattr(checker, "certify_trajectory"):
-            free = certified = checker.certify_trajectory(path_s).certified
+            free = certified = checker.certify_trajectory(path_s, floors=piece_floors).certified
         else:  # a checker of configurations only: the samples are checked, nothing is proven
             free = bool(checker.check_configs(samples).all())
         close = settings.max_deviation is None or deviation <= settings.max_deviation
         if free is not False and close:
             break
-        if free is False and tries == 1 and not _polyline_ok(checker, keypoints, settings.deviation_step):
+        if free is False and tries == 1 and not _polyline_ok(checker, keypoints, settings.deviation_step, seg_floors):
             return done("collision", collision_free=False, max_deviation=deviation, knot_step=step, num_tries=tries,
                         num_knots=len(knots), message="the keypoint polyline itself is not certified (joint "
                                                       "limits, collision or closer than the clearance floor); "
@@ -488,7 +538,7 @@ def time_parameterize(path, settings: TimingSettings | None = None, *, checker=N
     s_of_t, stretch, message = _run_toppra(path_s, settings)
     toppra_time = time.perf_counter() - t_toppra
     common = dict(max_deviation=deviation, collision_free=free, certified=certified, knot_step=step, num_tries=tries,
-                  num_knots=len(knots), toppra_time=toppra_time, time_stretch=stretch)
+                  num_knots=len(knots), toppra_time=toppra_time, time_stretch=stretch, piece_floors=piece_floors)
     if s_of_t is None:
         return done("toppra_failed", message=message, **common)
     from pydrake.trajectories import PathParameterizedTrajectory
@@ -503,7 +553,8 @@ BRAKE_STEP = 1e-3
 REST_SPEED = 1e-9
 
 
-def brake(trajectory, tau: float, settings: TimingSettings | None = None, *, checker=None) -> TimedPlan | None:
+def brake(trajectory, tau: float, settings: TimingSettings | None = None, *, checker=None,
+          piece_floors=None) -> TimedPlan | None:
     """Stop as soon as the limits allow while staying on ``trajectory``'s path, from time ``tau``.
 
     ``trajectory`` is a timed plan's ``PathParameterizedTrajectory`` ``q(s(t))`` (a
@@ -522,6 +573,8 @@ def brake(trajectory, tau: float, settings: TimingSettings | None = None, *, che
     certified against its current scene (``certified``; the scene may have changed since the
     trajectory was certified); the brake is returned either way -- a moving arm cannot do better
     than stop on its path -- and the caller decides what an uncertified brake means.
+    ``piece_floors`` are the floors the path's pieces were certified with (``TimedPlan.piece_floors``
+    of a plan with near-contact ends); the brake's pieces keep theirs.
 
     Returns:
         a :class:`TimedPlan` (status ``"success"``, time 0 = ``tau``, keypoints the brake's two
@@ -567,11 +620,15 @@ def brake(trajectory, tau: float, settings: TimingSettings | None = None, *, che
     free = certified = None
     if checker is not None and hasattr(checker, "certify_trajectory"):
         first, last = path.get_segment_index(s0), path.get_segment_index(min(s_stop, s_end))
-        free = certified = bool(checker.certify_trajectory(path.slice(first, last - first + 1)).certified)
+        floors = None if piece_floors is None else np.asarray(piece_floors, float)[first:last + 1]
+        free = certified = bool(checker.certify_trajectory(path.slice(first, last - first + 1), floors=floors).certified)
+        lowest = float(checker.clearance_floor if floors is None else floors.min())
+    else:
+        floors, lowest = None, float(getattr(checker, "clearance_floor", 0.0))
     return TimedPlan(status="success", keypoints=q_ends, trajectory=traj, duration=float(traj.end_time()),
                      max_deviation=0.0, collision_free=free, certified=bool(certified), time_stretch=1.0,
                      num_tries=1, num_knots=2, compute_time=time.perf_counter() - t_begin, message=message,
-                     clearance_floor=float(getattr(checker, "clearance_floor", 0.0)))
+                     clearance_floor=lowest, piece_floors=None if floors is None else np.asarray(piece_floors, float))
 
 
 def _admissible(b: np.ndarray, c: np.ndarray, x: float, k: np.ndarray, accel: np.ndarray):

@@ -193,8 +193,14 @@ def summary_line(i: int, result: dict) -> str:
     if "planner" not in result:
         return f"query {i}: {status}: {result.get('message', '')}"
     if status == "success":
-        return (f"query {i}: {status} ({result['planner']}), {len(result['keypoints'])} keypoints, "
+        line = (f"query {i}: {status} ({result['planner']}), {len(result['keypoints'])} keypoints, "
                 f"length {result['length']:.3f} rad, {result['times']['total']:.3f} s")
+        last = len(result["keypoints"]) - 2
+        for seg, floor in result.get("local_floors") or ():
+            end = "start's departure" if seg == 0 else "goal's approach" if seg == last else f"segment {seg}"
+            line += (f"; near contact: the {end} certified at a local floor of {1e3 * floor:.2f} mm "
+                     f"(the rest at {1e3 * result['clearance_floor']:g} mm)")
+        return line
     by = f" ({result['planner']})" if result["planner"] else ""
     why = result.get("reason") or STATUS_REASONS.get(status, status)
     return f"query {i}: {status}{by}: {why}, {result['times']['total']:.3f} s"
@@ -278,7 +284,13 @@ def run(args) -> int:
 
     def time_plan(result) -> dict:
         # the checker run_plan_queries planned on: it holds this query's scene already
-        return timed_dict(time_parameterize(np.asarray(result["keypoints"], float), checker=checker), args.timed_dt)
+        keypoints = np.asarray(result["keypoints"], float)
+        floors = None
+        if result.get("local_floors"):  # near-contact ends: their segments keep their local floors
+            floors = np.full(len(keypoints) - 1, checker.clearance_floor)
+            for i, f in result["local_floors"]:
+                floors[i] = min(f, checker.clearance_floor)
+        return timed_dict(time_parameterize(keypoints, checker=checker, floors=floors), args.timed_dt)
 
     def write(i, result):
         if poses:

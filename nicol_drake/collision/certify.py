@@ -64,15 +64,17 @@ class CertifyMixin:
         return self.spheres.reach_matrix if self.spheres is not None else SphereModel.load().reach_matrix
 
 
-    def _exact_step(self, q, bound) -> tuple[str, float]:
+    def _exact_step(self, q, bound, floor: float | None = None) -> tuple[str, float]:
         """One step of the advancement on Drake's exact distances at ``q`` with the per-body bound
         ``bound`` (8,): ``("", dt)`` with ``dt = min_k (d_k - floor) / b_k``, or
-        ``("near_contact" | "collision", 0)`` when the clearance is at most the floor."""
+        ``("near_contact" | "collision", 0)`` when the clearance is at most the floor (default
+        :attr:`clearance_floor`)."""
+        floor = self.clearance_floor if floor is None else floor
         dk, free = self.drake_body_clearance(q)
-        if dk.min() <= self.clearance_floor:
+        if dk.min() <= floor:
             return ("near_contact" if free else "collision"), 0.0
         moving = bound > 0
-        return "", float(np.min((dk[moving] - self.clearance_floor) / bound[moving]))
+        return "", float(np.min((dk[moving] - floor) / bound[moving]))
 
 
     # --- certified paths -----------------------------------------------------------------
@@ -268,21 +270,37 @@ class CertifyMixin:
                         deferred.append(int(i))
         return -1, deferred
 
-    def certify_trajectory(self, trajectory) -> PathCertificate:
+    def _piece_floors(self, floors, n: int) -> np.ndarray:
+        """(n,) floors: :attr:`clearance_floor` each, or ``floors`` checked (in (0, clearance_floor])."""
+        if floors is None:
+            return np.full(n, self.clearance_floor)
+        arr = np.asarray(floors, dtype=float).reshape(-1)
+        if arr.shape != (n,):
+            raise InputError(f"floors: expected {n} values (one per piece or segment), got shape {arr.shape}")
+        if not np.all(np.isfinite(arr)) or np.any(arr <= 0) or np.any(arr > self.clearance_floor):
+            raise InputError(f"floors: expected values in (0, {self.clearance_floor:g}] m, got min {arr.min()!r} "
+                             f"and max {arr.max()!r}")
+        return arr
+
+    def certify_trajectory(self, trajectory, floors=None) -> PathCertificate:
         """Certify a piecewise-cubic Drake trajectory ``q(s)`` (e.g. the spline that
         :func:`nicol_drake.timing.time_parameterize` times): inside the joint limits (each cubic's
-        extremes) and clearance >= ``clearance_floor`` for every ``s``.
+        extremes) and clearance >= ``clearance_floor`` for every ``s``; with ``floors`` (one per
+        piece, each in ``(0, clearance_floor]``), clearance >= ``floors[k]`` on piece ``k``
+        instead (the local floors of near-contact ends, :mod:`nicol_drake.planning.near_contact`;
+        the certificate's ``floor`` is then the lowest of them).
 
         On each piece ``[s_a, s_b]``, ``|dq_i/ds|`` is a quadratic whose largest value ``M_i`` is
         found exactly, so no point of body ``k`` moves faster than ``b_k = sum_i M_i rho[i, k]``
         per unit ``s``; advancement then steps ``s += min_k (d_k - floor) / b_k`` as for segments. A timed trajectory
         ``q(s(t))`` visits exactly these configurations, so this certifies it too."""
 
-        floor = self.clearance_floor
         breaks = np.asarray(trajectory.get_segment_times(), float)
         for k in range(len(breaks) - 1):
             if trajectory.getSegmentPolynomialDegree(k) > 3:
                 raise InputError("trajectory: expected pieces of degree <= 3")
+        piece_floor = self._piece_floors(floors, len(breaks) - 1)
+        floor = float(piece_floor.min())
         a, b = breaks[:-1], breaks[1:]
         h = b - a
         d1 = trajectory.MakeDerivative(1)
@@ -328,12 +346,13 @@ class CertifyMixin:
             idx = np.flatnonzero(active & ~with_drake)
             if idx.size:
                 Q = trajectory.vector_values(a[idx] + t[idx] * h[idx]).T
-                caps = floor + bounds[idx] * (1.0 - t[idx])[:, None] * (1 + 1e-9) + 1e-9
+                fl = piece_floor[idx][:, None]
+                caps = fl + bounds[idx] * (1.0 - t[idx])[:, None] * (1 + 1e-9) + 1e-9
                 dk = self.spheres.body_clearance(Q, np.minimum(caps, CLEARANCE_CAP))
                 cert.sphere_steps += int(idx.size)
-                ok = dk.min(axis=1) > floor + 1e-9
+                ok = dk.min(axis=1) > fl[:, 0] + 1e-9
                 with np.errstate(divide="ignore", invalid="ignore"):
-                    steps = np.where(bounds[idx] > 0, (dk - floor) / bounds[idx], np.inf).min(axis=1)
+                    steps = np.where(bounds[idx] > 0, (dk - fl) / bounds[idx], np.inf).min(axis=1)
                 t[idx[ok]] += steps[ok]
                 with_drake[idx[~ok]] = True
                 piece_sphere[idx] += 1
@@ -343,7 +362,7 @@ class CertifyMixin:
                     return PathCertificate("undecided", floor, q, cert.sphere_steps, cert.drake_steps)
             for j in np.flatnonzero(active & with_drake):
                 q = trajectory.value(a[j] + t[j] * h[j]).ravel()
-                failure, dt = self._exact_step(q, bounds[j])
+                failure, dt = self._exact_step(q, bounds[j], float(piece_floor[j]))
                 cert.drake_steps += 1
                 piece_steps[j] += 1
                 if not failure and piece_steps[j] >= drake_budget:
@@ -407,6 +426,25 @@ class CertifyMixin:
         new = number("floor", floor, numpy=False, what=expected)
         if new < self.clearance_floor:
             raise ConfigError(f"floor: expected {expected}, got {floor!r}")
+        with self._floor(new):
+            yield self
+
+    @contextmanager
+    def local_floor(self, floor: float):
+        """Within the block certificates keep a clearance >= ``floor`` (m), in ``(0,
+        clearance_floor]``: the local floor of a near-contact end's departure or approach
+        segment (:mod:`nicol_drake.planning.near_contact`). A certificate made inside says its
+        floor (``PathCertificate.floor``); it does not prove the checker's own floor. Restored on
+        leaving, also after an exception."""
+        expected = f"a number in (0, the checker's clearance_floor ({self.clearance_floor})]"
+        new = number("floor", floor, low=0, low_open=True, numpy=False, what=expected)
+        if new > self.clearance_floor:
+            raise ConfigError(f"floor: expected {expected}, got {floor!r}")
+        with self._floor(new):
+            yield self
+
+    @contextmanager
+    def _floor(self, new: float):
         own, settings = self.clearance_floor, self.settings
         self.clearance_floor, self.settings = new, replace(settings, clearance_floor=new)
         try:

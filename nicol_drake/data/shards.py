@@ -47,8 +47,12 @@ def _label_planner(checker, config: DatasetConfig):
         if here != config.label_weights:
             raise ConfigError(f"label_weights: the label planner's checkpoints here ({here}) are not those the "
                               f"dataset was made with ({config.label_weights})")
-        _worker_cache.update(label_key=key, label_planner=make_planner(PlannerSpec.from_dict(config.label_planner,
-                                                                                            "label_planner"), checker))
+        spec = PlannerSpec.from_dict(config.label_planner, "label_planner")
+        if "near_contact" not in config.label_planner:
+            # labels keep the full floor at the ends (the datasets made before near-contact
+            # planning stay reproducible); a query whose end is closer is drawn again
+            spec = replace(spec, near_contact=False)
+        _worker_cache.update(label_key=key, label_planner=make_planner(spec, checker))
     return _worker_cache["label_planner"]
 
 

@@ -25,6 +25,7 @@ from ..learning.students import shipped_student
 from ..validate import boolean, integer, number
 from .diffusion import ALONE, HYBRID, DiffusionPlanner, DiffusionSettings
 from .hybrid import HybridPlanner
+from .near_contact import NearContactPlanner
 from .numeric import PLANNERS as NUMERIC_PLANNERS
 from .numeric import NumericPlanner, PlannerSettings
 
@@ -62,6 +63,10 @@ class PlannerSpec:
         backup_time_budget: ``hybrid``: the numeric backup's time budget (s), for the queries the
             network did not solve (``None``: ``numeric.time_budget``). RRTConnect stops at its
             first plan, so a longer budget costs time only on the hardest queries (docs/decisions.md).
+        near_contact: plan ends closer than the checker's clearance floor (but collision-free)
+            with a local floor on a short departure / approach segment
+            (:mod:`~nicol_drake.planning.near_contact`); ``False``: such ends get the planner's own
+            answer (no certified motion leaves them: ``no_plan_found``).
     """
 
     name: str = "hybrid"
@@ -73,6 +78,7 @@ class PlannerSpec:
     corner_rounds: int = 4
     direct_first: bool = True
     backup_time_budget: float | None = 5.0
+    near_contact: bool = True
 
     def __post_init__(self):
         if not isinstance(self.name, str) or self.name.lower() not in _BUILDERS:
@@ -89,7 +95,7 @@ class PlannerSpec:
         for name, cls in (("numeric", PlannerSettings), ("diffusion", DiffusionSettings)):
             if not isinstance(getattr(self, name), cls):
                 raise ConfigError(f"{name}: expected {cls.__name__}, got {type(getattr(self, name)).__name__}")
-        for name in ("smooth", "direct_first"):
+        for name in ("smooth", "direct_first", "near_contact"):
             boolean(name, getattr(self, name), numpy=False)
         for name in ("smooth_rounds", "corner_rounds"):
             integer(name, getattr(self, name), low=0, numpy=False)
@@ -146,7 +152,8 @@ def make_planner(spec: PlannerSpec | str, checker):
     if checker is None or not callable(getattr(checker, "check_path", None)):
         raise ConfigError("checker: expected a CollisionChecker")
     builder, _ = _BUILDERS[spec.name]
-    return builder(spec, checker)
+    planner = builder(spec, checker)
+    return NearContactPlanner(planner) if spec.near_contact else planner
 
 
 # --- the project's planners ------------------------------------------------------------------

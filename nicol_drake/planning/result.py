@@ -48,7 +48,8 @@ class PlanResult:
             the first certified candidate), ``num_collision_checks`` and ``straight_line``
             (numeric planners).
         certified: True when ``keypoints`` is certified: clearance >= ``clearance_floor`` (m) at
-            every point of every straight segment between them, for the project's collision model
+            every point of every straight segment between them (on the segments of
+            ``local_floors``, their floor instead), for the project's collision model
             (:meth:`nicol_drake.collision.CollisionChecker.certify_paths`). Every success is.
         clearance_floor: the floor of that certificate (m).
         candidates: the diffusion batch's candidates, ``(keypoints (k, 8), round, certified)`` each,
@@ -56,6 +57,10 @@ class PlanResult:
         reason: on a failure, why, in words a user can act on: the joint outside its limits, or
             the deepest colliding pair and its penetration (:func:`endpoint_reason`); the stage
             that found no plan and the budget it spent. Empty on a success.
+        local_floors: ``{segment index: floor (m)}`` for the segments certified with a floor below
+            ``clearance_floor``: the departure (index 0) and approach (the last index) of ends
+            closer than the floor (:mod:`nicol_drake.planning.near_contact`); empty when every
+            segment keeps ``clearance_floor``.
     """
 
     status: str
@@ -68,6 +73,7 @@ class PlanResult:
     clearance_floor: float = 0.0
     candidates: list = field(default_factory=list, repr=False)
     reason: str = ""
+    local_floors: dict = field(default_factory=dict)
 
     #: Largest step (rad) between consecutive samples of :attr:`path` when it is computed.
     path_step = 0.05
@@ -87,6 +93,24 @@ class PlanResult:
             raise InputError(f"times: unknown key(s) {sorted(unknown)}; expected {list(TIME_KEYS)}")
         for k in TIME_KEYS:
             self.times[k] = float(self.times.get(k, 0.0))
+        floors = {}
+        for k, v in dict(self.local_floors or {}).items():
+            i, f = int(k), float(v)
+            if not (0 <= i < max(len(self.keypoints) - 1, 1)) or not (f > 0 and math.isfinite(f)):
+                raise InputError(f"local_floors: segment {k!r} with floor {v!r} is not a segment of the "
+                                 f"{len(self.keypoints)} keypoints with a floor > 0")
+            floors[i] = f
+        self.local_floors = floors
+
+    def segment_floors(self):
+        """(K-1,) the floor (m) each segment of :attr:`keypoints` is certified with, or ``None``
+        when all keep :attr:`clearance_floor` (no local floors)."""
+        if not self.local_floors or len(self.keypoints) < 2:
+            return None
+        out = np.full(len(self.keypoints) - 1, float(self.clearance_floor))
+        for i, f in self.local_floors.items():
+            out[i] = f
+        return out
 
     @property
     def success(self) -> bool:
@@ -115,7 +139,8 @@ class PlanResult:
                 "times": {k: float(v) for k, v in self.times.items()},
                 "statistics": {k: plain(v) for k, v in self.statistics.items()},
                 "certified": bool(self.certified), "clearance_floor": float(self.clearance_floor),
-                "reason": self.reason}
+                "reason": self.reason,
+                "local_floors": [[int(i), float(f)] for i, f in sorted(self.local_floors.items())]}
 
     @classmethod
     def from_dict(cls, d) -> "PlanResult":
@@ -124,14 +149,19 @@ class PlanResult:
             raise InputError(f"plan result: expected a mapping, got {type(d).__name__}")
         d = {k: v for k, v in d.items() if k not in ("success", "length")}
         known = {"status", "keypoints", "path", "planner", "times", "statistics", "certified", "clearance_floor",
-                 "reason"}
+                 "reason", "local_floors"}
         unknown = set(d) - known
         if unknown:
             raise ConfigError(f"plan result: unknown key(s) {sorted(map(str, unknown))}")
         stats = dict(d.get("statistics") or {})
         if stats.get("in_batch_success_rate", 0.0) is None:
             stats["in_batch_success_rate"] = float("nan")
-        return cls(**{**d, "statistics": stats})
+        floors = d.get("local_floors") or []
+        try:
+            floors = {int(i): float(f) for i, f in (floors.items() if isinstance(floors, dict) else floors)}
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"plan result: local_floors: expected [[segment, floor], ...], got {floors!r}") from exc
+        return cls(**{**d, "statistics": stats, "local_floors": floors})
 
 
 def endpoint_reason(checker, q, which: str) -> str:

@@ -167,15 +167,15 @@ class ExecutionPlan:
         return timed.position(tau), timed.velocity(tau), timed.acceleration(tau)
 
     def active_trajectory(self, t: float):
-        """``(trajectory, tau)``: the timed trajectory the reference follows at simulated time
-        ``t`` and the time on it, or ``None`` when the reference is at rest (what a re-plan at
-        ``t`` brakes along)."""
+        """``(timed, tau)``: the :class:`~nicol_drake.timing.TimedPlan` the reference follows at
+        simulated time ``t`` (the brake or the new trajectory) and the time on it, or ``None``
+        when the reference is at rest (what a re-plan at ``t`` brakes along)."""
         tau = t - self.start_time
         if self.lead_in is not None and tau < self.lead_in.duration:
-            return self.lead_in.trajectory, tau
+            return self.lead_in, tau
         tau -= self.lead_in_duration
         if self.success and self.duration > 0 and tau < self.duration:
-            return self.timed.trajectory, tau
+            return self.timed, tau
         return None
 
 
@@ -424,7 +424,9 @@ class PlannerSystem(LeafSystem):
         current = self.get_planner_state(context).plan
         active = current.active_trajectory(t) if current is not None else None
         if active is not None:  # moving: stop on the current path, plan from where it stops
-            lead_in = brake(active[0], active[1], self._timing, checker=self._timing_checker)
+            timed, tau = active
+            lead_in = brake(timed.trajectory, tau, self._timing, checker=self._timing_checker,
+                            piece_floors=timed.piece_floors)
             if lead_in is not None:
                 q_start = np.clip(lead_in.keypoints[-1], ARM_LOWER, ARM_UPPER)
                 if not lead_in.certified:
@@ -446,13 +448,22 @@ class PlannerSystem(LeafSystem):
             path = _frozen(result.path)
             keypoints = _frozen(result.keypoints)
             t1 = time.perf_counter()
-            timed = time_parameterize(keypoints, self._timing, checker=self._timing_checker)
+            timed = time_parameterize(keypoints, self._timing, checker=self._timing_checker,
+                                      floors=self._floors(result))
             plan = ExecutionPlan(status=timed.status, path=path, keypoints=keypoints, timed=timed,
                                  timing_time=time.perf_counter() - t1, **common)
         logger.info("plan %d (%s) at t=%.3f s: %s; brake %.2f s, planning %.1f ms, timing %.1f ms, duration %.2f s",
                     plan.index, trigger, t, plan.status, plan.lead_in_duration, 1e3 * plan.planning_time,
                     1e3 * plan.timing_time, plan.duration)
         return plan
+
+    def _floors(self, result: PlanResult):
+        """The plan's per-segment floors for timing (near-contact ends), at most the timing
+        checker's own floor; ``None`` without local floors."""
+        floors = result.segment_floors()
+        if floors is None:
+            return None
+        return np.minimum(floors, float(getattr(self._timing_checker, "clearance_floor", np.inf)))
 
     # --- outputs ---------------------------------------------------------------------
     def _calc_plan(self, context, output):
