@@ -154,7 +154,8 @@ def run(args, done: dict) -> None:
                 row[f"{mode}_s"] = time.perf_counter() - t
                 row[f"{mode}_status"] = r.status
                 if r.status == "success":
-                    timed = time_parameterize(np.asarray(r.keypoints), checker=timing_checker)
+                    timed = time_parameterize(np.asarray(r.keypoints), checker=timing_checker,
+                                              floors=r.segment_floors())
                     qs = None
                     if timed.status == "success":
                         ts = np.arange(0.0, timed.duration, args.truth_dt)
