@@ -490,8 +490,11 @@ def time_parameterize(path, settings: TimingSettings | None = None, *, checker=N
         if free is False:
             return done("collision", collision_free=False, max_deviation=0.0, num_tries=1, num_knots=1,
                         message="the single configuration is invalid (joint limits or collision)")
+        # a motion that stays put is certified when its one configuration keeps the floor
+        certified = bool(free) and hasattr(checker, "drake_body_clearance") and \
+            float(checker.drake_body_clearance(keypoints[0])[0].min()) > checker.clearance_floor
         return done("success", trajectory=_constant_trajectory(keypoints[0]), duration=0.0, max_deviation=0.0, time_stretch=1.0,
-                    collision_free=free, num_tries=1, num_knots=1)
+                    collision_free=free, certified=certified, num_tries=1, num_knots=1)
 
     path_s = None
     free = None

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import os
 
+import numpy as np
 import pytest
 from conftest import run_cli
 from hypothesis import given, settings
@@ -443,3 +444,39 @@ def test_training_resumes_from_the_newest_intact_checkpoint(tmp_path, caplog):
         state.write_bytes(state.read_bytes()[:100])
     with pytest.raises(FormatError, match="SHA-256"):
         train(config, quick_train_config(steps=10, checkpoint_every=5, keep_checkpoints=3), dataset, None, run_dir, "c")
+
+
+# --- the rest of the campaign's list ---------------------------------------------------------
+def test_a_scenario_scene_seed_outside_the_range_is_named():
+    from nicol_drake.systems import scenario_from_yaml
+
+    goal = "goal: [1.42, 0.25, -0.2, 0.1, 0.0, 0.1, 0.1, 0.0]\n"
+    for value in ("-1", str(MAX_SEED + 1), "1.5"):
+        with pytest.raises(ConfigError, match="seed"):
+            scenario_from_yaml(f"scene: {{seed: {value}}}\n" + goal)
+    assert scenario_from_yaml("scene: {seed: 3}\n" + goal).scene.seed == 3
+
+
+def test_a_checkpoint_with_a_numeric_planner_is_refused():
+    from nicol_drake.planning import PlannerSpec
+
+    with pytest.raises(ConfigError, match="checkpoint.*rrtconnect"):
+        PlannerSpec("rrtconnect", checkpoint="keypoints")
+    with pytest.raises(ConfigError, match="checkpoint"):
+        PlannerSpec.from_dict({"name": "aorrtc", "checkpoint": "keypoints_line"})
+    assert PlannerSpec("diffusion", checkpoint="keypoints").checkpoint == "keypoints"
+
+
+def test_a_plan_that_stays_put_is_certified_when_its_configuration_keeps_the_floor(checker):
+    from nicol_drake.timing import time_parameterize
+
+    checker.set_scene(None)
+    timed = time_parameterize(np.vstack([_HOME, _HOME]), checker=checker)
+    assert timed.success and timed.duration == 0 and timed.certified
+    p = checker.model.plant
+    ctx = p.CreateDefaultContext()
+    p.SetPositions(ctx, _HOME)
+    palm = p.GetFrameByName("r_palm").CalcPoseInWorld(ctx).translation()
+    checker.set_scene(Scene((Cuboid("touching", (0.3, 0.3, 0.3), tuple(palm)),)))
+    assert time_parameterize(_HOME[None], checker=checker).status == "collision"
+    checker.set_scene(None)

@@ -86,6 +86,10 @@ class PlannerSpec:
         object.__setattr__(self, "name", self.name.lower())
         if self.checkpoint is not None and (not isinstance(self.checkpoint, str) or not self.checkpoint):
             raise ConfigError(f"checkpoint: expected a checkpoint name or directory, got {self.checkpoint!r}")
+        if self.checkpoint is not None and not _BUILDERS[self.name][1]:
+            learned = [n for n, (_, is_learned) in _BUILDERS.items() if is_learned]
+            raise ConfigError(f"checkpoint: {self.checkpoint!r} given with the planner {self.name!r}, which plans "
+                              f"without one (only {', '.join(learned)} take a checkpoint)")
         own = HYBRID if self.name == "hybrid" else ALONE
         if self.diffusion is None:
             object.__setattr__(self, "diffusion", own)

@@ -43,6 +43,7 @@ from ..robot import HOME, validate_q
 from ..scene import Cuboid, Scene, sample_scene
 from ..timing import TimingSettings
 from ..validate import number
+from ..validate import seed as validate_seed
 
 #: Bounds of a run (generous for real use; beyond them a run would take hours without a word):
 #: ``duration`` at most an hour of simulated time, ``time_step`` at least 10 us.
@@ -82,6 +83,7 @@ class SceneConfig:
                                 ("cuboids", bool(self.cuboids))) if v]
         if len(given) > 1:
             raise ConfigError(f"scene: give at most one of file, seed, cuboids; got {given}")
+        self.seed = validate_seed("seed", self.seed, none_ok=True)
         self.cuboids = list(self.cuboids)
 
 
