@@ -480,3 +480,15 @@ def test_a_plan_that_stays_put_is_certified_when_its_configuration_keeps_the_flo
     checker.set_scene(Scene((Cuboid("touching", (0.3, 0.3, 0.3), tuple(palm)),)))
     assert time_parameterize(_HOME[None], checker=checker).status == "collision"
     checker.set_scene(None)
+
+
+def test_time_budgets_have_a_documented_limit():
+    from nicol_drake.planning import PlannerSpec
+    from nicol_drake.planning.numeric import MAX_TIME_BUDGET, PlannerSettings
+
+    for value in (1e9, 1e308, MAX_TIME_BUDGET * 1.01):
+        with pytest.raises(ConfigError, match="time_budget.*3600"):
+            PlannerSettings(time_budget=value)
+        with pytest.raises(ConfigError, match="backup_time_budget"):
+            PlannerSpec(backup_time_budget=value)
+    assert PlannerSettings(time_budget=MAX_TIME_BUDGET).time_budget == MAX_TIME_BUDGET

@@ -74,14 +74,20 @@ def _empty_path() -> np.ndarray:
 
 
 # --- settings ----------------------------------------------------------------------------------
+#: The longest ``time_budget`` / ``simplify_time`` (s) a query may be given: an hour (a larger one
+#: is a typo, and a query in a cage would use all of it without a word).
+MAX_TIME_BUDGET = 3600.0
+
+
 @dataclass(frozen=True)
 class PlannerSettings:
     """How :class:`NumericPlanner` plans one query.
 
     Planner:
         planner: one of :data:`PLANNERS` (case-insensitive; stored lower-case).
-        time_budget: seconds given to OMPL's ``solve``. RRTConnect stops at its first solution;
-            the optimising planners (PRM*, BIT*, AORRTC, Informed RRT*) use all of it.
+        time_budget: seconds given to OMPL's ``solve`` (at most :data:`MAX_TIME_BUDGET`).
+            RRTConnect stops at its first solution; the optimising planners (PRM*, BIT*, AORRTC,
+            Informed RRT*) use all of it.
         seed: 0..2**31-2: reseeds OMPL's (process-wide) seed generator before each query
             (``ompl.util.RNG.setSeed``; OMPL refuses 0, so ``seed + 1`` is passed), or ``None``
             for OMPL's own seeding. RRTConnect then returns the same path every time; planners
@@ -107,7 +113,8 @@ class PlannerSettings:
             raise ConfigError(f"planner: unknown planner {self.planner!r}; expected one of {list(PLANNERS)}")
         object.__setattr__(self, "planner", self.planner.lower())
         for name in ("time_budget", "simplify_time"):
-            object.__setattr__(self, name, number(name, getattr(self, name), low=0, low_open=True))
+            object.__setattr__(self, name, number(name, getattr(self, name), low=0, low_open=True,
+                                                  high=MAX_TIME_BUDGET, unit="(s)"))
         for name in ("simplify", "try_straight_line"):
             object.__setattr__(self, name, boolean(name, getattr(self, name)))
         object.__setattr__(self, "seed", integer("seed", self.seed, low=0, high=_MAX_OMPL_SEED, none_ok=True))

@@ -27,7 +27,7 @@ from .diffusion import ALONE, HYBRID, DiffusionPlanner, DiffusionSettings
 from .hybrid import HybridPlanner
 from .near_contact import NearContactPlanner
 from .numeric import PLANNERS as NUMERIC_PLANNERS
-from .numeric import NumericPlanner, PlannerSettings
+from .numeric import MAX_TIME_BUDGET, NumericPlanner, PlannerSettings
 
 #: The checkpoint a learned planner uses when its spec names none (shipped with the package): the
 #: model conditioned on the query's straight line (docs/decisions.md, the network).
@@ -103,8 +103,8 @@ class PlannerSpec:
             boolean(name, getattr(self, name), numpy=False)
         for name in ("smooth_rounds", "corner_rounds"):
             integer(name, getattr(self, name), low=0, numpy=False)
-        number("backup_time_budget", self.backup_time_budget, low=0, low_open=True, none_ok=True, numpy=False,
-               unit="(s)")
+        number("backup_time_budget", self.backup_time_budget, low=0, low_open=True, high=MAX_TIME_BUDGET, none_ok=True,
+               numpy=False, unit="(s)")
         if self.name in NUMERIC_PLANNERS and self.numeric.planner != self.name:
             object.__setattr__(self, "numeric", replace(self.numeric, planner=self.name))
 
