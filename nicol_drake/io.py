@@ -55,11 +55,19 @@ def atomic_path(path, suffix: str = ""):
         raise
 
 
+def _path(path, what: str) -> Path:
+    """``path`` as a ``Path``; a NUL byte in it (no file system takes one) is a
+    :class:`~nicol_drake.errors.FormatError` naming ``what``."""
+    if "\x00" in str(path):
+        raise FormatError(f"{what}: the path {str(path)!r} contains a NUL byte")
+    return Path(path)
+
+
 def check_writable(path, what: str = "output") -> None:
     """Refuse a target that an atomic write must not replace: an existing directory, symlink,
     device node, FIFO or socket (only a regular file or a new path is written), or a path whose
     folder does not exist; :class:`~nicol_drake.errors.FormatError` naming ``what`` and the path."""
-    path = Path(path)
+    path = _path(path, what)
     try:
         st = os.lstat(path)
     except FileNotFoundError:
@@ -107,7 +115,7 @@ def read_bytes(path, what: str = "file", *, max_bytes: int = MAX_TEXT_BYTES) -> 
     without blocking (a FIFO never hangs) and checked after opening, and no more than
     ``max_bytes + 1`` bytes are read (a file that grows is still bounded)."""
 
-    path = Path(path)
+    path = _path(path, what)
     try:
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0))
     except FileNotFoundError as exc:

@@ -492,3 +492,15 @@ def test_time_budgets_have_a_documented_limit():
         with pytest.raises(ConfigError, match="backup_time_budget"):
             PlannerSpec(backup_time_budget=value)
     assert PlannerSettings(time_budget=MAX_TIME_BUDGET).time_budget == MAX_TIME_BUDGET
+
+
+def test_a_nul_byte_in_a_path_or_option_is_named(capsys, tmp_path):
+    for argv in (["scene", "--out", "a\x00b"], ["show", "--scene", "x\x00", "--out", str(tmp_path / "s.html")],
+                 ["plan", "--scene", "s\x00.json", "--start", HOME_TEXT, "--goal", HOME_TEXT, "--out",
+                  str(tmp_path / "r.json")]):
+        code, err, _ = run(capsys, argv)
+        assert code == 2 and "NUL byte" in err, err
+    with pytest.raises(FormatError, match="NUL byte"):
+        read_text("a\x00", "scene")
+    with pytest.raises(FormatError, match="NUL byte"):
+        atomic_write_text(tmp_path / "a\x00", "x")

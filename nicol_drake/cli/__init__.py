@@ -43,6 +43,12 @@ def main(argv=None) -> int:
     # for a static HTML file) only with -v
     if not args.verbose:  # a filter, since pydrake sets the logger's level when it is imported
         logging.getLogger("drake").addFilter(lambda record: record.levelno >= logging.WARNING)
+    for dest, value in vars(args).items():  # no path or value on a command line holds a NUL byte
+        if dest != "argv" and any(isinstance(v, str) and "\x00" in v
+                                  for v in (value if isinstance(value, (list, tuple)) else [value])):
+            print(f"nicol-drake {args.command}: error: --{dest.replace('_', '-')}: contains a NUL byte",
+                  file=sys.stderr)
+            return 2
     try:
         return args.func(args)
     except argparse.ArgumentTypeError as exc:

@@ -10,7 +10,8 @@ such a configuration at the full floor. The rule here:
 * A **departure** (for the goal: an approach) configuration ``q_e'`` is found a short straight
   joint-space step away, along the ascent of ``c_e`` (finite differences of the exact clearance;
   then a few seeded directions in the ascent's half-space), with clearance of at least
-  ``DEPARTURE_CLEARANCE`` times the full floor, such that the segment ``q_e -> q_e'`` is certified
+  ``DEPARTURE_CLEARANCE`` times the full floor (two full floors where a step finds it, else
+  1.25), such that the segment ``q_e -> q_e'`` is certified
   by the same conservative advancement with the local floor ``f_e`` (clearance >= ``f_e`` at every
   point of it).
 * The planner plans ``q_s' -> q_g'`` at the full floor; the result is ``q_s, q_s', ..., q_g',
@@ -36,12 +37,13 @@ from .result import PlanResult
 #: The local floor of a near-contact end, as a share of the end's own clearance: the departure
 #: segment may come closer than the end itself, but never below this share of its clearance.
 LOCAL_FLOOR_SHARE = 0.5
-#: The departure configuration's clearance, in full floors (room for the planner to leave it).
-DEPARTURE_CLEARANCE = 2.0
+#: The departure configuration's clearance, in full floors (room for the planner to leave it):
+#: the first value over every direction and step, then the next.
+DEPARTURE_CLEARANCE = (2.0, 1.25)
 #: Joint-space lengths (rad) of the departure steps tried, shortest first.
 DEPARTURE_STEPS = (0.005, 0.01, 0.02, 0.04, 0.08)
 #: Seeded directions tried after the ascent direction, each in the ascent's half-space.
-RANDOM_DIRECTIONS = 8
+RANDOM_DIRECTIONS = 16
 #: Finite-difference step (rad) of the clearance's ascent direction.
 GRADIENT_STEP = 1e-4
 
@@ -106,18 +108,21 @@ def find_departure(checker, q, clearance: float, *, seed: int = 0) -> Departure 
         if len(directions) and np.linalg.norm(up) > 0:
             d = d - min(0.0, float(d @ up)) * 2 * up  # into the ascent's half-space
         directions.append(d / np.linalg.norm(d))
-    for d in directions:
-        for step in DEPARTURE_STEPS:
-            q_out = q + step * d
-            if np.any(q_out < ARM_LOWER) or np.any(q_out > ARM_UPPER) or not checker.check_config(q_out):
-                continue
-            c_out = exact_clearance(checker, q_out)
-            if c_out < DEPARTURE_CLEARANCE * floor:
-                continue
-            with checker.local_floor(local):
-                ok = checker.certify_path(np.vstack([q, q_out])).certified
-            if ok:
-                return Departure(q, q_out, clearance, local, c_out)
+    seen = {}  # (direction, step) -> clearance of q_out (None: outside the limits or colliding)
+    for required in DEPARTURE_CLEARANCE:
+        for k, d in enumerate(directions):
+            for step in DEPARTURE_STEPS:
+                q_out = q + step * d
+                if (k, step) not in seen:
+                    ok = np.all(q_out >= ARM_LOWER) and np.all(q_out <= ARM_UPPER) and checker.check_config(q_out)
+                    seen[(k, step)] = exact_clearance(checker, q_out) if ok else None
+                c_out = seen[(k, step)]
+                if c_out is None or c_out < required * floor:
+                    continue
+                with checker.local_floor(local):
+                    certified = checker.certify_path(np.vstack([q, q_out])).certified
+                if certified:
+                    return Departure(q, q_out, clearance, local, c_out)
     return None
 
 
@@ -203,7 +208,7 @@ class NearContactPlanner:
         checker = self.checker
         reason = (f"the {which} is {1e3 * clearance:.2f} mm from the nearest obstacle, below the "
                   f"{1e3 * checker.clearance_floor:g} mm floor, and no departure step of up to "
-                  f"{max(DEPARTURE_STEPS):g} rad reached {DEPARTURE_CLEARANCE:g} floors of clearance while "
+                  f"{max(DEPARTURE_STEPS):g} rad reached {min(DEPARTURE_CLEARANCE):g} floors of clearance while "
                   f"keeping {LOCAL_FLOOR_SHARE:g} x its own on the way")
         return PlanResult("no_plan_found", planner=self.name, times={"collision": seconds, "total": seconds},
                           clearance_floor=checker.clearance_floor, reason=reason)
