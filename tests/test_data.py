@@ -280,3 +280,49 @@ def test_raised_floor_is_restored_and_never_lowered():
         with pytest.raises(ConfigError, match="floor"):
             with checker.raised_floor(bad):
                 pass
+
+
+def _ray_processes(marker: bytes = b"raylet") -> set[int]:
+    """PIDs of the processes whose command starts with ``marker`` in its first word (the raylet;
+    ``ray::`` for Ray's task workers)."""
+    import os
+
+    out = set()
+    for pid in os.listdir("/proc"):
+        if pid.isdigit():
+            try:
+                with open(f"/proc/{pid}/cmdline", "rb") as f:
+                    if marker in f.read().split(b"\0")[0]:
+                        out.add(int(pid))
+            except OSError:
+                pass
+    return out
+
+
+def _raylets() -> set[int]:
+    return _ray_processes(b"raylet")
+
+
+@pytest.mark.slow
+def test_sigterm_stops_the_local_ray_of_generate_data(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    before = _raylets()
+    proc = subprocess.Popen([sys.executable, "-m", "nicol_drake.cli", "generate-data", "--scenes", "200",
+                             "--plans-per-scene", "3", "--workers", "1", "--no-progress", "--out", str(tmp_path / "d")],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    workers_before = _ray_processes(b"ray::")
+    deadline = time.time() + 120  # until its tasks run (ray.init has returned)
+    while time.time() < deadline and not (_ray_processes(b"ray::") - workers_before):
+        time.sleep(0.5)
+    assert _raylets() - before, "no local Ray started"
+    time.sleep(1)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=60) == 128 + signal.SIGTERM  # not 1, nor an abort in Ray's handler
+    deadline = time.time() + 30
+    while time.time() < deadline and (_raylets() - before):
+        time.sleep(0.5)
+    assert not (_raylets() - before), "the local Ray outlived the run"

@@ -30,6 +30,7 @@ import fcntl
 import json
 import logging
 import os
+import signal
 import socket
 import time
 from dataclasses import fields
@@ -229,6 +230,9 @@ def _generate(config: DatasetConfig, out: Path, *, workers: int, ray_address: st
             bar.set_postfix(plans_per_s=f"{plans_done / (time.perf_counter() - t0):.1f}")
 
     cfg = config.to_dict()
+    started_ray = False
+    old_term = None
+    stop: dict = {}  # the SIGTERM seen while the local Ray runs
     try:
         if workers == 0 or not todo:
             for i in todo:
@@ -240,8 +244,14 @@ def _generate(config: DatasetConfig, out: Path, *, workers: int, ray_address: st
                 if ray_address:
                     ray.init(address=ray_address, log_to_driver=False)
                 else:
+                    # a SIGTERM (kill, a scheduler's stop) ends the run through the finally below,
+                    # which stops the local Ray this run started, exit status 143 (Ray's own handlers
+                    # exited 1 or aborted); SIGINT does so already (KeyboardInterrupt). After a
+                    # SIGKILL, Ray's two agent processes outlive the driver for a minute or two.
                     ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False,
                              _node_ip_address="127.0.0.1")
+                    started_ray = True
+                    old_term = _note_sigterm(stop)  # after ray.init, which installs its own
             task = ray.remote(num_cpus=1)(_shard_task)
             pending, queue = {}, list(todo)
             limit = max(2 * workers, 2)
@@ -249,19 +259,45 @@ def _generate(config: DatasetConfig, out: Path, *, workers: int, ray_address: st
                 while queue and len(pending) < limit:
                     i = queue.pop(0)
                     pending[task.remote(cfg, i)] = i
-                ready, _ = ray.wait(list(pending), num_returns=1)
+                if "signal" in stop:  # leave through the finally below, in plain Python (not inside ray.wait)
+                    raise SystemExit(128 + stop["signal"])
+                if old_term is not None:  # Ray's core worker may install a C handler of its own later
+                    signal.signal(signal.SIGTERM, stop["handler"])
+                ready, _ = ray.wait(list(pending), num_returns=1, timeout=0.5)
                 for ref in ready:
                     pending.pop(ref)
                     finish(*ray.get(ref))
     finally:
         if bar is not None:
             bar.close()
+        if started_ray:
+            import ray
+
+            ray.shutdown()
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
     manifest = _manifest(config, records, command)
     atomic_write_json(manifest_path, manifest)
     if manifest["complete"]:
         report = dataset_report(out)
         atomic_write_json(out / "report.json", report)
     return manifest
+
+
+def _note_sigterm(stop: dict):
+    """Record a SIGTERM in ``stop`` (the loop waiting on Ray checks it every half second and
+    leaves through its ``finally``); returns the previous handler, or ``None`` outside the main
+    thread (nothing changed)."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def note(signum, frame):
+        stop["signal"] = signum
+
+    stop["handler"] = note
+    return signal.signal(signal.SIGTERM, note)
 
 
 __all__ = ["DatasetConfig", "generate_dataset", "generate_shard", "plan_query", "straight_line_free", "scene_split",
