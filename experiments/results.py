@@ -183,6 +183,16 @@ SECTIONS = (
     Section("replan", "Re-plans while the arm moves: the brake splice in closed loop, beside the same runs without",
             (Step("python experiments/bench_replan.py --runs 24"),),
             time="about 5 min", note="Every run simulated with and without its goal change, side by side."),
+    Section("near_contact", "Queries with an end closer than the clearance floor, with and without near-contact planning",
+            (Step("python experiments/bench_near_contact.py --per-family 25"),),
+            time="about 5 min", note="Fresh seeded side-grasp queries; both settings side by side."),
+    Section("safety", "The safety benchmark: 10,000 seeded queries over every family and clouds, every plan re-checked",
+            (Step("python experiments/bench_safety.py --queries 10000 --out {work}/safety.jsonl --worker 0 --workers 2 "
+                  "& python experiments/bench_safety.py --queries 10000 --out {work}/safety.jsonl --worker 1 "
+                  "--workers 2; wait", None),
+             Step("python experiments/bench_safety.py --queries 10000 --out {work}/safety.jsonl --summarize")),
+            time="about 1 hour with two processes (resumable)",
+            note="Every plan and every timed trajectory re-checked against the true cuboids by Drake alone."),
     Section("perception", "Planning from the head camera against the true cuboids, with the ground truth",
             (Step("python experiments/bench_perception.py --scenes 63 --queries 4 --out {work}/perception.jsonl"),),
             time="about 2 hours on one core (1,008 queries, 4 modes; resumable: a second process on the same "
