@@ -504,3 +504,21 @@ def test_a_nul_byte_in_a_path_or_option_is_named(capsys, tmp_path):
         read_text("a\x00", "scene")
     with pytest.raises(FormatError, match="NUL byte"):
         atomic_write_text(tmp_path / "a\x00", "x")
+
+
+def test_cameras_files_are_checked(capsys, tmp_path):
+    scene = tmp_path / "scene.json"
+    scene.write_text(json.dumps(SCENE))
+    base = ["plan", "--scene", str(scene), "--start", HOME_TEXT, "--goal", HOME_TEXT, "--out", str(tmp_path / "r.json")]
+    good = tmp_path / "cams.yaml"
+    good.write_text("- {name: head}\n")
+    for extra, expected in ((["--cameras", str(good)], "--perceive cameras"),
+                            (["--perceive", "cameras"], "--cameras"),
+                            (["--perceive", "cameras", "--cameras", str(scene)], "non-empty list of cameras"),
+                            (["--perceive", "cameras", "--cameras", str(tmp_path / "none.yaml")], "no such file")):
+        code, err, _ = run(capsys, base + extra)
+        assert code == 2 and expected in err, err
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("- {name: side, translation: [0, 0, 1]}\n")
+    code, err, _ = run(capsys, base + ["--perceive", "cameras", "--cameras", str(bad)])
+    assert code == 2 and "rpy" in err and "bad.yaml" in err, err

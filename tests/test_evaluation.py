@@ -279,3 +279,19 @@ def test_evaluation_from_the_head_camera(tiny):
     assert report["dense_recheck_failures"] == 0
     with pytest.raises(Exception, match="perceive"):
         EvalConfig.from_dict({"perceive": "tail"})
+
+
+def test_evaluation_from_external_cameras(tiny):
+    root, data, ckpt = tiny
+    cameras = [{"name": "head"}, {"name": "side", "translation": [0.6, -1.4, 1.5], "rpy": [-2.2, 0.0, 0.0]}]
+    config = EvalConfig.from_dict({"max_queries": 2, "shootout_queries": 2, "perceive": "cameras", "cameras": cameras,
+                                   "numeric": {"time_budget": 1.0}})
+    assert [c.name for c in config.depth_cameras()] == ["head", "side"]
+    report = evaluate(data, root / "report_cameras", variants={}, shootout=("rrtconnect",), config=config,
+                      progress=False)
+    assert report["config"]["perceive"] == "cameras" and report["config"]["cameras"][1]["name"] == "side"
+    assert report["dense_recheck_failures"] == 0
+    with pytest.raises(Exception, match=r"cameras\[1\]"):
+        EvalConfig.from_dict({"perceive": "cameras", "cameras": [{"name": "head"}, {"name": "x", "translation": [0, 0]}]})
+    with pytest.raises(Exception, match="unique"):
+        EvalConfig.from_dict({"perceive": "cameras", "cameras": [{"name": "head"}, {"name": "head"}]})

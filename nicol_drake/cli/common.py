@@ -166,3 +166,23 @@ def write_manifest(directory: Path, ds) -> None:
     checkpoint of it ships with ``dataset_manifest.json`` whose hash its ``config.json`` records."""
     directory.mkdir(parents=True, exist_ok=True)
     atomic_write_json(directory / "dataset_manifest.json", ds.manifest)
+
+
+def load_cameras(path, option: str = "--cameras") -> tuple:
+    """The cameras of a YAML or JSON file: a list as a scenario's ``perception.cameras``
+    (``{name: head}``, external ones with ``translation`` and ``rpy``); errors name the option,
+    the file and the field."""
+    import yaml
+
+    from ..errors import FormatError
+    from ..io import read_text
+    from ..perception import cameras_from_list
+
+    text = read_text(Path(path), option)
+    try:
+        raw = yaml.safe_load(text)
+    except RecursionError as exc:
+        raise FormatError(f"{option}: {path}: nested too deeply to read") from exc
+    except yaml.YAMLError as exc:
+        raise FormatError(f"{option}: {path}: not valid YAML or JSON ({exc})") from exc
+    return cameras_from_list(raw, f"{option} {path}")

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 from ..errors import ConfigError
 from ..evaluation import PAPER_NAMES, SHOOTOUT, VARIANTS, EvalConfig, evaluate
 from ..io import parse_json_option
 from ..planning import DEFAULT_CHECKPOINT, PlannerSpec
-from .common import add_command, check_out_directory, field_names, json_option
+from .common import add_command, check_out_directory, field_names, json_option, load_cameras
 
 
 def add_parser(subparsers) -> None:
@@ -26,9 +27,11 @@ def add_parser(subparsers) -> None:
     p.add_argument("--shootout-spec", nargs="*", help='further shoot-out rows, LABEL=JSON of a PlannerSpec, e.g. '
                                                       '\'hybrid-1step={"name": "hybrid", "checkpoint": "runs/student"}\'')
     p.add_argument("--config", help=f"JSON object of EvalConfig fields: {field_names(EvalConfig)}")
-    p.add_argument("--perceive", choices=["head"], help="every planner plans from what the head camera sees of "
-                                                         "each scene (the re-check has the true cuboids); the same "
-                                                         "as --config '{\"perceive\": \"head\"}'")
+    p.add_argument("--perceive", choices=["head", "cameras"],
+                   help="every planner plans from what the head camera (or the --cameras) sees of each scene (the "
+                        "re-check has the true cuboids); the same as --config '{\"perceive\": \"head\"}'")
+    p.add_argument("--cameras", metavar="FILE", help="with --perceive cameras: a YAML/JSON list of cameras as a "
+                                                     "scenario's perception.cameras (EvalConfig.cameras)")
     p.add_argument("--unknown", choices=["occupied", "free"], help="with --perceive: the unseen space "
                                                                    "(default occupied)")
     p.set_defaults(func=run)
@@ -56,6 +59,10 @@ def run(args) -> int:
             if value is not None and key in given and given[key] != value:
                 raise ConfigError(f"--{key} {value} and --config's {key} {given[key]!r} disagree")
         given = {**given, "perceive": args.perceive, **({"unknown": args.unknown} if args.unknown else {})}
+    if (args.perceive == "cameras") != (args.cameras is not None):
+        raise ConfigError("--cameras: give it with --perceive cameras (and --perceive cameras with it)")
+    if args.cameras:
+        given = {**given, "cameras": [dataclasses.asdict(c) for c in load_cameras(args.cameras)]}
     config = EvalConfig.from_dict(given)
     shootout = tuple(args.shootout.split(",")) if args.shootout else SHOOTOUT
 

@@ -24,10 +24,10 @@ from ..planning import DEFAULT_CHECKPOINT, PlannerSpec, planner_names
 from ..planning.batch import run_plan_queries
 from ..robot import ARM_LOWER, ARM_UPPER, validate_q
 from ..robot.ik import HAND_FRAME, SideGraspSampler
-from ..perception import UNKNOWN_POLICIES, PerceptionSettings
+from ..perception import HEAD_CAMERA, UNKNOWN_POLICIES, PerceptionSettings
 from ..scene import Scene, load_points
 from ..timing import time_parameterize
-from .common import DEFAULT_PLANNER, add_command, floats, planner_spec
+from .common import DEFAULT_PLANNER, add_command, floats, load_cameras, planner_spec
 
 #: What a failed plan's status means (printed instead of its empty path).
 STATUS_REASONS = {
@@ -64,9 +64,12 @@ def add_parser(subparsers) -> None:
                         "table alone)")
     p.add_argument("--cloud-radius", type=float, default=DEFAULT_CLOUD_RADIUS,
                    help="radius (m) of the balls of --cloud's points")
-    p.add_argument("--perceive", choices=["head"], help="plan from what NICOL's head camera sees of each scene "
-                                                         "(its cuboids rendered at the start configuration, "
-                                                         "turned into point obstacles), not from the cuboids")
+    p.add_argument("--perceive", choices=["head", "cameras"],
+                   help="plan from what NICOL's head camera (or the --cameras) sees of each scene (its cuboids "
+                        "rendered at the start configuration, turned into point obstacles), not from the cuboids")
+    p.add_argument("--cameras", metavar="FILE", help="with --perceive cameras: a YAML/JSON list of cameras as a "
+                                                     "scenario's perception.cameras ({name: head}; external ones with "
+                                                     "translation and rpy)")
     p.add_argument("--unknown", choices=list(UNKNOWN_POLICIES), help="with --perceive: what the camera does not "
                                                                      "see behind what it saw (default occupied)")
     p.add_argument("--queries", help="JSON list of {scene, q_start, q_goal}; each query gets its own result "
@@ -227,14 +230,17 @@ def run(args) -> int:
 
     if args.unknown is not None and not args.perceive:
         raise ConfigError("--unknown: given without --perceive")
+    if (args.perceive == "cameras") != (args.cameras is not None):
+        raise ConfigError("--cameras: give it with --perceive cameras (and --perceive cameras with it)")
     perceive = None
     if args.perceive:
         from ..systems.camera import perceive_scene
 
         settings = PerceptionSettings(unknown=args.unknown or "occupied")
+        cameras = load_cameras(args.cameras) if args.cameras else (HEAD_CAMERA,)
 
         def perceive(scene, q_start):
-            seen = perceive_scene(scene, q_start, settings)
+            seen = perceive_scene(scene, q_start, settings, cameras=cameras)
             print(f"--perceive {args.perceive}: {seen.describe()}, {1e3 * seen.seconds:.0f} ms", flush=True)
             return Scene(points=scene.points + seen.sets), seen.describe()
 

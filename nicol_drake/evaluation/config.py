@@ -9,6 +9,7 @@ from typing import Optional
 from ..collision import CheckerSettings
 from ..configs import dataclass_from_dict
 from ..errors import ConfigError
+from ..perception import HEAD_CAMERA, cameras_from_list
 from ..planning.diffusion import DiffusionSettings
 from ..planning.numeric import PlannerSettings
 from ..planning.registry import DEFAULT_CHECKPOINT, PlannerSpec
@@ -30,7 +31,7 @@ REPAIR_STEPS = 20
 
 
 #: What the planners may be given instead of the true cuboids (``EvalConfig.perceive``).
-PERCEIVE = (None, "head")
+PERCEIVE = (None, "head", "cameras")
 
 
 @dataclass(frozen=True)
@@ -57,10 +58,14 @@ class EvalConfig:
         recheck_step: the step (rad) of Drake's independent re-check of every success (in the
             query's true scene).
         seed: the seed of the query sample.
-        perceive: ``None`` (plan on the true cuboids) or ``"head"``: every planner plans from
-            what the head camera sees of the scene with the arm at the query's start
-            (:func:`~nicol_drake.systems.camera.perceive_scene`); the re-check has the truth.
+        perceive: ``None`` (plan on the true cuboids), ``"head"``: every planner plans from what
+            the head camera sees of the scene with the arm at the query's start
+            (:func:`~nicol_drake.systems.camera.perceive_scene`), or ``"cameras"``: from what the
+            ``cameras`` see, fused; the re-check has the truth.
         unknown: with ``perceive``, ``"occupied"`` or ``"free"`` (the unseen space).
+        cameras: with ``perceive="cameras"``: the cameras, as in a scenario's
+            ``perception.cameras`` (``{name: head}`` for the head camera, external ones with a
+            ``translation`` and ``rpy`` of their optical frame, optionally ``noise``).
     """
 
     max_queries: int = 300
@@ -74,6 +79,7 @@ class EvalConfig:
     seed: int = 0
     perceive: Optional[str] = None
     unknown: str = "occupied"
+    cameras: list = field(default_factory=lambda: [{"name": "head"}])
 
     def __post_init__(self):
         for name in ("max_queries", "shootout_queries"):
@@ -85,8 +91,18 @@ class EvalConfig:
             raise ConfigError(f"perceive: expected one of {list(PERCEIVE)}, got {self.perceive!r}")
         if self.unknown not in ("occupied", "free"):
             raise ConfigError(f"unknown: expected 'occupied' or 'free', got {self.unknown!r}")
+        self.depth_cameras()  # validated now: a bad camera is named before any work
         if self.diffusion.sampler != "ddim":
             raise ConfigError("diffusion.sampler: the variants run DDIM (the shoot-out adds its own DDPM row)")
+
+    def depth_cameras(self) -> tuple:
+        """The :class:`~nicol_drake.perception.DepthCamera` s planned from: the head camera with
+        ``perceive="head"``, ``cameras`` with ``"cameras"``, none without ``perceive``."""
+        if self.perceive is None:
+            return ()
+        if self.perceive == "head":
+            return (HEAD_CAMERA,)
+        return cameras_from_list(self.cameras, "cameras")
 
     @classmethod
     def from_dict(cls, d: dict) -> "EvalConfig":

@@ -108,8 +108,10 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
 
         settings = PerceptionSettings(unknown=config.unknown)
 
+        cameras = config.depth_cameras()
+
         def perceive(scene, q_start):
-            return Scene(points=perceive_scene(scene, q_start, settings).sets)
+            return Scene(points=perceive_scene(scene, q_start, settings, cameras=cameras).sets)
 
     report = {"config": asdict(config), "data": str(data_dir), "queries": int(rnd.sum()),
               "queries_by_family": {f: int(rnd[idx].sum()) for f, idx in family_indices(queries, n).items()},

@@ -8,8 +8,8 @@ the workspace, the table top and NICOL's own body removed, downsampled into voxe
 Plain numpy; the Drake systems that wrap them are in :mod:`nicol_drake.systems.camera`.
 """
 
-from .camera import HEAD_CAMERA, DepthCamera, DepthNoise, depth_to_points, head_camera_pose
+from .camera import HEAD_CAMERA, DepthCamera, DepthNoise, cameras_from_list, depth_to_points, head_camera_pose
 from .cloud import UNKNOWN_POLICIES, Observation, Perceived, PerceptionSettings, perceive_depth, perceive_points
 
-__all__ = ["HEAD_CAMERA", "DepthCamera", "DepthNoise", "depth_to_points", "head_camera_pose", "UNKNOWN_POLICIES",
+__all__ = ["HEAD_CAMERA", "DepthCamera", "DepthNoise", "cameras_from_list", "depth_to_points", "head_camera_pose", "UNKNOWN_POLICIES",
            "Observation", "PerceptionSettings", "Perceived", "perceive_depth", "perceive_points"]

@@ -136,6 +136,20 @@ class DepthCamera:
 
 HEAD_CAMERA = DepthCamera()
 
+
+def cameras_from_list(items, what: str = "cameras") -> tuple:
+    """:class:`DepthCamera` s from a non-empty list of mappings (or cameras), as a scenario's
+    ``perception.cameras``, an evaluation's ``cameras`` and ``--cameras`` files give them; names
+    unique. :class:`~nicol_drake.errors.ConfigError` naming ``what[i]`` and the field."""
+    if not isinstance(items, (list, tuple)) or not items:
+        raise ConfigError(f"{what}: expected a non-empty list of cameras, got {items!r}")
+    cams = tuple(c if isinstance(c, DepthCamera) else DepthCamera.from_dict(c, f"{what}[{i}]")
+                 for i, c in enumerate(items))
+    names = [c.name for c in cams]
+    if len(set(names)) != len(names):
+        raise ConfigError(f"{what}: camera names must be unique, got {names}")
+    return cams
+
 _head_pose = None
 
 

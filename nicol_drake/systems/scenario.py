@@ -35,7 +35,7 @@ from ..collision import CheckerSettings, home_is_free
 from ..configs import dataclass_from_dict
 from ..errors import ConfigError, InputError
 from ..io import read_text
-from ..perception import DepthCamera, PerceptionSettings
+from ..perception import PerceptionSettings, cameras_from_list
 from ..planning.numeric import PlannerSettings
 from ..planning.registry import PlannerSpec, make_planner
 from ..resources import systems_dir
@@ -131,13 +131,7 @@ class PerceptionConfig:
     settings: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        if not isinstance(self.cameras, list) or not self.cameras:
-            raise ConfigError(f"perception.cameras: expected a non-empty list, got {self.cameras!r}")
-        self.cameras = [c if isinstance(c, DepthCamera) else DepthCamera.from_dict(c, f"perception.cameras[{i}]")
-                        for i, c in enumerate(self.cameras)]
-        names = [c.name for c in self.cameras]
-        if len(set(names)) != len(names):
-            raise ConfigError(f"perception.cameras: names must be unique, got {names}")
+        self.cameras = list(cameras_from_list(self.cameras, "perception.cameras"))
         if not isinstance(self.settings, PerceptionSettings):
             self.settings = PerceptionSettings.from_dict(self.settings, "perception.settings")
 
