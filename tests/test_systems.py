@@ -315,3 +315,26 @@ def test_shipped_replan_scenario_replans_once():
     assert report.reference_acceleration_ratio <= 1.0 + 1e-6
     assert report.max_tracking_error <= 0.001
 
+
+
+def test_a_scene_change_mid_motion_recertifies_the_brake(checker):
+    from pydrake.systems.analysis import Simulator
+
+    from nicol_drake.robot import build_robot_diagram
+
+    system = PlannerSystem(planner=StraightLinePlanner(), checker=checker, update_period=0.01)
+    checker.set_scene(None)
+    context = _planner_context(system)
+    simulator = Simulator(system, context)
+    simulator.Initialize()
+    simulator.AdvanceTo(0.2)
+    first = system.get_planner_state(context).plan
+    # a box where the palm will be a little later on the current path: the brake runs into it
+    ahead = first.desired(0.3)[0]
+    palm = build_robot_diagram().forward_kinematics(ahead, "r_palm").translation()
+    system.scene_input_port.FixValue(context, Scene((Cuboid("dropped_in", (0.05, 0.05, 0.05), tuple(palm)),)))
+    simulator.AdvanceTo(0.25)
+    replan = system.get_planner_state(context).plan
+    assert replan.trigger == "scene" and replan.lead_in is not None
+    assert not replan.lead_in.certified and not replan.certified
+    checker.set_scene(None)

@@ -113,8 +113,10 @@ class ClosedLoopReport:
                                                          self.plan_deviations)):
             plan = self.plans[i] if i < len(self.plans) else None
             obstacles = f" (against {plan.obstacles})" if plan is not None and plan.obstacles else ""
-            lead = (f", after braking {plan.lead_in_duration:.2f} s"
-                    if plan is not None and plan.lead_in is not None else "")
+            lead = ""
+            if plan is not None and plan.lead_in is not None:
+                lead = f", after braking {plan.lead_in_duration:.2f} s" + (
+                    "" if plan.lead_in.certified else " (the brake is NOT certified in the new scene)")
             if st == "success":
                 lines.append(f"  plan {i} at t = {t:.2f} s: {st}{obstacles}, planning {1e3 * pt:.1f} ms, timing "
                              f"{1e3 * tt:.1f} ms, duration {d:.2f} s{lead}, deviation {dev:.4f} rad")
