@@ -98,3 +98,28 @@ def test_hand_covered_agrees_with_the_sampled_ray():
         assert hand_covered(checker, HOME) == bool((gap <= 0).any())
 
     check()
+
+
+def test_points_above_equals_the_brute_force_test():
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from nicol_drake.planning.retreat import points_above
+    from nicol_drake.scene import PointSet
+
+    rng = np.random.default_rng(0)
+    xyz = rng.uniform([0.3, -0.8, 0.8], [0.8, 0.0, 1.4], (3000, 3))
+    ps = PointSet(xyz, 0.01)
+
+    @settings(max_examples=200, deadline=None)
+    @given(x=st.floats(0.2, 0.9), y=st.floats(-0.9, 0.1), z=st.floats(0.7, 1.5), h=st.floats(0.01, 0.8))
+    def check(x, y, z, h):
+        p = np.array([x, y, z])
+        d = xyz - p
+        brute = bool(np.any((np.hypot(d[:, 0], d[:, 1]) <= 0.01) & (d[:, 2] >= -0.01) & (d[:, 2] <= h + 0.01)))
+        assert points_above(ps, p, h) == brute
+
+    check()
+    # a point exactly above: found; one just outside the column: not
+    assert points_above(PointSet(np.array([[0.5, -0.5, 1.2]]), 0.01), np.array([0.5, -0.5, 1.0]), 0.5)
+    assert not points_above(PointSet(np.array([[0.5111, -0.5, 1.2]]), 0.01), np.array([0.5, -0.5, 1.0]), 0.5)

@@ -11,6 +11,8 @@ straight joint-space segment from ``q`` to it is certified by the checker.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from ..errors import InputError
@@ -39,6 +41,25 @@ def hand_point(checker, q, context=None) -> np.ndarray:
     return hand_pose(checker, q, context).translation()
 
 
+@lru_cache(maxsize=8)
+def _sorted_by_x(points) -> tuple[np.ndarray, np.ndarray]:
+    """A point set's order by x and its sorted x (kept for the last few sets: a query tests both
+    ends of the same scene)."""
+    order = np.argsort(points.xyz[:, 0], kind="stable")
+    return order, points.xyz[order, 0]
+
+
+def points_above(points, p, height: float) -> bool:
+    """Whether the vertical ray from ``p`` (3,) meets a ball of ``points`` (a
+    :class:`~nicol_drake.scene.PointSet`) within ``height`` (m): only the slab ``|x - p_x| <= r``
+    of the points sorted by x is looked at."""
+    order, xs = _sorted_by_x(points)
+    r = points.radius
+    lo, hi = np.searchsorted(xs, [p[0] - r, p[0] + r])
+    d = points.xyz[order[lo:hi]] - p
+    return bool(np.any((np.hypot(d[:, 0], d[:, 1]) <= r) & (d[:, 2] >= -r) & (d[:, 2] <= height + r)))
+
+
 def hand_covered(checker, q, *, height: float = 0.5, context=None) -> bool:
     """Whether an obstacle of the checker's scene lies above the hand point at ``q``: the vertical
     ray from it meets a cuboid or a point ball within ``height`` (m). A grasp inside a shelf's compartment is
@@ -52,10 +73,8 @@ def hand_covered(checker, q, *, height: float = 0.5, context=None) -> bool:
     if scene is None or not (scene.cuboids or scene.points):
         return False
     p = hand_point(checker, q, context)
-    for ps in scene.points:  # a ball the vertical ray meets within the height
-        d = ps.xyz - p
-        if np.any((np.hypot(d[:, 0], d[:, 1]) <= ps.radius) & (d[:, 2] >= -ps.radius) & (d[:, 2] <= height + ps.radius)):
-            return True
+    if any(points_above(ps, p, height) for ps in scene.points):
+        return True
     up = np.array([0.0, 0.0, 1.0])
     for c in scene.cuboids:
         R = c.rotation()
