@@ -194,8 +194,10 @@ SECTIONS = (
                   "& python experiments/bench_safety.py --queries 10000 --out {work}/safety.jsonl --worker 1 "
                   "--workers 2; wait", None),
              Step("python experiments/bench_safety.py --queries 10000 --out {work}/safety.jsonl --summarize")),
-            time="about 1 hour with two processes (resumable)",
-            note="Every plan and every timed trajectory re-checked against the true cuboids by Drake alone."),
+            time="about 40 min with two processes (resumable)",
+            note="Every plan and every timed trajectory re-checked against the true cuboids by Drake alone. "
+                 "The rows of this run were written by two processes in 33 min (5,000 queries each, beside "
+                 "other benchmarks); the fragment's own time is the summary's, the rows being there."),
     Section("perception", "Planning from the head camera against the true cuboids, with the ground truth",
             (Step("python experiments/bench_perception.py --scenes 63 --queries 4 --out {work}/perception.jsonl"),),
             time="about 2 hours on one core (1,008 queries, 4 modes; resumable: a second process on the same "
