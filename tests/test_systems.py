@@ -161,9 +161,21 @@ def test_goal_change_triggers_exactly_one_replan(checker):
     checker.set_scene(None)
 
 
-def test_failed_replan_while_moving_brakes_then_holds(checker):
+def _moving(planner, checker, t: float = 0.2):
+    """A planner system simulated to ``t`` on its first plan (HOME to NEAR_GOAL, the robot alone):
+    ``(system, context, simulator, first plan)``."""
     from pydrake.systems.analysis import Simulator
 
+    system = PlannerSystem(planner=planner, checker=checker, update_period=0.01)
+    checker.set_scene(None)
+    context = _planner_context(system)
+    simulator = Simulator(system, context)
+    simulator.Initialize()
+    simulator.AdvanceTo(t)
+    return system, context, simulator, system.get_planner_state(context).plan
+
+
+def test_failed_replan_while_moving_brakes_then_holds(checker):
     from nicol_drake.planning import PlanResult
 
     class SecondFails(StraightLinePlanner):
@@ -173,13 +185,7 @@ def test_failed_replan_while_moving_brakes_then_holds(checker):
                 return PlanResult("no_plan_found", np.zeros((0, 8)), planner=self.name)
             return super().plan(q_start, q_goal)
 
-    system = PlannerSystem(planner=SecondFails(), checker=checker, update_period=0.01)
-    checker.set_scene(None)
-    context = _planner_context(system)
-    simulator = Simulator(system, context)
-    simulator.Initialize()
-    simulator.AdvanceTo(0.2)
-    first = system.get_planner_state(context).plan
+    system, context, simulator, first = _moving(SecondFails(), checker)
     system.goal_input_port.FixValue(context, NEAR_GOAL + 0.05)
     simulator.AdvanceTo(0.25)
     failed = system.get_planner_state(context).plan
@@ -318,17 +324,9 @@ def test_shipped_replan_scenario_replans_once():
 
 
 def test_a_scene_change_mid_motion_recertifies_the_brake(checker):
-    from pydrake.systems.analysis import Simulator
-
     from nicol_drake.robot import build_robot_diagram
 
-    system = PlannerSystem(planner=StraightLinePlanner(), checker=checker, update_period=0.01)
-    checker.set_scene(None)
-    context = _planner_context(system)
-    simulator = Simulator(system, context)
-    simulator.Initialize()
-    simulator.AdvanceTo(0.2)
-    first = system.get_planner_state(context).plan
+    system, context, simulator, first = _moving(StraightLinePlanner(), checker)
     # a box where the palm will be a little later on the current path: the brake runs into it
     ahead = first.desired(0.3)[0]
     palm = build_robot_diagram().forward_kinematics(ahead, "r_palm").translation()
