@@ -522,3 +522,12 @@ def test_cameras_files_are_checked(capsys, tmp_path):
     bad.write_text("- {name: side, translation: [0, 0, 1]}\n")
     code, err, _ = run(capsys, base + ["--perceive", "cameras", "--cameras", str(bad)])
     assert code == 2 and "rpy" in err and "bad.yaml" in err, err
+
+
+def test_dataset_steps_are_named():
+    from nicol_drake.data.config import DatasetConfig
+
+    for name in ("dense_step", "keypoint_threshold", "fixed_step"):
+        for value in (0, -0.1, float("nan")):
+            with pytest.raises(ConfigError, match=name):
+                DatasetConfig(**{name: value})

@@ -120,6 +120,8 @@ class DatasetConfig:
                               f"{self.test_fraction}, {self.val_fraction}")
         cf = self.clearance_floor
         number("clearance_floor", cf, low=0, low_open=True, numpy=False, unit="(m)")
+        for name in ("dense_step", "keypoint_threshold", "fixed_step"):
+            number(name, getattr(self, name), low=0, low_open=True, numpy=False, unit="(rad)")
         lc = self.label_clearance
         if lc is not None:
             expected = f"a finite number > clearance_floor ({cf})"
