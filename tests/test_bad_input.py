@@ -531,3 +531,15 @@ def test_dataset_steps_are_named():
         for value in (0, -0.1, float("nan")):
             with pytest.raises(ConfigError, match=name):
                 DatasetConfig(**{name: value})
+
+
+def test_configuration_arrays_of_text_or_bools_are_refused():
+    from nicol_drake.robot.model import validate_configs
+    from nicol_drake.timing import time_parameterize
+
+    for bad in ([["1"] * 8], [[True] * 8], np.array([["0.1"] * 8, ["0.2"] * 8])):
+        with pytest.raises(InputError, match="numbers"):
+            validate_configs(bad, "path")
+        with pytest.raises(InputError, match="path"):
+            time_parameterize(bad)
+    assert validate_configs(np.ones((2, 8), np.float32)).dtype == np.float64

@@ -64,8 +64,16 @@ def validate_q(q, name: str = "q", *, check_limits: bool = False) -> np.ndarray:
 
 
 def validate_configs(Q, name: str = "Q") -> np.ndarray:
-    """Return ``Q`` as a float array of shape (N, 8); errors name ``name``."""
-    arr = np.asarray(Q, dtype=float)
+    """Return ``Q`` as a float array of shape (N, 8); errors name ``name`` (numbers only:
+    strings and bools are refused, not converted)."""
+    try:
+        raw = np.asarray(Q)
+    except (TypeError, ValueError) as exc:  # ragged nesting
+        raise InputError(f"{name}: expected an (N, {NUM_JOINTS}) array of numbers, got {Q!r:.200}") from exc
+    if raw.dtype.kind not in "iuf" and not (raw.dtype.kind == "O" and raw.size == 0):
+        raise InputError(f"{name}: expected an (N, {NUM_JOINTS}) array of numbers, got dtype {raw.dtype} "
+                         f"({Q!r:.120})")
+    arr = raw.astype(float, copy=False)
     if arr.ndim != 2 or arr.shape[1] != NUM_JOINTS:
         raise InputError(f"{name}: expected shape (N, {NUM_JOINTS}), got {arr.shape}")
     if not np.all(np.isfinite(arr)):
