@@ -10,8 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError
-from ..io import atomic_write_json, parse_json_option
+from ..errors import ConfigError, FormatError
+from ..io import atomic_write_json, parse_json_option, read_text
+from ..perception import cameras_from_list
 from ..planning import PlannerSpec, planner_names
 from ..validate import seed as _seed
 
@@ -173,10 +174,6 @@ def load_cameras(path, option: str = "--cameras") -> tuple:
     (``{name: head}``, external ones with ``translation`` and ``rpy``); errors name the option,
     the file and the field."""
     import yaml
-
-    from ..errors import FormatError
-    from ..io import read_text
-    from ..perception import cameras_from_list
 
     text = read_text(Path(path), option)
     try:
