@@ -53,7 +53,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--per-family", type=int, default=5, help="blocked queries per family")
     ap.add_argument("--planner", action="append",
-                    help='LABEL=JSON of a PlannerSpec (default: rrtconnect, hybrid, diffusion)')
+                    help='LABEL=JSON of a PlannerSpec (default: rrtconnect, native_rrtconnect, hybrid, diffusion)')
     ap.add_argument("--busy", type=int, default=2, help="spinning processes of the loaded run")
     ap.add_argument("--seed", type=int, default=3)
     args = ap.parse_args(argv)
@@ -66,6 +66,7 @@ def main(argv=None) -> int:
 
     specs = {}
     for item in args.planner or ['rrtconnect={"name": "rrtconnect", "numeric": {"time_budget": 5.0}}',
+                                 'native_rrtconnect={"name": "native_rrtconnect", "numeric": {"time_budget": 5.0}}',
                                  'hybrid={"name": "hybrid"}', 'diffusion={"name": "diffusion"}']:
         label, _, text = item.partition("=")
         specs[label] = PlannerSpec.from_dict(json.loads(text))
@@ -100,10 +101,11 @@ def main(argv=None) -> int:
     print(md_table(["planner", "machine", "success", "total", *STAGES, "OMPL planning", "OMPL simplification",
                     "other"], rows, "llr" + "r" * (len(STAGES) + 4)))
     print()
+    base = next(iter(planners))
     for label in planners:
         q, b = medians[(label, "quiet")], medians[(label, f"{args.busy} busy")]
-        print(f"{label}: median total {1e3 * q:.1f} ms quiet, {1e3 * b:.1f} ms with {args.busy} busy processes "
-              f"({b / q:.2f}x)")
+        print(f"{label}: median total {1e3 * q:.1f} ms quiet ({q / medians[(base, 'quiet')]:.2f}x {base}'s), "
+              f"{1e3 * b:.1f} ms with {args.busy} busy processes ({b / q:.2f}x quiet)")
     print(f"\n{time.perf_counter() - t0:.0f} s in all")
     return 0
 

@@ -43,7 +43,8 @@ class PlannerSpec:
         name: a registered planner (:func:`planner_names`): ``hybrid`` (the straight line when
             free, else diffusion, else the numeric backup), ``diffusion`` (the network alone), or
             a numeric planner (``rrtconnect``, ``prmstar``, ``bitstar``, ``aorrtc``,
-            ``informedrrtstar``).
+            ``informedrrtstar``), or ``native_rrtconnect`` (compiled, :mod:`~nicol_drake.planning.native`;
+            it takes ``numeric.time_budget`` and ``numeric.seed``).
         checkpoint: the learned planners' checkpoint: a shipped name or a directory
             (default :data:`DEFAULT_CHECKPOINT`).
         numeric: the numeric planner's settings: of the planner itself for a numeric name (its
@@ -193,9 +194,17 @@ def _hybrid(spec: PlannerSpec, checker):
                          corner_rounds=spec.corner_rounds)
 
 
+def _native(spec: PlannerSpec, checker):
+    from .native import NativeRRTConnect, NativeSettings  # numba: compiled on first use, cached
+
+    return NativeRRTConnect(checker, NativeSettings(time_budget=spec.numeric.time_budget,
+                                                    seed=0 if spec.numeric.seed is None else spec.numeric.seed))
+
+
 register_planner("hybrid", _hybrid, learned=True)
 register_planner("diffusion", _diffusion, learned=True)
 for _name in NUMERIC_PLANNERS:
     register_planner(_name, _numeric)
+register_planner("native_rrtconnect", _native)
 
 __all__ = ["PlannerSpec", "make_planner", "register_planner", "planner_names", "resolve_student", "DEFAULT_CHECKPOINT"]
