@@ -567,10 +567,11 @@ def brake(trajectory, tau: float, settings: TimingSettings | None = None, *, che
     :data:`BRAKE_STEP` in ``s``, constant path acceleration per grid interval, as toppra's
     trajectories), to rest at some ``s_stop``. So position and velocity are continuous at
     ``tau`` (the acceleration jumps, within the limits) and the brake visits a piece of the
-    path the trajectory already visits. The velocity and acceleration limits are checked at
-    quarters of every interval; where they do not hold with a 10 % margin on the deceleration,
-    the margin grows, and after the last try the rest of ``trajectory`` itself is the brake
-    (it ends at rest and keeps the limits).
+    path the trajectory already visits. The profile is built at 90 % of the acceleration limits,
+    then at 97 % and 99.5 % where a stronger braking of the trajectory ahead (at a corner) leaves
+    the weaker one no admissible path acceleration; each is checked at quarters of every
+    interval against the limits themselves. When none passes, the rest of ``trajectory``
+    itself is the brake (it ends at rest and keeps the limits).
 
     With a ``checker`` that can certify trajectories, the spline pieces the brake visits are
     certified against its current scene (``certified``; the scene may have changed since the
