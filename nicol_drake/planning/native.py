@@ -35,7 +35,7 @@ from ..collision.kernels import advance_one, scratch, unpack
 from ..collision.spheres import CLEARANCE_CAP
 from ..robot import ARM_LOWER, ARM_UPPER, validate_q
 from ..validate import integer, number, seed as validate_seed
-from .near_contact import _ascent, exact_clearance
+from .near_contact import departure_directions, exact_clearance
 from .numeric import MAX_TIME_BUDGET
 from .result import PlanResult, endpoint_reason
 from .retreat import retreat_configuration
@@ -248,14 +248,8 @@ class NativeRRTConnect:
         joined to ``q`` by a segment the checker certifies (both tiers); ``None`` when none."""
         if self._sphere_clear(q):
             return q
-        up = _ascent(self.checker, q, exact_clearance(self.checker, q))  # away from the nearest obstacle
-        rng = np.random.default_rng(seed)
-        directions = [up] if np.linalg.norm(up) > 0 else []
-        for _ in range(DEPARTURE_DIRECTIONS):
-            d = rng.normal(size=8)
-            if directions:
-                d = d - min(0.0, float(d @ up)) * 2 * up  # into the ascent's half-space
-            directions.append(d / np.linalg.norm(d))
+        directions = departure_directions(self.checker, q, exact_clearance(self.checker, q), DEPARTURE_DIRECTIONS,
+                                          seed)
         for step in DEPARTURE_STEPS:
             for d in directions:
                 q_out = np.clip(q + step * d, ARM_LOWER, ARM_UPPER)

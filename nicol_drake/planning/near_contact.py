@@ -94,20 +94,27 @@ def _ascent(checker, q, c0: float) -> np.ndarray:
     return g / n if n > 0 else g
 
 
+def departure_directions(checker, q, clearance: float, n: int, seed: int) -> list[np.ndarray]:
+    """Unit joint-space directions to leave ``q`` (exact clearance ``clearance``) along: the
+    ascent of the exact clearance first, then ``n`` seeded ones mirrored into its half-space."""
+    up = _ascent(checker, q, clearance)
+    directions = [up] if np.linalg.norm(up) > 0 else []
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        d = rng.normal(size=8)
+        if directions:
+            d = d - min(0.0, float(d @ up)) * 2 * up  # into the ascent's half-space
+        directions.append(d / np.linalg.norm(d))
+    return directions
+
+
 def find_departure(checker, q, clearance: float, *, seed: int = 0) -> Departure | None:
     """A :class:`Departure` from the near-contact end ``q`` (exact clearance ``clearance``), or
     ``None`` when no step of :data:`DEPARTURE_STEPS` along the tried directions gives one."""
     q = validate_q(q, "q")
     floor = checker.clearance_floor
     local = LOCAL_FLOOR_SHARE * clearance
-    up = _ascent(checker, q, clearance)
-    directions = [up] if np.linalg.norm(up) > 0 else []
-    rng = np.random.default_rng(seed)
-    for _ in range(RANDOM_DIRECTIONS):
-        d = rng.normal(size=8)
-        if len(directions) and np.linalg.norm(up) > 0:
-            d = d - min(0.0, float(d @ up)) * 2 * up  # into the ascent's half-space
-        directions.append(d / np.linalg.norm(d))
+    directions = departure_directions(checker, q, clearance, RANDOM_DIRECTIONS, seed)
     seen = {}  # (direction, step) -> clearance of q_out (None: outside the limits or colliding)
     for required in DEPARTURE_CLEARANCE:
         for k, d in enumerate(directions):
@@ -214,5 +221,5 @@ class NearContactPlanner:
                           clearance_floor=checker.clearance_floor, reason=reason)
 
 
-__all__ = ["NearContactPlanner", "Departure", "find_departure", "below_floor", "exact_clearance",
+__all__ = ["NearContactPlanner", "Departure", "find_departure", "departure_directions", "below_floor", "exact_clearance",
            "LOCAL_FLOOR_SHARE", "DEPARTURE_CLEARANCE", "DEPARTURE_STEPS"]
