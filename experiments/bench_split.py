@@ -1,15 +1,15 @@
 """Where each planner's time goes: the per-stage split of ``PlanResult.times``, quiet and loaded.
 
 The same seeded blocked side-grasp queries of the scene families are planned by each planner
-(one thread everywhere), first with nothing else running, then with ``--busy`` processes
-spinning on the CPU beside it. For each planner and condition it prints the success and the
+(one thread everywhere; the planners interleaved query by query, ``--rounds`` times), first with
+nothing else running, then with ``--busy`` processes spinning on the CPU beside it. For each planner and condition it prints the success and the
 median of every stage over the queries: ``inference`` (the network), ``collision`` (checks and
 certification outside OMPL), ``numeric`` (the numeric planner's whole call, with OMPL's
 ``planning`` and ``simplification`` inside it), ``smoothing``, ``retreat``, ``repair``, and
 ``other`` (the total less the stages: the Python between them), then the loaded / quiet ratio
 of the median total.
 
-    python experiments/bench_split.py --per-family 5 --busy 2      # ~3 min on 2 cores
+    python experiments/bench_split.py --per-family 5 --busy 2 --rounds 3      # ~2 min on 2 cores
 """
 
 from __future__ import annotations
@@ -55,6 +55,7 @@ def main(argv=None) -> int:
     ap.add_argument("--planner", action="append",
                     help='LABEL=JSON of a PlannerSpec (default: rrtconnect, native_rrtconnect, hybrid, diffusion)')
     ap.add_argument("--busy", type=int, default=2, help="spinning processes of the loaded run")
+    ap.add_argument("--rounds", type=int, default=3, help="times every query is planned by every planner")
     ap.add_argument("--seed", type=int, default=3)
     args = ap.parse_args(argv)
     pin_threads(1)
@@ -80,26 +81,29 @@ def main(argv=None) -> int:
     results = {}
     for condition, load in (("quiet", 0), (f"{args.busy} busy", args.busy)):
         with busy(load):
-            for label, planner in planners.items():
-                for i, (_, scene, q) in enumerate(queries):
+            for _ in range(args.rounds):
+                for i, (_, scene, q) in enumerate(queries):  # the planners interleaved query by query
                     checker.set_scene(scene)
-                    torch.manual_seed(i)
-                    r = planner.plan(q.q_start, q.q_goal)
-                    results.setdefault((label, condition), []).append(r)
+                    for label, planner in planners.items():
+                        torch.manual_seed(i)
+                        r = planner.plan(q.q_start, q.q_goal)
+                        results.setdefault((label, condition), []).append(r)
     rows = []
     medians = {}
     for (label, condition), rs in results.items():
         times = {k: np.array([r.times[k] for r in rs]) for k in (*STAGES, "planning", "simplification", "total")}
         other = times["total"] - sum(times[k] for k in STAGES)
         medians[(label, condition)] = float(np.median(times["total"]))
+        lengths = [r.length for r in rs if r.success]
         rows.append([label, condition, f"{100 * np.mean([r.success for r in rs]):.0f}%",
-                     f"{1e3 * np.median(times['total']):.1f}"]
+                     f"{np.median(lengths):.3f}" if lengths else "-", f"{1e3 * np.median(times['total']):.1f}"]
                     + [f"{1e3 * np.median(times[k]):.1f}" for k in (*STAGES, "planning", "simplification")]
                     + [f"{1e3 * np.median(other):.1f}"])
-    print(f"{len(queries)} blocked side-grasp queries ({args.per_family} per family), one thread; medians in ms "
-          f"over the queries (each stage's own median, so they need not add up to the total's):")
-    print(md_table(["planner", "machine", "success", "total", *STAGES, "OMPL planning", "OMPL simplification",
-                    "other"], rows, "llr" + "r" * (len(STAGES) + 4)))
+    print(f"{len(queries)} blocked side-grasp queries ({args.per_family} per family), {args.rounds} rounds, the "
+          f"planners interleaved query by query, one thread (OMPL unseeded); medians in ms over the queries and "
+          f"rounds (each stage's own median, so they need not add up to the total's):")
+    print(md_table(["planner", "machine", "success", "median length rad", "total", *STAGES, "OMPL planning",
+                    "OMPL simplification", "other"], rows, "llrr" + "r" * (len(STAGES) + 4)))
     print()
     base = next(iter(planners))
     for label in planners:

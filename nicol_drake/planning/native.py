@@ -13,8 +13,9 @@ Where the sphere tier cannot leave an end (its bound at the start or goal is at 
 floor: about one end in ten of the side grasps, next to their objects), a short departure step is
 found first in Python and certified by the checker's two tiers, as
 :mod:`~nicol_drake.planning.near_contact` does for ends below the floor; the compiled search then
-joins the departures. The path is shortened by the same certified vertex reduction and corner
-cuts the hybrid uses. A query the compiled search does not solve within its budget is
+joins the departures. The path is shortened by a compiled vertex reduction (each new segment
+certified by the sphere tier), then by ``corner_rounds`` rounds of the hybrid's certified corner
+cuts. A query the compiled search does not solve within its budget is
 ``no_plan_found`` with the reason (the hybrid's backup, or OMPL's planners, are the way on).
 
 The result's ``times``: ``planning`` and ``numeric`` (the compiled search), ``collision`` (the
@@ -39,7 +40,7 @@ from .near_contact import departure_directions, exact_clearance
 from .numeric import MAX_TIME_BUDGET
 from .result import PlanResult, endpoint_reason
 from .retreat import retreat_configuration
-from .smoothing import corner_cuts, shortcut
+from .smoothing import corner_cuts
 
 logger = logging.getLogger(__name__)
 
@@ -176,6 +177,28 @@ def rrt_connect(q_start, q_goal, lower, upper, rho, floor, max_steps, F, I, cap,
     return np.empty((0, 8)), BUDGET, max_iters, na + nb_
 
 
+@jit
+def reduce_vertices(path, rho, floor, max_steps, F, I, cap):
+    """Greedy vertex reduction of ``path`` (K, 8): from each kept vertex, the farthest later
+    vertex whose straight segment the sphere tier certifies (a vertex with none keeps its next).
+    Every new segment is certified by the sphere tier; the ends stay."""
+    M = unpack(F, I)
+    S = scratch(M)
+    b = np.empty(8)
+    n = path.shape[0]
+    keep = np.empty(n, np.int64)
+    keep[0] = 0
+    m, i = 1, 0
+    while i < n - 1:
+        j = n - 1
+        while j > i + 1 and not _edge(path[i], path[j], rho, floor, max_steps, M, cap, S, b):
+            j -= 1
+        keep[m] = j
+        m += 1
+        i = j
+    return path[keep[:m]].copy()
+
+
 @dataclass(frozen=True)
 class NativeSettings:
     """``native_rrtconnect``'s settings.
@@ -187,7 +210,9 @@ class NativeSettings:
         max_nodes: nodes per tree at most.
         seed: the first search's seed (the n-th restart uses ``seed + n``): the same query gives
             the same plan.
-        smooth: shorten the path (certified vertex reduction and corner cuts) before returning it.
+        smooth: shorten the path (the compiled vertex reduction and corner cuts) before returning it.
+        corner_rounds: rounds of the hybrid's certified corner cuts after the vertex reduction (one:
+            0.57x RRTConnect + simplify's length at about its time; four: 0.47x at 1.3x its time).
     """
 
     time_budget: float = 1.0
@@ -196,12 +221,14 @@ class NativeSettings:
     max_nodes: int = 4000
     seed: int = 0
     smooth: bool = True
+    corner_rounds: int = 1
 
     def __post_init__(self):
         number("time_budget", self.time_budget, low=0, low_open=True, high=MAX_TIME_BUDGET, numpy=False, unit="(s)")
         integer("iterations", self.iterations, low=1, high=10_000_000, numpy=False)
         number("step", self.step, low=0, low_open=True, high=10, numpy=False, unit="(rad)")
         integer("max_nodes", self.max_nodes, low=2, high=1_000_000, numpy=False)
+        integer("corner_rounds", self.corner_rounds, low=0, high=100, numpy=False)
         validate_seed("seed", self.seed)
 
 
@@ -311,9 +338,15 @@ class NativeRRTConnect:
         keypoints = keypoints[np.concatenate([[True], np.linalg.norm(np.diff(keypoints, axis=0), axis=1) > 1e-12])]
         t = time.perf_counter()
         if settings.smooth:
-            keypoints = shortcut(checker, keypoints)
-            keypoints = corner_cuts(checker, keypoints, rounds=4, fractions=(0.5, 0.2), drake_steps=1,
-                                    min_gain=0.003, freeze=True)
+            # compiled vertex reduction on the sphere tier (the departures' segments stay as they
+            # are: it reduces between them), then the checker's corner cuts
+            lo, hi = int(a is not q_start), len(keypoints) - int(b is not q_goal)
+            inner = reduce_vertices(np.ascontiguousarray(keypoints[lo:hi]), rho, float(checker.clearance_floor), 400,
+                                    tier._F, tier._I, CLEARANCE_CAP)
+            keypoints = np.vstack([keypoints[:lo], inner, keypoints[hi:]])
+            if settings.corner_rounds:
+                keypoints = corner_cuts(checker, keypoints, rounds=settings.corner_rounds, fractions=(0.5, 0.2),
+                                        drake_steps=1, min_gain=0.003, freeze=True)
         times["smoothing"] = time.perf_counter() - t
         t = time.perf_counter()
         certified = checker.check_path(keypoints)  # both tiers: the project's certificate
@@ -325,4 +358,4 @@ class NativeRRTConnect:
         return result("success", keypoints, **stats)
 
 
-__all__ = ["NativeRRTConnect", "NativeSettings", "rrt_connect"]
+__all__ = ["NativeRRTConnect", "NativeSettings", "rrt_connect", "reduce_vertices"]
