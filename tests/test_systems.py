@@ -336,3 +336,19 @@ def test_a_scene_change_mid_motion_recertifies_the_brake(checker):
     assert replan.trigger == "scene" and replan.lead_in is not None
     assert not replan.lead_in.certified and not replan.certified
     checker.set_scene(None)
+
+
+def test_the_planned_point_obstacles_are_drawn_in_meshcat():
+    from types import SimpleNamespace
+
+    from nicol_drake.scene import PointSet
+    from nicol_drake.systems.runner import draw_planned_obstacles
+    from nicol_drake.visualization import get_meshcat
+
+    meshcat = get_meshcat()
+    meshcat.Delete("planned")
+    seen = Scene(points=(PointSet(np.array([[0.5, -0.3, 0.9], [0.5, -0.31, 0.9]]), 0.01, label="head camera"),))
+    plans = [SimpleNamespace(scene=Scene()), SimpleNamespace(scene=seen), SimpleNamespace(scene=None)]
+    assert draw_planned_obstacles(meshcat, plans) == 2
+    assert meshcat.HasPath("planned/0_head camera")
+    assert draw_planned_obstacles(meshcat, [SimpleNamespace(scene=Scene())]) == 0

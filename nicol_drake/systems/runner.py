@@ -61,6 +61,30 @@ def run_closed_loop(scenario, *, planner=None, checker=None, timing_checker=None
                                   record=meshcat is not None)
     if meshcat is not None:
         loop.visualizer.PublishRecording()
-
+        draw_planned_obstacles(meshcat, report.plans)
         atomic_write_text(Path(meshcat_html), meshcat.StaticHtml())
     return report
+
+
+#: Colour (RGBA) of the point obstacles a plan was made against, in the Meshcat replay.
+OBSTACLE_RGBA = (1.0, 0.45, 0.0, 1.0)
+
+
+def draw_planned_obstacles(meshcat, plans) -> int:
+    """Draw the point obstacles the last plan made against any was planned against (the balls the
+    perception made of the cameras' clouds, unseen space included) under ``planned/`` in orange,
+    each point at its ball's diameter; returns how many points were drawn."""
+    from pydrake.geometry import Rgba
+    from pydrake.perception import PointCloud
+
+    scene = next((p.scene for p in reversed(plans) if p.scene is not None and p.scene.points), None)
+    if scene is None:
+        return 0
+    drawn = 0
+    for k, ps in enumerate(scene.points):
+        cloud = PointCloud(len(ps))
+        cloud.mutable_xyzs()[:] = ps.xyz.T
+        meshcat.SetObject(f"planned/{k}_{ps.label or 'points'}", cloud, point_size=2 * ps.radius,
+                          rgba=Rgba(*OBSTACLE_RGBA))
+        drawn += len(ps)
+    return drawn
