@@ -14,23 +14,17 @@ import argparse
 import io
 import os
 import sys
-import time
 import warnings
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
+sys.path.insert(0, os.path.dirname(__file__))
 
 import numpy as np  # noqa: E402
+from common import median_seconds  # noqa: E402
 
 
 def median_ms(f, n: int) -> float:
-    for _ in range(10):
-        f()
-    ts = []
-    for _ in range(n):
-        t = time.perf_counter()
-        f()
-        ts.append(time.perf_counter() - t)
-    return 1e3 * float(np.median(ts))
+    return 1e3 * median_seconds(f, n, warmup=10)
 
 
 def main(argv=None) -> int:
