@@ -14,7 +14,6 @@ and timed with TOPPRA, its spline certified with the same floors.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import os
 import sys
 import time
@@ -23,22 +22,20 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 sys.path.insert(0, os.path.dirname(__file__))
 
 import numpy as np  # noqa: E402
-from common import md_table, pin_threads, quiet_drake  # noqa: E402
+from common import family_scene, md_table, pin_threads, quiet_drake  # noqa: E402
 
 
 def near_contact_queries(checker, family: str, wanted: int, seed: int, max_scenes: int):
     """``(queries, drawn)``: up to ``wanted`` (scene, query, [(end, clearance)]) with a near-contact
     end, and how many queries were drawn to find them."""
-    from nicol_drake.collision import home_is_free
     from nicol_drake.planning.near_contact import below_floor
     from nicol_drake.queries import QuerySampler
-    from nicol_drake.scene import SceneSamplingConfig, sample_family_scene
 
     sampler = QuerySampler(checker)
     out, drawn = [], 0
     for k in range(max_scenes):
         rng = np.random.default_rng([seed, k])
-        fs = sample_family_scene(rng, dataclasses.replace(SceneSamplingConfig(), family=family), is_valid=home_is_free)
+        fs = family_scene(rng, family)
         sampler.set_scene(fs)
         for q in sampler.sample(rng, 10):
             drawn += 1

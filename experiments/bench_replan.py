@@ -21,7 +21,6 @@ moved (the others re-plan from rest):
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import os
 import sys
 import time
@@ -30,14 +29,14 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 sys.path.insert(0, os.path.dirname(__file__))
 
 import numpy as np  # noqa: E402
-from common import md_table, pin_threads, quiet_drake  # noqa: E402
+from common import family_scene, md_table, pin_threads, quiet_drake  # noqa: E402
 
 
 def runs(n: int, seed: int):
     """``n`` (family, scene, start, goal 1, goal 2, change time): two blocked queries of one scene."""
-    from nicol_drake.collision import CollisionChecker, home_is_free
+    from nicol_drake.collision import CollisionChecker
     from nicol_drake.queries import QuerySampler
-    from nicol_drake.scene import SCENE_FAMILIES, SceneSamplingConfig, sample_family_scene
+    from nicol_drake.scene import SCENE_FAMILIES
 
     sampler = QuerySampler(CollisionChecker(threads=1))
     out = []
@@ -46,8 +45,7 @@ def runs(n: int, seed: int):
         family = SCENE_FAMILIES[k % len(SCENE_FAMILIES)]
         rng = np.random.default_rng(seed + k)
         k += 1
-        drawn = sample_family_scene(rng, dataclasses.replace(SceneSamplingConfig(), family=family),
-                                    is_valid=home_is_free)
+        drawn = family_scene(rng, family)
         sampler.set_scene(drawn)
         a, b = sampler.sample(rng, 2, blocked_fraction=1.0)
         out.append((family, drawn.scene, a.q_start, a.q_goal, b.q_goal, float(rng.uniform(0.3, 2.0))))

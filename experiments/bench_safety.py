@@ -21,7 +21,6 @@ plans the queries ``i`` with ``i % N == W`` into ``<out>.W`` (run N processes, o
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import glob
 import json
 import os
@@ -32,19 +31,18 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 sys.path.insert(0, os.path.dirname(__file__))
 
 import numpy as np  # noqa: E402
-from common import md_table, pin_threads, quiet_drake  # noqa: E402
+from common import family_scene, md_table, pin_threads, quiet_drake  # noqa: E402
 
 PER_SCENE = 10
 
 
 def scene_of(k: int, seed: int, cloud_every: int):
     """Scene ``k``: (family, FamilyScene, planned-in Scene, kind)."""
-    from nicol_drake.collision import home_is_free
-    from nicol_drake.scene import SCENE_FAMILIES, Scene, SceneSamplingConfig, sample_family_scene
+    from nicol_drake.scene import SCENE_FAMILIES, Scene
 
     family = SCENE_FAMILIES[k % len(SCENE_FAMILIES)]
     rng = np.random.default_rng([seed, k])
-    fs = sample_family_scene(rng, dataclasses.replace(SceneSamplingConfig(), family=family), is_valid=home_is_free)
+    fs = family_scene(rng, family)
     if cloud_every and k % cloud_every == cloud_every - 1:
         return family, fs, Scene(points=(fs.scene.surface_points(0.005, 0.005),)), "cloud"
     return family, fs, fs.scene, "cuboids"

@@ -15,7 +15,6 @@ of the median total.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import os
 import sys
@@ -25,24 +24,23 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 sys.path.insert(0, os.path.dirname(__file__))
 
 import numpy as np  # noqa: E402
-from common import busy, md_table, pin_threads, quiet_drake  # noqa: E402
+from common import busy, family_scene, md_table, pin_threads, quiet_drake  # noqa: E402
 
 #: Stages that add up to the total (``planning`` and ``simplification`` are inside ``numeric``).
 STAGES = ("inference", "collision", "numeric", "smoothing", "retreat", "repair")
 
 
 def family_queries(per_family: int, seed: int):
-    from nicol_drake.collision import CollisionChecker, home_is_free
+    from nicol_drake.collision import CollisionChecker
     from nicol_drake.queries import QuerySampler
-    from nicol_drake.scene import SCENE_FAMILIES, SceneSamplingConfig, sample_family_scene
+    from nicol_drake.scene import SCENE_FAMILIES
 
     sampler = QuerySampler(CollisionChecker(threads=1))
     out = []
     for k, family in enumerate(SCENE_FAMILIES):
         for s in range(per_family):
             rng = np.random.default_rng([seed, k, s])
-            drawn = sample_family_scene(rng, dataclasses.replace(SceneSamplingConfig(), family=family),
-                                        is_valid=home_is_free)
+            drawn = family_scene(rng, family)
             sampler.set_scene(drawn)
             q = sampler.sample(rng, 1, blocked_fraction=1.0)[0]
             out.append((family, drawn.scene, q))

@@ -7,7 +7,7 @@ package or the tests; the heavy modules (torch, Drake, the planners) are importe
 functions that need them.
 
 - planner specs given on the command line: :func:`labelled`, :func:`planner_spec`;
-- queries: the evaluation's selection of a dataset's test split (:func:`eval_queries`), its
+- scenes and queries: a family's scene (:func:`family_scene`); the evaluation's selection of a dataset's test split (:func:`eval_queries`), its
   blocked ones (:func:`blocked_queries`, with the options that pick them: :func:`query_arguments`,
   :func:`blocked_test_queries`, :func:`family_arguments`), a query's scene
   (:func:`set_query_scene`), and seeded blocked side-grasp queries in one scene
@@ -111,6 +111,17 @@ def blocked_queries(q: dict, n: int | None = None, family: str | None = None) ->
 def set_query_scene(checker, q: dict, i: int) -> None:
     """Set query ``i``'s scene of a selection on the checker."""
     checker.set_scene(q["scenes"][int(q["scene_index"][i])])
+
+
+def family_scene(rng, family: str):
+    """A :class:`~nicol_drake.scene.FamilyScene` of ``family`` drawn from ``rng`` with the default
+    sampling settings, NICOL at HOME collision-free in it (the scene the benchmarks plan in)."""
+    import dataclasses
+
+    from nicol_drake.collision import home_is_free
+    from nicol_drake.scene import SceneSamplingConfig, sample_family_scene
+
+    return sample_family_scene(rng, dataclasses.replace(SceneSamplingConfig(), family=family), is_valid=home_is_free)
 
 
 def side_grasp_queries(checker, n: int, seed: int = 0) -> list[tuple[np.ndarray, np.ndarray]]:
