@@ -479,6 +479,12 @@ class SphereTier:
         self._F = np.concatenate([np.asarray(a, float).ravel() for a in floats])
         self._I = np.concatenate([np.asarray(a).astype(np.int64).ravel() for a in ints])
 
+    @property
+    def buffers(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(F, I)``: the model and scene as the kernels take them (``kernels.unpack``), for
+        compiled code that calls the kernels itself (:mod:`nicol_drake.planning.native`)."""
+        return self._F, self._I
+
     def reachable(self, points) -> np.ndarray:
         """bool (N,): which balls of a :class:`~nicol_drake.scene.PointSet` the arm can come
         within the clearance cap of (the others are left out of the checks)."""

@@ -251,7 +251,7 @@ def _warm_up(checker) -> None:
     tier = checker.spheres
     q = np.array(ARM_LOWER + 0.5 * (ARM_UPPER - ARM_LOWER))
     rrt_connect(q, q + 0.01, ARM_LOWER, ARM_UPPER, np.ascontiguousarray(tier.reach_matrix, dtype=float), 0.001, 4,
-                tier._F, tier._I, CLEARANCE_CAP, 0.3, 8, 1, 0)
+                *tier.buffers, CLEARANCE_CAP, 0.3, 8, 1, 0)
     _warm = True
 
 
@@ -323,7 +323,7 @@ class NativeRRTConnect:
         t = time.perf_counter()
         while time.perf_counter() - t < settings.time_budget:
             path, status, it, n = rrt_connect(a, b, ARM_LOWER, ARM_UPPER, rho, float(checker.clearance_floor), 400,
-                                              tier._F, tier._I, CLEARANCE_CAP, float(settings.step),
+                                              *tier.buffers, CLEARANCE_CAP, float(settings.step),
                                               int(settings.max_nodes), int(settings.iterations),
                                               int(settings.seed + restarts) % (2**32))
             iterations, nodes, restarts = iterations + it, max(nodes, n), restarts + 1
@@ -342,7 +342,7 @@ class NativeRRTConnect:
             # are: it reduces between them), then the checker's corner cuts
             lo, hi = int(a is not q_start), len(keypoints) - int(b is not q_goal)
             inner = reduce_vertices(np.ascontiguousarray(keypoints[lo:hi]), rho, float(checker.clearance_floor), 400,
-                                    tier._F, tier._I, CLEARANCE_CAP)
+                                    *tier.buffers, CLEARANCE_CAP)
             keypoints = np.vstack([keypoints[:lo], inner, keypoints[hi:]])
             if settings.corner_rounds:
                 keypoints = corner_cuts(checker, keypoints, rounds=settings.corner_rounds, fractions=(0.5, 0.2),
