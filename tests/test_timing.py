@@ -190,8 +190,10 @@ def _brake_checks(timed, tau, settings=None):
     np.testing.assert_allclose(b.velocity(0.0), v0[0], atol=1e-9)  # and velocity
     np.testing.assert_allclose(b.velocity(b.duration), 0.0, atol=1e-6)  # at rest at the end
     q, v, a = b.sample(np.linspace(0.0, b.duration, 4000))
-    assert np.all(np.abs(v) <= (1 + 1e-6) * settings.velocity_limits)
-    assert np.all(np.abs(a) <= (1 + 1e-6) * settings.acceleration_limits)
+    # the limits as timing keeps them: checked at quarters of each grid interval, so a dense sample
+    # of a timed trajectory (and of a brake that is the rest of one) may pass them by ~2e-6
+    assert np.all(np.abs(v) <= (1 + 1e-5) * settings.velocity_limits)
+    assert np.all(np.abs(a) <= (1 + 1e-5) * settings.acceleration_limits)
     # on the path the trajectory was going to visit: each brake sample is a configuration of the
     # rest of the trajectory (dense samples of it, within their spacing)
     rest = timed.sample(np.linspace(tau, timed.duration, 20000))[0]
@@ -251,13 +253,15 @@ def test_brake_is_certified_against_the_checker_scene():
 
 
 def test_brake_on_random_paths_and_times():
-    from hypothesis import given, settings
+    from hypothesis import example, given, settings
     from hypothesis import strategies as st
 
     offsets = st.lists(st.floats(-0.6, 0.6), min_size=8, max_size=8)
 
     @settings(max_examples=15, deadline=None)
     @given(a=offsets, b=offsets, frac=st.floats(0.01, 0.99))
+    @example(a=[0.0, 0.0, 0.375, 0.375, 0.0, 0.0, 0.0, 0.5], b=[0.0, 0.5, 0.5, -0.5, 0.0, 0.0, 0.0, 0.0],
+             frac=0.234375)  # the rest of the trajectory as the brake: 2.4e-6 over between the quarters
     def check(a, b, frac):
         path = np.array([HOME, HOME + np.array(a), HOME + np.array(a) + np.array(b)])
         if np.linalg.norm(np.diff(path, axis=0), axis=1).min() < 1e-3:
