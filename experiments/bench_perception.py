@@ -3,8 +3,9 @@
 For seeded scenes of the four families and seeded blocked side-grasp queries in them, the hybrid
 planner plans each query three ways, side by side: on the true cuboids; from the head camera's
 depth image (rendered with the arm at the query's start, ``perceive_depth``) with ``unknown:
-occupied`` (the defaults: NICOL's own shadow counts as unseen too); with ``self_shadow: free``;
-and with ``unknown: free``. Every returned plan is re-checked against the true
+occupied`` (the defaults: NICOL's own shadow counts as unseen too); the same with a frame taken
+earlier with the arm at ``robot.LOOK`` fused in (``look``); with ``self_shadow: free``; and with
+``unknown: free``; ``--cameras`` adds external cameras to the head. Every returned plan is re-checked against the true
 cuboids by Drake alone (``tier="drake"``) every 0.0005 rad, and its TOPPRA-timed trajectory
 every 1 ms. Per family it prints success, median time (perception included for the camera
 rows) and the plans that touch a true cuboid; and the camera frame's costs (render, frame to
@@ -32,9 +33,10 @@ import numpy as np  # noqa: E402
 from common import md_table, pin_threads, quiet_drake  # noqa: E402
 
 #: cuboids: the truth; occupied: the defaults (unseen space and NICOL's own shadow are obstacle);
-#: shadow_free: unseen space is obstacle, what NICOL's body hides is free; free: only what is seen.
-ALL_MODES = MODES = ("cuboids", "occupied", "shadow_free", "free")
-SETTINGS = {"occupied": {}, "shadow_free": {"self_shadow": "free"}, "free": {"unknown": "free"}}
+#: shadow_free: unseen space is obstacle, what NICOL's body hides is free; free: only what is seen;
+#: look: the defaults, with a frame taken earlier with the arm at robot.LOOK fused in.
+ALL_MODES = MODES = ("cuboids", "occupied", "look", "shadow_free", "free")
+SETTINGS = {"occupied": {}, "look": {}, "shadow_free": {"self_shadow": "free"}, "free": {"unknown": "free"}}
 
 
 def queries_of(scenes: int, per_scene: int, seed: int, first: int = 0):
@@ -106,6 +108,7 @@ def run(args, done: dict) -> None:
     from nicol_drake.collision import CollisionChecker
     from nicol_drake.perception import PerceptionSettings
     from nicol_drake.planning import PlannerSpec, make_planner
+    from nicol_drake.robot import LOOK
     from nicol_drake.scene import Scene
     from nicol_drake.systems.camera import DepthRenderer, perceive_scene
     from nicol_drake.timing import time_parameterize
@@ -140,7 +143,8 @@ def run(args, done: dict) -> None:
                     planned_in, seen = scene, None
                 else:
                     t1 = time.perf_counter()
-                    seen = perceive_scene(scene, q.q_start, settings[mode], cameras=cams)
+                    seen = perceive_scene(scene, q.q_start, settings[mode], cameras=cams,
+                                          earlier=(LOOK,) if mode == "look" else ())
                     row[f"{mode}_frame_s"] = time.perf_counter() - t1  # render + frame to obstacles
                     if mode == "free":
                         row["frame_s"] = row[f"{mode}_frame_s"]

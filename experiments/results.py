@@ -126,6 +126,9 @@ _BENCH_LINE = ("python experiments/bench_hybrid.py --data data/families_2400x3 -
 _DATASET_REPORT = ("python -c 'import json, sys; from nicol_drake.data.report import format_report; "
                    "print(format_report(json.load(open(sys.argv[1]))))' data/nicol_2000x10/report.json")
 
+#: The head camera and an external one behind NICOL's right side, 1 m up, looking forward.
+REAR_RIGHT = '["head", {"name": "rear_right", "eye": [-0.25, -0.6, 1.0], "target": [0.6, -0.4, 0.95]}]'
+
 SECTIONS = (
     # -- no dataset, a few minutes or less --------------------------------------------------
     Section("model", "The robot model: mesh coverage of the primitives, free configurations, FK",
@@ -198,11 +201,15 @@ SECTIONS = (
             note="Every plan and every timed trajectory re-checked against the true cuboids by Drake alone. "
                  "The rows of this run were written by two processes in 33 min (5,000 queries each, beside "
                  "other benchmarks); the fragment's own time is the summary's, the rows being there."),
-    Section("perception", "Planning from the head camera against the true cuboids, with the ground truth",
-            (Step("python experiments/bench_perception.py --scenes 63 --queries 4 --out {work}/perception.jsonl"),),
-            time="about 2 hours on one core (1,008 queries, 4 modes; resumable: a second process on the same "
-                 "--out with --first-scene 32 halves it)",
-            note="Every returned plan re-checked against the true cuboids by Drake alone."),
+    Section("perception", "Planning from cameras against the true cuboids, with the ground truth",
+            (Step("python experiments/bench_perception.py --scenes 32 --queries 4 --modes cuboids,occupied,look,free "
+                  "--out {work}/perception.jsonl"),
+             Step("python experiments/bench_perception.py --scenes 32 --queries 4 --modes cuboids,occupied,look "
+                  f"--cameras '{REAR_RIGHT}' --out {{work}}/perception_rear_right.jsonl")),
+            time="about 40 min per step on one core (512 queries; resumable: a second process on the same --out "
+                 "with --first-scene 16 halves a step)",
+            note="Every returned plan re-checked against the true cuboids by Drake alone. The second step adds "
+                 "an external camera behind NICOL's right side, low, looking forward under the shoulder."),
     # -- need a dataset -------------------------------------------------------------------
     Section("shootout", "The default planners, all 300 test queries, one planner after another (OMPL seeded)",
             (Step("bash experiments/retreat_shootout.sh 13 {work}/shootout", None),

@@ -518,6 +518,10 @@ def test_cameras_files_are_checked(capsys, tmp_path):
                             (["--perceive", "cameras", "--cameras", str(tmp_path / "none.yaml")], "no such file")):
         code, err, _ = run(capsys, base + extra)
         assert code == 2 and expected in err, err
+    code, err, _ = run(capsys, base + ["--look"])
+    assert code == 2 and "--look: given without --perceive" in err, err
+    code, _, out = run(capsys, base + ["--perceive", "head", "--look"])
+    assert code == 0 and "head camera (2 frames)" in out, out
     bad = tmp_path / "bad.yaml"
     bad.write_text("- {name: side, translation: [0, 0, 1]}\n")
     code, err, _ = run(capsys, base + ["--perceive", "cameras", "--cameras", str(bad)])

@@ -270,15 +270,19 @@ def test_the_recheck_sees_each_querys_true_scene():
 
 def test_evaluation_from_the_head_camera(tiny):
     root, data, ckpt = tiny
-    config = EvalConfig.from_dict({"max_queries": 2, "shootout_queries": 2, "perceive": "head",
+    config = EvalConfig.from_dict({"max_queries": 2, "shootout_queries": 2, "perceive": "head", "look": True,
                                    "diffusion": {"batch_size": 4, "steps": 2, "max_rounds": 1},
                                    "numeric": {"time_budget": 1.0}})
     report = evaluate(data, root / "report_head", variants={}, shootout=("rrtconnect",), config=config,
                       progress=False)
-    assert report["config"]["perceive"] == "head"
+    assert report["config"]["perceive"] == "head" and report["config"]["look"] is True
     assert report["dense_recheck_failures"] == 0
     with pytest.raises(Exception, match="perceive"):
         EvalConfig.from_dict({"perceive": "tail"})
+    with pytest.raises(Exception, match="look: needs perceive"):
+        EvalConfig.from_dict({"look": True})
+    with pytest.raises(Exception, match="look: expected true or false"):
+        EvalConfig.from_dict({"perceive": "head", "look": "yes"})
 
 
 def test_evaluation_from_external_cameras(tiny):

@@ -282,3 +282,50 @@ def test_an_external_camera_looking_at_a_target():
     assert DepthCamera.from_dict({"name": "side", "translation": list(cam.translation), "rpy": list(cam.rpy)}) == cam
     with pytest.raises(ConfigError, match="distinct"):
         DepthCamera.looking_at("x", (1, 1, 1), (1, 1, 1))
+
+
+def test_the_look_pose_is_free_and_out_of_the_head_cameras_view(renderer_of):
+    from nicol_drake.robot import LOOK
+
+    assert CollisionChecker(Scene(), threads=1).check_config(LOOK)
+    obs = renderer_of(Scene()).observe(LOOK)[0]
+    xyz = depth_to_points(obs.depth, obs.camera, obs.X_WC)
+    assert arm_distance(xyz, LOOK).min() > 0.01  # not one pixel of the arm
+    shown = renderer_of(Scene()).observe(GRASP)[0]  # while the arm over the table is in view
+    assert (arm_distance(depth_to_points(shown.depth, shown.camera, shown.X_WC), GRASP) < 0.001).sum() > 1000
+
+
+def test_a_frame_at_look_reveals_what_the_arm_hid_and_nothing_no_frame_saw(renderer_of):
+    from nicol_drake.perception import perceive_depth
+    from nicol_drake.robot import LOOK
+
+    # an empty table: with the arm over it, what the arm hides is unseen space; a frame taken
+    # with the arm at LOOK saw that space free
+    empty = renderer_of(Scene())
+    one = perceive_depth(empty.observe(GRASP), PerceptionSettings(), q=GRASP)
+    both = perceive_depth(empty.observe(LOOK) + empty.observe(GRASP), PerceptionSettings(), q=GRASP)
+    palm = SphereModel.load().body_poses(GRASP)[7, :3, 3]
+    under = lambda p: sum(int((np.linalg.norm(s.xyz[:, :2] - palm[:2], axis=1) < 0.1).sum())
+                          for s in p.sets if "unseen" in s.label)
+    assert under(one) > 20 and under(both) == 0
+    # each frame's arm is filtered where it was: no kept voxel near the arm at GRASP or at LOOK
+    seen = [s.xyz for s in both.sets if "seen)" in s.label]
+    if seen:
+        assert arm_distance(seen[0], GRASP).min() > 0.005 and arm_distance(seen[0], LOOK).min() > 0.005
+    # the back of a box no frame saw still blocks with both frames fused
+    box = Cuboid("box", (0.3, 0.3, 0.4), (palm[0] + 0.06, palm[1], 1.0))
+    r = renderer_of(Scene((box,)))
+    fused = perceive_depth(r.observe(LOOK) + r.observe(HOME), PerceptionSettings(), q=HOME)
+    checker = CollisionChecker(Scene(points=fused.sets), threads=1)
+    assert not checker.check_config(GRASP) and checker.check_config(HOME)
+
+
+def test_perceive_scene_with_earlier_frames_names_a_bad_configuration():
+    from nicol_drake.systems.camera import perceive_scene
+
+    with pytest.raises(InputError, match=r"earlier\[0\]"):
+        perceive_scene(Scene(), HOME, earlier=(np.zeros(3),))
+    with pytest.raises(InputError, match="observation.q"):
+        from nicol_drake.perception import Observation, perceive_depth
+
+        perceive_depth([Observation(np.ones((480, 848)), HEAD_CAMERA, head_camera_pose(), np.full(8, 9.0))], q=HOME)

@@ -34,6 +34,8 @@ def add_parser(subparsers) -> None:
                                                      "scenario's perception.cameras (EvalConfig.cameras)")
     p.add_argument("--unknown", choices=["occupied", "free"], help="with --perceive: the unseen space "
                                                                    "(default occupied)")
+    p.add_argument("--look", action="store_true", help="with --perceive: fuse a frame taken earlier with the arm at "
+                                                       "robot.LOOK, out of the head camera's view (EvalConfig.look)")
     p.set_defaults(func=run)
 
 
@@ -54,6 +56,10 @@ def run(args) -> int:
     given = json_option(args.config, "--config")
     if args.unknown and not args.perceive:
         raise ConfigError("--unknown: given without --perceive")
+    if args.look and not args.perceive:
+        raise ConfigError("--look: given without --perceive")
+    if args.look:
+        given = {**given, "look": True}
     if args.perceive:
         for key, value in (("perceive", args.perceive), ("unknown", args.unknown)):
             if value is not None and key in given and given[key] != value:

@@ -22,7 +22,7 @@ from ..errors import ConfigError, FormatError, InputError
 from ..io import atomic_write_text, check_writable, read_json
 from ..planning import DEFAULT_CHECKPOINT, PlannerSpec, planner_names
 from ..planning.batch import run_plan_queries
-from ..robot import ARM_LOWER, ARM_UPPER, validate_q
+from ..robot import ARM_LOWER, ARM_UPPER, LOOK, validate_q
 from ..robot.ik import HAND_FRAME, SideGraspSampler
 from ..perception import HEAD_CAMERA, UNKNOWN_POLICIES, PerceptionSettings
 from ..scene import Scene, load_points
@@ -72,6 +72,9 @@ def add_parser(subparsers) -> None:
                                                      "translation and rpy)")
     p.add_argument("--unknown", choices=list(UNKNOWN_POLICIES), help="with --perceive: what the camera does not "
                                                                      "see behind what it saw (default occupied)")
+    p.add_argument("--look", action="store_true", help="with --perceive: fuse a frame the cameras took earlier with the "
+                                                       "arm at robot.LOOK, out of the head camera's view (the scene "
+                                                       "unchanged), so what the arm hides at its start is known")
     p.add_argument("--queries", help="JSON list of {scene, q_start, q_goal}; each query gets its own result "
                                      "(a malformed one the status invalid_input)")
     p.add_argument("--planner", default=DEFAULT_PLANNER, help="planner name: " + ", ".join(planner_names()))
@@ -230,6 +233,8 @@ def run(args) -> int:
 
     if args.unknown is not None and not args.perceive:
         raise ConfigError("--unknown: given without --perceive")
+    if args.look and not args.perceive:
+        raise ConfigError("--look: given without --perceive")
     if (args.perceive == "cameras") != (args.cameras is not None):
         raise ConfigError("--cameras: give it with --perceive cameras (and --perceive cameras with it)")
     perceive = None
@@ -240,7 +245,7 @@ def run(args) -> int:
         cameras = load_cameras(args.cameras) if args.cameras else (HEAD_CAMERA,)
 
         def perceive(scene, q_start):
-            seen = perceive_scene(scene, q_start, settings, cameras=cameras)
+            seen = perceive_scene(scene, q_start, settings, cameras=cameras, earlier=(LOOK,) if args.look else ())
             print(f"--perceive {args.perceive}: {seen.describe()}, {1e3 * seen.seconds:.0f} ms", flush=True)
             return Scene(points=scene.points + seen.sets), seen.describe()
 

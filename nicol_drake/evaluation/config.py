@@ -66,6 +66,9 @@ class EvalConfig:
         cameras: with ``perceive="cameras"``: the cameras, as in a scenario's
             ``perception.cameras`` (``{name: head}`` for the head camera, external ones with a
             ``translation`` and ``rpy`` of their optical frame, optionally ``noise``).
+        look: with ``perceive``: fuse a frame the cameras took earlier with the arm at
+            :data:`~nicol_drake.robot.LOOK` (out of the head camera's view) with the frame at the
+            query's start, so what the arm hides at its start is known.
     """
 
     max_queries: int = 300
@@ -80,6 +83,7 @@ class EvalConfig:
     perceive: Optional[str] = None
     unknown: str = "occupied"
     cameras: list = field(default_factory=lambda: [{"name": "head"}])
+    look: bool = False
 
     def __post_init__(self):
         for name in ("max_queries", "shootout_queries"):
@@ -91,6 +95,10 @@ class EvalConfig:
             raise ConfigError(f"perceive: expected one of {list(PERCEIVE)}, got {self.perceive!r}")
         if self.unknown not in ("occupied", "free"):
             raise ConfigError(f"unknown: expected 'occupied' or 'free', got {self.unknown!r}")
+        if not isinstance(self.look, bool):
+            raise ConfigError(f"look: expected true or false, got {self.look!r}")
+        if self.look and self.perceive is None:
+            raise ConfigError("look: needs perceive ('head' or 'cameras')")
         self.depth_cameras()  # validated now: a bad camera is named before any work
         if self.diffusion.sampler != "ddim":
             raise ConfigError("diffusion.sampler: the variants run DDIM (the shoot-out adds its own DDPM row)")

@@ -14,6 +14,7 @@ from ..errors import ConfigError
 from ..io import atomic_write_text
 from ..perception import PerceptionSettings
 from ..planning.registry import PlannerSpec, make_planner
+from ..robot.model import LOOK
 from ..scene import Scene
 from .config import SHOOTOUT, VARIANTS, EvalConfig, shootout_specs
 from .metrics import (
@@ -110,8 +111,10 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
 
         cameras = config.depth_cameras()
 
+        earlier = (LOOK,) if config.look else ()
+
         def perceive(scene, q_start):
-            return Scene(points=perceive_scene(scene, q_start, settings, cameras=cameras).sets)
+            return Scene(points=perceive_scene(scene, q_start, settings, cameras=cameras, earlier=earlier).sets)
 
     report = {"config": asdict(config), "data": str(data_dir), "queries": int(rnd.sum()),
               "queries_by_family": {f: int(rnd[idx].sum()) for f, idx in family_indices(queries, n).items()},

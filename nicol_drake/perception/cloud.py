@@ -108,11 +108,18 @@ class PerceptionSettings:
 @dataclass(frozen=True)
 class Observation:
     """One camera's frame: its depth image (H, W) (m; inf or NaN where there is no depth), the
-    camera and its pose ``X_WC`` (4, 4)."""
+    camera, its pose ``X_WC`` (4, 4), and the arm's configuration ``q`` (8,) when it was taken
+    (``None``: the ``q`` the frame is perceived with).
+
+    Frames taken at other arm configurations fuse as a map of a static scene: each frame's own
+    arm is filtered at its own ``q``, and space any frame saw in front of a surface is free, so
+    what the arm hid in one frame is known from another (say, one taken with the arm at
+    :data:`~nicol_drake.robot.LOOK`, out of the head camera's view)."""
 
     depth: np.ndarray
     camera: DepthCamera
     X_WC: np.ndarray
+    q: np.ndarray | None = None
 
 
 @dataclass
@@ -252,8 +259,6 @@ def unknown_voxels(observations, settings: PerceptionSettings, q=None, robot_mas
     k = _kernels()
     if settings.self_shadow == "free" and robot_masks is None:
         flo, fdims = _grid(settings, settings.voxel)
-        cells = _body_cells(flo, fdims, settings.voxel, q, settings.self_margin)
-        body = _body_arrays(q)
     for ob in observations:
         cam = ob.camera
         fx, fy, cx, cy = cam.intrinsics
@@ -263,6 +268,9 @@ def unknown_voxels(observations, settings: PerceptionSettings, q=None, robot_mas
         if settings.self_shadow == "free" and robot_masks is not None:
             robot = robot_masks[len(robot_masks) - len(observations) + observations.index(ob)]
         elif settings.self_shadow == "free":  # NICOL's pixels, from a marking pass of their own
+            q_ob = q if ob.q is None else ob.q
+            cells = _body_cells(flo, fdims, settings.voxel, q_ob, settings.self_margin)
+            body = _body_arrays(q_ob)
             robot = np.zeros(depth.shape, bool)
             k.mark_depth(depth, 1, fx, fy, cx, cy, cam.near, cam.far, R, t, flo, settings.voxel, fdims,
                          TABLE_TOP_Z + settings.table_margin, TABLE_LO, TABLE_HI, np.zeros(tuple(fdims), bool), cells,
@@ -319,7 +327,9 @@ def perceive_points(points, settings: PerceptionSettings | None = None, *, q=Non
 def perceive_depth(observations, settings: PerceptionSettings | None = None, *, q=None, stride: int = 1,
                    label: str = "camera") -> Perceived:
     """:func:`perceive_points` straight from depth images (:class:`Observation` s): every
-    ``stride``-th pixel back-projected and voxelised in one compiled pass per camera."""
+    ``stride``-th pixel back-projected and voxelised in one compiled pass per camera. ``q`` is
+    the arm now (the unseen space stops short of it); a frame with its own ``q`` filters the arm
+    where it was then."""
     t0 = time.perf_counter()
     settings = settings or PerceptionSettings()
     if q is not None:
@@ -327,11 +337,12 @@ def perceive_depth(observations, settings: PerceptionSettings | None = None, *, 
     integer("stride", stride, low=1, error=InputError)
     lo, dims = _grid(settings, settings.voxel)
     grid = np.zeros(tuple(dims), bool)
-    cells = _body_cells(lo, dims, settings.voxel, q, settings.self_margin)
-    body = _body_arrays(q)
     seen = 0
     masks = []
     for ob in observations:
+        q_ob = q if ob.q is None else validate_q(ob.q, "observation.q", check_limits=True)
+        cells = _body_cells(lo, dims, settings.voxel, q_ob, settings.self_margin)
+        body = _body_arrays(q_ob)
         cam = ob.camera
         depth = np.asarray(ob.depth, dtype=np.float64)
         if depth.shape != (cam.height, cam.width):

@@ -14,6 +14,7 @@ from .model import (
                     ARM_UPPER,
                     FRAMES,
                     HOME,
+                    LOOK,
                     NUM_JOINTS,
                     TABLE_TOP_Z,
                     VELOCITY_LIMITS,
@@ -27,7 +28,7 @@ from .model import (
                     within_limits,
 )
 
-__all__ = ["ACCELERATION_LIMITS", "ARM_BODIES", "ARM_JOINT_NAMES", "ARM_LOWER", "ARM_UPPER", "FRAMES", "HOME",
+__all__ = ["ACCELERATION_LIMITS", "ARM_BODIES", "ARM_JOINT_NAMES", "ARM_LOWER", "ARM_UPPER", "FRAMES", "HOME", "LOOK",
            "NUM_JOINTS", "TABLE_TOP_Z", "VELOCITY_LIMITS", "WORKSPACE_LOWER", "WORKSPACE_UPPER", "NicolModel",
            "add_scene_geometry", "build_robot_diagram", "validate_configs", "validate_q", "within_limits",
            "HAND_FRAME", "IKSolution", "SideGraspConfig", "SideGraspSampler", "TargetedGraspSampler"]

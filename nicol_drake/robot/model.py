@@ -26,6 +26,9 @@ ARM_LOWER = np.array([0.0, -1.5, -2.25, -2.9, -np.pi / 2, -np.pi, -np.pi / 4, -n
 ARM_UPPER = np.array([2.5, 1.8, 1.5, 2.9, np.pi / 2, np.pi, np.pi / 4, np.pi / 4])
 #: Home: the arm stretched forward at shoulder height, hand vertical (a side grasp).
 HOME = np.array([1.57, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+#: Look: the arm swung back and out to the side at shoulder height (x <= 0.02 m, y <= -0.17 m),
+#: outside the head camera's view, so a frame taken there sees the table without the arm.
+LOOK = np.array([1.5, -0.6, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 #: Conservative limits for timing plans (rad/s, rad/s^2): about a sixth of the URDF's 6.5 rad/s
 #: (10 rad/s for the wrist) and an acceleration that reaches that speed in 0.5 s.
 VELOCITY_LIMITS = np.array([1.0, 1.0, 1.0, 1.0, 1.2, 1.2, 1.5, 1.5])

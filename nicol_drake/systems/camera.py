@@ -16,7 +16,7 @@ import numpy as np
 from ..errors import InputError
 from ..perception.camera import HEAD_CAMERA, HEAD_LINK, DepthCamera
 from ..perception.cloud import Observation, perceive_depth
-from ..robot.model import build_robot_diagram
+from ..robot.model import build_robot_diagram, validate_q
 from ..scene import Scene
 
 RENDERER = "nicol_vtk"
@@ -143,23 +143,31 @@ class DepthRenderer:
             d = self.render(q, k)
             if cam.noise is not None:
                 d = cam.noise.apply(d, rng)
-            out.append(Observation(d, cam, X_WC))
+            out.append(Observation(d, cam, X_WC, np.array(q, float)))
         return out
 
 
 _renderers: dict = {}
 
 
-def perceive_scene(scene, q, settings=None, cameras=(HEAD_CAMERA,), rng=None):
+def perceive_scene(scene, q, settings=None, cameras=(HEAD_CAMERA,), rng=None, earlier=()):
     """What ``cameras`` see of ``scene``'s cuboids with the arm at ``q``: a
-    :class:`~nicol_drake.perception.Perceived` (renderers are kept for the last few scenes)."""
+    :class:`~nicol_drake.perception.Perceived` (renderers are kept for the last few scenes).
+
+    ``earlier``: arm configurations at which the same cameras took earlier frames of the same
+    scene (it has not changed since), fused with the frame at ``q``: e.g. ``(LOOK,)``, a frame
+    with the arm out of the head camera's view, so what the arm hides at ``q`` is known."""
     key = (Scene(scene.cuboids).to_json(), tuple(cameras))
     if key not in _renderers:
         if len(_renderers) >= 4:
             _renderers.pop(next(iter(_renderers)))
         _renderers[key] = DepthRenderer(Scene(scene.cuboids), cameras)
-    obs = _renderers[key].observe(q, rng)
-    label = " + ".join(f"{c.name} camera" for c in cameras)
+    q = validate_q(q, "q")
+    obs = []
+    for k, q_then in enumerate(earlier):
+        obs += _renderers[key].observe(validate_q(q_then, f"earlier[{k}]", check_limits=True), rng)
+    obs += _renderers[key].observe(q, rng)
+    label = " + ".join(f"{c.name} camera" for c in cameras) + (f" ({len(earlier) + 1} frames)" if earlier else "")
     return perceive_depth(obs, settings, q=q, label=label)
 
 
