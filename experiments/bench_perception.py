@@ -144,7 +144,7 @@ def run(args, done: dict) -> None:
                 else:
                     t1 = time.perf_counter()
                     seen = perceive_scene(scene, q.q_start, settings[mode], cameras=cams,
-                                          earlier=(LOOK,) if mode == "look" else ())
+                                          earlier=(LOOK,) if mode == "look" else (), focus=(q.q_start, q.q_goal))
                     row[f"{mode}_frame_s"] = time.perf_counter() - t1  # render + frame to obstacles
                     if mode == "free":
                         row["frame_s"] = row[f"{mode}_frame_s"]

@@ -19,7 +19,7 @@ from nicol_drake.perception import (
 )
 from nicol_drake.perception.camera import depth_from_points
 from nicol_drake.robot import HOME
-from nicol_drake.scene import Cuboid, Scene
+from nicol_drake.scene import Cuboid, PointSet, Scene
 
 # a side grasp at about (0.56, -0.10, 0.95) m
 GRASP = np.array([1.197, 0.544, 0.214, -0.109, -0.158, -0.107, -0.286, -0.626])
@@ -329,3 +329,94 @@ def test_perceive_scene_with_earlier_frames_names_a_bad_configuration():
         from nicol_drake.perception import Observation, perceive_depth
 
         perceive_depth([Observation(np.ones((480, 848)), HEAD_CAMERA, head_camera_pose(), np.full(8, 9.0))], q=HOME)
+
+
+def kept_points(xyz, settings, q):
+    """The points the filters keep (inside the grid, off the table top, away from NICOL)."""
+    from nicol_drake.perception.cloud import TABLE_HI, TABLE_LO, _away
+
+    lo, hi = np.array(settings.workspace_lower), np.array(settings.workspace_upper)
+    xyz = xyz[np.isfinite(xyz).all(axis=1)]
+    inside = np.all((xyz >= lo) & (xyz < hi - 1e-9), axis=1)
+    table = (xyz[:, 2] <= 0.8 + settings.table_margin) & np.all((xyz[:, :2] >= TABLE_LO) & (xyz[:, :2] <= TABLE_HI),
+                                                                 axis=1)
+    xyz = xyz[inside & ~table]
+    return xyz[_away(xyz, q, settings.self_margin + 1e-6)]
+
+
+def uncovered(xyz, sets) -> np.ndarray:
+    """bool (N,): points inside no ball of the sets."""
+    gap = np.full(len(xyz), np.inf)
+    for s in sets:
+        for chunk in range(0, len(s.xyz), 2000):
+            c = s.xyz[chunk:chunk + 2000]
+            np.minimum(gap, (np.linalg.norm(xyz[:, None] - c[None], axis=2) - s.radius).min(axis=1), out=gap)
+    return gap > 1e-12
+
+
+@settings(max_examples=8, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_focus_balls_cover_every_kept_point(seed):
+    # points around the hand at the grasp and anywhere in the workspace: each one the filters
+    # keep lies in a ball, the fine ones near the focus, the coarse ones elsewhere
+    rng = np.random.default_rng(seed)
+    palm = SphereModel.load().body_poses(GRASP)[7, :3, 3]
+    xyz = np.vstack([palm + rng.normal(0, 0.06, (600, 3)), rng.uniform([0, -1, 0.78], [1.2, 0.7, 1.6], (600, 3))])
+    s = PerceptionSettings(unknown="free")
+    p = perceive_points(xyz, s, q=HOME, focus=(HOME, GRASP))
+    labels = [x.label for x in p.sets]
+    assert any("near the ends" in x for x in labels)
+    kept = kept_points(xyz, s, HOME)
+    assert len(kept) > 300 and not uncovered(kept, p.sets).any()
+
+
+def test_focus_frees_a_grasp_a_few_millimetres_from_a_board():
+    palm = SphereModel.load().body_poses(GRASP)[7, :3, 3]
+    u = np.arange(-0.04, 0.0401, 0.002)
+    X, Z = np.meshgrid(u, u)
+
+    def board(off):  # a 8 x 8 cm board of points every 2 mm, ``off`` m beyond the palm in -y
+        return np.column_stack([palm[0] + X.ravel(), np.full(X.size, palm[1] - off), palm[2] + Z.ravel()])
+
+    def gap(off):
+        return float(CollisionChecker(Scene(points=[PointSet(board(off), 1e-6)]), threads=1)
+                     .point_clearance(GRASP[None], 0.2).min())
+
+    lo, hi = 0.08, 0.1  # the offset at which the hand is 4 mm from the board (bisection)
+    for _ in range(12):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if gap(mid) < 0.004 else (lo, mid)
+    xyz = board(hi)
+    assert gap(hi) == pytest.approx(0.004, abs=1e-4)
+    s = PerceptionSettings(unknown="free")
+    coarse = perceive_points(xyz, s, q=HOME)
+    fine = perceive_points(xyz, s, q=HOME, focus=(HOME, GRASP))
+    assert not CollisionChecker(Scene(points=coarse.sets), threads=1).check_config(GRASP)
+    checker = CollisionChecker(Scene(points=fine.sets), threads=1)
+    assert checker.check_config(GRASP) and checker.check_config(HOME)
+    assert not uncovered(xyz, fine.sets).any() and not uncovered(xyz, coarse.sets).any()
+
+
+def test_focus_divides_only_unseen_voxels_and_only_near_the_arm(renderer_of):
+    from nicol_drake.perception import perceive_depth
+    from nicol_drake.perception.cloud import _arm_arrays, _near
+
+    box = Cuboid("box", (0.3, 0.3, 0.4), (0.6, -0.25, 1.0))
+    obs = renderer_of(Scene((box,))).observe(HOME)
+    s = PerceptionSettings()
+    plain = perceive_depth(obs, s, q=HOME)
+    focused = perceive_depth(obs, s, q=HOME, focus=(HOME, GRASP))
+    unseen = lambda p: [x for x in p.sets if "unseen" in x.label]
+    (parents,), levels = unseen(plain), unseen(focused)
+    assert [x.label.split("(")[-1] for x in levels] == [
+        "unseen space)", "unseen space, 10 mm near the ends)", "unseen space, 5 mm near the ends)"]
+    h = s.unknown_voxel
+    lo = np.array(s.workspace_lower) + [0, 0, 0.8 + s.table_margin - s.workspace_lower[2]]
+    key = lambda c: {tuple(k) for k in np.floor((c - lo) / h + 1e-9).astype(int)}
+    for finer in levels[1:]:
+        assert len(finer.xyz) > 50 and key(finer.xyz) <= key(parents.xyz)  # inside an unseen coarse voxel
+    gone = key(parents.xyz) - key(levels[0].xyz)
+    centres = (np.array(sorted(gone)) + 0.5) * h + lo
+    # divided only where the coarse ball came within focus_clearance of the arm at the focus
+    assert _near(centres, h * np.sqrt(3) / 2 + s.focus_clearance + 1e-9, _arm_arrays([HOME, GRASP])).all()
+    assert not _near(levels[0].xyz, h * np.sqrt(3) / 2 + s.focus_clearance - 1e-9, _arm_arrays([HOME, GRASP])).any()

@@ -244,8 +244,9 @@ def run(args) -> int:
         settings = PerceptionSettings(unknown=args.unknown or "occupied")
         cameras = load_cameras(args.cameras) if args.cameras else (HEAD_CAMERA,)
 
-        def perceive(scene, q_start):
-            seen = perceive_scene(scene, q_start, settings, cameras=cameras, earlier=(LOOK,) if args.look else ())
+        def perceive(scene, q_start, q_goal):
+            seen = perceive_scene(scene, q_start, settings, cameras=cameras, earlier=(LOOK,) if args.look else (),
+                                  focus=(q_start, q_goal))
             print(f"--perceive {args.perceive}: {seen.describe()}, {1e3 * seen.seconds:.0f} ms", flush=True)
             return Scene(points=scene.points + seen.sets), seen.describe()
 

@@ -51,13 +51,13 @@ class _Recheck:
 
 
 def _run(planner, checker, queries, n, recheck: _Recheck, perceive=None):
-    """Plan the first ``n`` queries; ``perceive(scene, q_start) -> scene`` replaces each true
+    """Plan the first ``n`` queries; ``perceive(scene, q_start, q_goal) -> scene`` replaces each true
     scene by what the planner is given (a camera's view); the re-check always has the truth."""
     rows = []
     for i in range(n):
         scene = queries["scenes"][int(queries["scene_index"][i])]
         recheck.checker.set_scene(scene)
-        checker.set_scene(scene if perceive is None else perceive(scene, queries["start"][i]))
+        checker.set_scene(scene if perceive is None else perceive(scene, queries["start"][i], queries["goal"][i]))
         res = planner.plan(queries["start"][i], queries["goal"][i])
         rows.append({"success": recheck.ok(res), "status": res.status, "length": res.length,
                      "rate": res.statistics.get("in_batch_success_rate", float("nan")),
@@ -113,8 +113,9 @@ def evaluate(data_dir, out_dir, *, variants: dict[str, str] | None = None, shoot
 
         earlier = (LOOK,) if config.look else ()
 
-        def perceive(scene, q_start):
-            return Scene(points=perceive_scene(scene, q_start, settings, cameras=cameras, earlier=earlier).sets)
+        def perceive(scene, q_start, q_goal):
+            return Scene(points=perceive_scene(scene, q_start, settings, cameras=cameras, earlier=earlier,
+                                               focus=(q_start, q_goal)).sets)
 
     report = {"config": asdict(config), "data": str(data_dir), "queries": int(rnd.sum()),
               "queries_by_family": {f: int(rnd[idx].sum()) for f, idx in family_indices(queries, n).items()},

@@ -70,6 +70,14 @@ class PerceptionSettings:
             there for the planner; measured to let 1 plan in 1,008 touch a box the arm hid).
         unknown_voxel: edge of the grid of unseen space (m).
         max_points: a perceived set keeps at most this many balls (merged beyond it).
+        focus_clearance: every ball that comes within this distance (m) of the arm's outer
+            spheres at the ``focus`` configurations (a query's start and goal) is made of finer
+            voxels: the seen points' of ``focus_voxel``, the unseen space's divided (halved
+            while it divides) down to ``focus_unknown_voxel`` (0: off). A hand grasping next to
+            an object is a few millimetres from it, and a coarse ball reaches up to
+            ``voxel * sqrt(3)`` beyond the surface it covers.
+        focus_voxel, focus_unknown_voxel: the finest voxels' edges (m); the unseen one divides
+            ``unknown_voxel`` (rounded to the nearest divisor).
     """
 
     voxel: float = 0.01
@@ -82,8 +90,15 @@ class PerceptionSettings:
     unknown_voxel: float = 0.02
     max_points: int = 100_000
     self_shadow: str = "occupied"
+    focus_clearance: float = 0.015
+    focus_voxel: float = 0.0025
+    focus_unknown_voxel: float = 0.005
 
     def __post_init__(self):
+        number("perception.focus_clearance", self.focus_clearance, low=0, high=0.5, numpy=False, unit="m")
+        number("perception.focus_voxel", self.focus_voxel, low=0.001, high=0.1, numpy=False, unit="m")
+        number("perception.focus_unknown_voxel", self.focus_unknown_voxel, low=0.002, high=self.unknown_voxel,
+               numpy=False, unit="m")
         number("perception.voxel", self.voxel, low=0.002, high=0.1, numpy=False, unit="m")
         number("perception.table_margin", self.table_margin, low=0, high=0.1, numpy=False, unit="m")
         number("perception.self_margin", self.self_margin, low=0, high=0.2, numpy=False, unit="m")
@@ -176,12 +191,21 @@ def _cells(grid: np.ndarray, lo: np.ndarray, voxel: float) -> np.ndarray:
     return (np.column_stack(np.nonzero(grid)) + 0.5) * voxel + lo
 
 
+@lru_cache(maxsize=1)
+def _fixed_radii() -> np.ndarray:
+    """Bounding radii of NICOL's fixed primitives (about their centres)."""
+    m = SphereModel.load()
+    fr = np.array([np.linalg.norm(prm) if t == 0 else (np.hypot(prm[0], prm[1]) if t == 1 else prm[0])
+                   for t, prm in zip(m.fixed_type, m.fixed_param)], float) * (1 + 1e-9) + 1e-9
+    fr.setflags(write=False)
+    return fr
+
+
 def _body_arrays(q):
     """The self filter's geometry: NICOL's fixed primitives (with bounding radii) and the arm's
     outer spheres at ``q``, grouped by body with each body's bounding sphere."""
     m = SphereModel.load()
-    fr = np.array([np.linalg.norm(prm) if t == 0 else (np.hypot(prm[0], prm[1]) if t == 1 else prm[0])
-                   for t, prm in zip(m.fixed_type, m.fixed_param)], float) * (1 + 1e-9) + 1e-9
+    fr = _fixed_radii()
     if q is None:
         c, r, b = np.zeros((0, 3)), np.zeros(0), np.zeros(0, np.int64)
     else:
@@ -196,6 +220,26 @@ def _body_arrays(q):
     c_ = np.ascontiguousarray
     return (m.fixed_type, m.fixed_R, m.fixed_p, m.fixed_param, fr, c_(c), c_(r), c_(gc),
             c_(gr.reshape(-1) * (1 + 1e-9) + 1e-9), gstart)
+
+
+def _arm_arrays(qs):
+    """:func:`_body_arrays` of the arm's outer spheres at every configuration of ``qs``
+    together, without NICOL's fixed geometry (the focus region's geometry)."""
+    parts = [_body_arrays(q) for q in qs]
+    fixed = tuple(np.ascontiguousarray(a[:0]) for a in parts[0][:5])
+    starts, offset = [], 0
+    for p in parts:
+        starts.append(p[9][:-1] + offset)
+        offset += len(p[5])
+    cat = [np.ascontiguousarray(np.concatenate([p[i] for p in parts])) for i in (5, 6, 7, 8)]
+    return fixed + tuple(cat) + (np.append(np.concatenate(starts), offset).astype(np.int64),)
+
+
+def _near(xyz: np.ndarray, margin: float, arrays) -> np.ndarray:
+    """bool (N,): points within ``margin`` of the geometry ``arrays`` (:func:`_arm_arrays`)."""
+    if not len(xyz):
+        return np.zeros(0, bool)
+    return ~_kernels().away_from_body(np.ascontiguousarray(xyz, dtype=float), float(margin), *arrays)
 
 
 def _rasterise(cells, boxes, lo, dims, voxel) -> None:
@@ -217,6 +261,17 @@ def _fixed_cells(lo: tuple, dims: tuple, voxel: float, margin: float) -> np.ndar
     cells = np.zeros(dims, bool)
     _rasterise(cells, boxes, np.array(lo), np.array(dims), voxel)
     cells.setflags(write=False)
+    return cells
+
+
+def _arm_cells(lo, dims, voxel: float, qs, margin: float) -> np.ndarray:
+    """bool grid: the voxels a point within ``margin`` of the arm at any of ``qs`` may lie in."""
+    cells = np.zeros(tuple(int(d) for d in dims), bool)
+    for q in qs:
+        b, c, r = SphereModel.load().world_spheres(q, "outer")
+        boxes = [((c[b == k] - r[b == k, None]).min(0) - margin, (c[b == k] + r[b == k, None]).max(0) + margin)
+                 for k in np.unique(b)]
+        _rasterise(cells, boxes, lo, dims, voxel)
     return cells
 
 
@@ -247,40 +302,99 @@ def _grid_centres(lo: tuple, dims: tuple, voxel: float) -> np.ndarray:
     return out
 
 
-def unknown_voxels(observations, settings: PerceptionSettings, q=None, robot_masks=None) -> np.ndarray:
-    """Centres (M, 3) of the voxels of unseen space that count as obstacle (module docstring);
-    with ``self_shadow="free"`` not what NICOL's own body (at ``q``) hides."""
-    h = settings.unknown_voxel
-    lo, dims = _grid(settings, h, above_table=True)
-    centres = _grid_centres(tuple(lo), tuple(dims), h)
-    hidden = np.zeros(len(centres), bool)
-    seen_free = np.zeros(len(centres), bool)
-    slack = h * math.sqrt(3) / 2  # a voxel partly in front of a surface is not "seen free"
-    k = _kernels()
+def _shadow_masks(observations, settings: PerceptionSettings, q, robot_masks) -> list:
+    """Per frame, bool (H, W): the pixels whose unseen space is not counted (what NICOL's own
+    body hides, with ``self_shadow="free"``; else none)."""
+    out = []
     if settings.self_shadow == "free" and robot_masks is None:
         flo, fdims = _grid(settings, settings.voxel)
-    for ob in observations:
+    for k, ob in enumerate(observations):
+        depth = np.ascontiguousarray(ob.depth, dtype=np.float64)
+        if settings.self_shadow == "free" and robot_masks is not None:
+            robot = robot_masks[len(robot_masks) - len(observations) + k]
+        elif settings.self_shadow == "free":  # NICOL's pixels, from a marking pass of their own
+            cam = ob.camera
+            fx, fy, cx, cy = cam.intrinsics
+            X = np.asarray(ob.X_WC, float)
+            q_ob = q if ob.q is None else ob.q
+            cells = _body_cells(flo, fdims, settings.voxel, q_ob, settings.self_margin)
+            robot = np.zeros(depth.shape, bool)
+            _kernels().mark_depth(depth, 1, fx, fy, cx, cy, cam.near, cam.far, np.ascontiguousarray(X[:3, :3]),
+                                  np.ascontiguousarray(X[:3, 3]), flo, settings.voxel, fdims,
+                                  TABLE_TOP_Z + settings.table_margin, TABLE_LO, TABLE_HI,
+                                  np.zeros(tuple(fdims), bool), cells, settings.self_margin, *_body_arrays(q_ob),
+                                  robot, *_no_focus())
+        else:
+            robot = np.zeros(depth.shape, bool)
+        out.append(robot)
+    return out
+
+
+def _unseen(centres: np.ndarray, observations, masks, settings: PerceptionSettings, slack: float) -> np.ndarray:
+    """bool (M,): the voxels (centres, half-diagonal ``slack``) that some frame sees behind a
+    surface and none sees in front of one."""
+    hidden = np.zeros(len(centres), bool)
+    seen_free = np.zeros(len(centres), bool)
+    if not len(centres):
+        return hidden
+    centres = np.ascontiguousarray(centres, dtype=float)
+    for ob, robot in zip(observations, masks):
         cam = ob.camera
         fx, fy, cx, cy = cam.intrinsics
         X = np.asarray(ob.X_WC, float)
-        R, t = np.ascontiguousarray(X[:3, :3]), np.ascontiguousarray(X[:3, 3])
-        depth = np.ascontiguousarray(ob.depth, dtype=np.float64)
-        if settings.self_shadow == "free" and robot_masks is not None:
-            robot = robot_masks[len(robot_masks) - len(observations) + observations.index(ob)]
-        elif settings.self_shadow == "free":  # NICOL's pixels, from a marking pass of their own
-            q_ob = q if ob.q is None else ob.q
-            cells = _body_cells(flo, fdims, settings.voxel, q_ob, settings.self_margin)
-            body = _body_arrays(q_ob)
-            robot = np.zeros(depth.shape, bool)
-            k.mark_depth(depth, 1, fx, fy, cx, cy, cam.near, cam.far, R, t, flo, settings.voxel, fdims,
-                         TABLE_TOP_Z + settings.table_margin, TABLE_LO, TABLE_HI, np.zeros(tuple(fdims), bool), cells,
-                         settings.self_margin, *body, robot)
-        else:
-            robot = np.zeros(depth.shape, bool)
-        k.classify_unseen(centres, depth, fx, fy, cx, cy, cam.near, cam.far, R, t, slack, settings.unknown_depth,
-                          DROPOUT_REACH, robot, hidden, seen_free)
-    out = centres[hidden & ~seen_free]
-    return out[_away(out, q, settings.self_margin + slack)]
+        _kernels().classify_unseen(centres, np.ascontiguousarray(ob.depth, dtype=np.float64), fx, fy, cx, cy,
+                                   cam.near, cam.far, np.ascontiguousarray(X[:3, :3]), np.ascontiguousarray(X[:3, 3]),
+                                   slack, settings.unknown_depth, DROPOUT_REACH, robot, hidden, seen_free)
+    return hidden & ~seen_free
+
+
+def _splits(n: int) -> list:
+    """``n`` as factors: 2s first, then the rest (a voxel divided into ``n`` per axis)."""
+    out = []
+    while n % 2 == 0 and n > 2:
+        out.append(2)
+        n //= 2
+    return out + ([n] if n > 1 else [])
+
+
+def _unknown(observations, settings: PerceptionSettings, q=None, robot_masks=None, focus=None):
+    """``[(centres (M, 3), edge), ...]``: the voxels of unseen space that count as obstacle,
+    coarsest first; near the ``focus`` geometry (:func:`_arm_arrays`) divided into finer ones
+    (``focus_clearance``)."""
+    h = settings.unknown_voxel
+    lo, dims = _grid(settings, h, above_table=True)
+    centres = _grid_centres(tuple(lo), tuple(dims), h)
+    slack = h * math.sqrt(3) / 2  # a voxel partly in front of a surface is not "seen free"
+    masks = _shadow_masks(observations, settings, q, robot_masks)
+    out = centres[_unseen(centres, observations, masks, settings, slack)]
+    # The unseen space stops short of NICOL's body (the arm at q included): what the body
+    # hides next to itself is its own shadow (where a link near the shoulder moves at the
+    # start); the finer voxels below stop as far from it, inside the coarse ones kept here.
+    away = settings.self_margin + slack
+    out = out[_away(out, q, away)]
+    levels = []
+    if focus is not None and len(out):
+        # An octree refined near the arm: a voxel whose ball comes within focus_clearance of
+        # the arm at the focus is divided, level by level, into the children that are unseen
+        # themselves (what a camera saw in front of a surface is cut away); the others stay.
+        eps = settings.focus_clearance
+        edge = h
+        for n in _splits(max(1, round(h / settings.focus_unknown_voxel))):
+            split = _near(out, edge * math.sqrt(3) / 2 + eps, focus)
+            levels.append((out[~split], edge))
+            edge /= n
+            offsets = (np.stack(np.meshgrid(*[np.arange(n)] * 3, indexing="ij"), -1).reshape(-1, 3) + 0.5) * edge \
+                - edge * n / 2
+            kids = (out[split][:, None, :] + offsets[None]).reshape(-1, 3)
+            out = kids[_unseen(kids, observations, masks, settings, edge * math.sqrt(3) / 2)]
+    levels.append((out, h if not levels else edge))
+    return [(c if k == 0 else c[_away(c, q, away)], e) for k, (c, e) in enumerate(levels)]
+
+
+def unknown_voxels(observations, settings: PerceptionSettings, q=None, robot_masks=None) -> np.ndarray:
+    """Centres (M, 3) of the voxels of unseen space that count as obstacle (module docstring);
+    with ``self_shadow="free"`` not what NICOL's own body (at ``q``) hides."""
+    return _unknown(list(observations), settings, q, robot_masks)[0][0]
 
 
 #: A pixel without a depth takes the nearest depth within this many pixels (a hole inside an
@@ -288,26 +402,58 @@ def unknown_voxels(observations, settings: PerceptionSettings, q=None, robot_mas
 DROPOUT_REACH = 3
 
 
-def _finish(grid, lo, settings, q, observations, seen, label, t0, robot_masks=None) -> Perceived:
+def _focus_arrays(focus, settings: PerceptionSettings):
+    if focus is None or not len(focus) or settings.focus_clearance <= 0:
+        return None
+    return _arm_arrays([validate_q(f, f"focus[{k}]") for k, f in enumerate(focus)])
+
+
+@lru_cache(maxsize=1)
+def _no_focus():
+    """:func:`~.kernels.mark_depth`'s focus arguments, off."""
+    return (False, np.zeros((1, 1, 1), bool), 0.0, *_arm_arrays([np.zeros(8)]), np.zeros((1, 3)), np.zeros(1, np.int64))
+
+
+def _focus_reach(settings: PerceptionSettings) -> float:
+    """Points this close to the arm at the focus get fine voxels: a coarse ball holding a point
+    farther stays ``focus_clearance`` away from the arm."""
+    return float(settings.focus_clearance + settings.voxel * math.sqrt(3))
+
+
+def _fine_centres(points: np.ndarray, lo: np.ndarray, voxel: float) -> np.ndarray:
+    if not len(points):
+        return np.zeros((0, 3))
+    keys = np.unique(np.floor((points - lo) / voxel).astype(np.int64), axis=0)
+    return (keys + 0.5) * voxel + lo
+
+
+def _finish(grid, lo, settings, q, observations, seen, label, t0, robot_masks=None, focus=None,
+            focus_points=None) -> Perceived:
     xyz = _cells(grid, lo, settings.voxel)  # NICOL's own points were left out point by point
-    unknown = np.zeros((0, 3))
+    fine = np.zeros((0, 3))
+    if focus is not None:
+        # focus_points: the points within eps + 2 r of the focus (fine voxels); a coarse
+        # voxel whose centre is within eps + r holds only such points, and any other coarse
+        # ball stays eps away from the arm at the focus.
+        fine = _fine_centres(focus_points, lo, settings.focus_voxel)
+        xyz = xyz[~_near(xyz, settings.focus_clearance + settings.voxel * math.sqrt(3) / 2, focus)]
+    parts = [(xyz, settings.voxel, "seen"), (fine, settings.focus_voxel, "seen, near the ends")]
+    unknown = 0
     if settings.unknown == "occupied" and observations:
-        unknown = unknown_voxels(list(observations), settings, q, robot_masks)
-    sets = []
-    if len(xyz):
-        sets.append(PointSet(xyz, settings.voxel * math.sqrt(3) / 2, label=f"{label} (seen)",
-                             max_points=settings.max_points))
-    if len(unknown):
-        sets.append(PointSet(unknown, settings.unknown_voxel * math.sqrt(3) / 2, label=f"{label} (unseen space)",
-                             max_points=settings.max_points))
-    return Perceived(tuple(sets), seen, len(xyz), len(unknown), time.perf_counter() - t0, label)
+        for k, (c, edge) in enumerate(_unknown(list(observations), settings, q, robot_masks, focus)):
+            parts.append((c, edge, "unseen space" if k == 0 else f"unseen space, {1e3 * edge:g} mm near the ends"))
+            unknown += len(c)
+    sets = tuple(PointSet(pts, edge * math.sqrt(3) / 2, label=f"{label} ({what})", max_points=settings.max_points)
+                 for pts, edge, what in parts if len(pts))
+    return Perceived(sets, seen, len(xyz) + len(fine), unknown, time.perf_counter() - t0, label)
 
 
 def perceive_points(points, settings: PerceptionSettings | None = None, *, q=None, observations=(),
-                    label: str = "camera") -> Perceived:
+                    label: str = "camera", focus=()) -> Perceived:
     """The obstacles seen in world-frame camera points (N, 3) with the arm at ``q`` (8,) (``None``:
     the fixed body alone is filtered); ``observations`` (:class:`Observation`) are the depth
-    images behind them, needed for ``unknown="occupied"``."""
+    images behind them, needed for ``unknown="occupied"``; ``focus``: configurations (a query's
+    start and goal) near whose arm the balls are fine (``PerceptionSettings.focus_clearance``)."""
     t0 = time.perf_counter()
     settings = settings or PerceptionSettings()
     xyz = np.asarray(points, dtype=float)
@@ -321,15 +467,23 @@ def perceive_points(points, settings: PerceptionSettings | None = None, *, q=Non
     seen = _kernels().mark_points(np.ascontiguousarray(xyz), lo, settings.voxel, dims,
                                   TABLE_TOP_Z + settings.table_margin, TABLE_LO, TABLE_HI, grid, cells,
                                   settings.self_margin, *_body_arrays(q))
-    return _finish(grid, lo, settings, q, observations, int(seen), label, t0)
+    focus = _focus_arrays(focus, settings)
+    near = None
+    if focus is not None:
+        keep = _kernels().collect_points(np.ascontiguousarray(xyz), lo, settings.voxel, dims,
+                                         TABLE_TOP_Z + settings.table_margin, TABLE_LO, TABLE_HI,
+                                         _focus_reach(settings), *focus)
+        near = xyz[keep]
+        near = near[_away(near, q, settings.self_margin)]
+    return _finish(grid, lo, settings, q, observations, int(seen), label, t0, focus=focus, focus_points=near)
 
 
 def perceive_depth(observations, settings: PerceptionSettings | None = None, *, q=None, stride: int = 1,
-                   label: str = "camera") -> Perceived:
+                   label: str = "camera", focus=()) -> Perceived:
     """:func:`perceive_points` straight from depth images (:class:`Observation` s): every
     ``stride``-th pixel back-projected and voxelised in one compiled pass per camera. ``q`` is
     the arm now (the unseen space stops short of it); a frame with its own ``q`` filters the arm
-    where it was then."""
+    where it was then; ``focus`` as in :func:`perceive_points`."""
     t0 = time.perf_counter()
     settings = settings or PerceptionSettings()
     if q is not None:
@@ -339,12 +493,19 @@ def perceive_depth(observations, settings: PerceptionSettings | None = None, *, 
     grid = np.zeros(tuple(dims), bool)
     seen = 0
     masks = []
+    focus_qs = focus
+    focus = _focus_arrays(focus, settings)
+    near = []
+    if focus is not None:
+        focus_cells = _arm_cells(lo, dims, settings.voxel, focus_qs, _focus_reach(settings))
     for ob in observations:
         q_ob = q if ob.q is None else validate_q(ob.q, "observation.q", check_limits=True)
         cells = _body_cells(lo, dims, settings.voxel, q_ob, settings.self_margin)
         body = _body_arrays(q_ob)
         cam = ob.camera
         depth = np.asarray(ob.depth, dtype=np.float64)
+        focus_args = _no_focus() if focus is None else \
+            (True, focus_cells, _focus_reach(settings), *focus, np.empty((depth.size, 3)), np.zeros(1, np.int64))
         if depth.shape != (cam.height, cam.width):
             raise InputError(f"depth: expected an image of {cam.height} x {cam.width} (camera {cam.name!r}), "
                              f"got shape {depth.shape}")
@@ -354,9 +515,12 @@ def perceive_depth(observations, settings: PerceptionSettings | None = None, *, 
         seen += _kernels().mark_depth(np.ascontiguousarray(depth), int(stride), fx, fy, cx, cy, cam.near, cam.far,
                                       np.ascontiguousarray(X[:3, :3]), np.ascontiguousarray(X[:3, 3]), lo,
                                       settings.voxel, dims, TABLE_TOP_Z + settings.table_margin, TABLE_LO, TABLE_HI,
-                                      grid, cells, settings.self_margin, *body, robot)
+                                      grid, cells, settings.self_margin, *body, robot, *focus_args)
         masks.append(robot)
-    return _finish(grid, lo, settings, q, observations, int(seen), label, t0, masks)
+        if focus is not None:
+            near.append(focus_args[-2][:focus_args[-1][0]].copy())
+    return _finish(grid, lo, settings, q, observations, int(seen), label, t0, masks, focus,
+                   np.vstack(near) if near else None)
 
 
 def warm_up() -> None:
@@ -366,8 +530,9 @@ def warm_up() -> None:
     depth = np.full((8, 8), 1.0)
     depth[0, 0] = np.inf
     ob = Observation(depth, cam, np.eye(4))
-    perceive_depth([ob], PerceptionSettings(), q=np.zeros(8))
-    perceive_points(np.array([[0.5, 0.0, 1.0]]), PerceptionSettings(), q=np.zeros(8), observations=[ob])
+    perceive_depth([ob], PerceptionSettings(), q=np.zeros(8), focus=[np.zeros(8)])
+    perceive_points(np.array([[0.5, 0.0, 1.0]]), PerceptionSettings(), q=np.zeros(8), observations=[ob],
+                    focus=[np.zeros(8)])
 
 
 __all__ = ["warm_up", "PerceptionSettings", "Observation", "Perceived", "perceive_points", "perceive_depth", "unknown_voxels",

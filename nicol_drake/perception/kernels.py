@@ -45,12 +45,16 @@ def _cell(x, y, w, lo, voxel, dims, table_z, table_lo, table_hi):
 
 @njit
 def mark_depth(depth, stride, fx, fy, cx, cy, near, far, R, t, lo, voxel, dims, table_z, table_lo, table_hi, grid,
-               body_cells, margin, ftype, fR, fp, fprm, fr, sc, sr, gc, gr, gstart, robot):
+               body_cells, margin, ftype, fR, fp, fprm, fr, sc, sr, gc, gr, gstart, robot, focus, focus_cells,
+               focus_margin, qtype, qR, qp, qprm, qr, qsc, qsr, qgc, qgr, qgstart, focus_out, focus_n):
     """Back-project every ``stride``-th pixel of ``depth`` into the world (R, t: X_WC) and mark
     its voxel (edge ``voxel``, origin ``lo``, ``dims`` cells) in ``grid``; pixels outside the
     grid, on the table top (z <= table_z over the table's footprint) or within ``margin`` of
     NICOL's body (tested point by point in the voxels ``body_cells`` marks as near it) are
-    skipped (and marked in ``robot`` (H, W)). Returns the number of pixels inside the grid."""
+    skipped (and marked in ``robot`` (H, W)). With ``focus``, the kept points within
+    ``focus_margin`` of the second geometry (``q...``; tested in the voxels ``focus_cells``
+    marks) are written to ``focus_out`` (N, 3) too, their count to ``focus_n[0]``. Returns the
+    number of pixels inside the grid."""
     H, W = depth.shape
     seen = 0
     for v in range(0, H, stride):
@@ -71,6 +75,13 @@ def mark_depth(depth, stride, fx, fy, cx, cy, near, far, R, t, lo, voxel, dims, 
                 robot[v, u] = True
                 continue
             grid[i, j, k] = True
+            if focus and focus_cells[i, j, k] and _near_body(x, y, w, focus_margin, qtype, qR, qp, qprm, qr, qsc, qsr,
+                                                             qgc, qgr, qgstart):
+                n = focus_n[0]
+                focus_out[n, 0] = x
+                focus_out[n, 1] = y
+                focus_out[n, 2] = w
+                focus_n[0] = n + 1
     return seen
 
 
@@ -146,4 +157,20 @@ def away_from_body(xyz, margin, ftype, fR, fp, fprm, fr, sc, sr, gc, gr, gstart)
     for i in range(xyz.shape[0]):
         out[i] = not _near_body(xyz[i, 0], xyz[i, 1], xyz[i, 2], margin, ftype, fR, fp, fprm, fr, sc, sr, gc, gr,
                                 gstart)
+    return out
+
+
+@njit
+def collect_points(xyz, lo, voxel, dims, table_z, table_lo, table_hi, margin, ftype, fR, fp, fprm, fr, sc, sr, gc,
+                   gr, gstart):
+    """bool (N,): the points :func:`mark_points` would mark (finite, inside the grid, off the
+    table top; NICOL's body not tested) that lie within ``margin`` of the given geometry."""
+    out = np.zeros(xyz.shape[0], np.bool_)
+    for n in range(xyz.shape[0]):
+        x, y, w = xyz[n, 0], xyz[n, 1], xyz[n, 2]
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(w)):
+            continue
+        i, j, k, where = _cell(x, y, w, lo, voxel, dims, table_z, table_lo, table_hi)
+        if where == 2 and _near_body(x, y, w, margin, ftype, fR, fp, fprm, fr, sc, sr, gc, gr, gstart):
+            out[n] = True
     return out

@@ -45,7 +45,7 @@ def run_plan_queries(queries: list, spec: PlannerSpec, *, on_result=None, strict
     results out as they come. ``checker``: the one to
     plan on (default: one built from the default :class:`~nicol_drake.collision.CheckerSettings`).
     ``points``: point sets (:class:`~nicol_drake.scene.PointSet`) added to every query's scene.
-    ``perceive(scene, q_start) -> (scene, description)``: replaces each query's scene by what is
+    ``perceive(scene, q_start, q_goal) -> (scene, description)``: replaces each query's scene by what is
     planned against (e.g. what a camera sees of it) before planning.
     Each result's ``obstacles`` says what it was planned against (``Scene.describe``).
     """
@@ -64,7 +64,7 @@ def run_plan_queries(queries: list, spec: PlannerSpec, *, on_result=None, strict
             scene = scene.with_points(*points)
             described = scene.describe()
             if perceive is not None:
-                scene, described = perceive(scene, q_start)
+                scene, described = perceive(scene, q_start, q_goal)
             checker.set_scene(scene)
             result = {"index": i, **planner.plan(q_start, q_goal).to_dict(), "obstacles": described}
         results.append(result)

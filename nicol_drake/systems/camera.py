@@ -150,13 +150,15 @@ class DepthRenderer:
 _renderers: dict = {}
 
 
-def perceive_scene(scene, q, settings=None, cameras=(HEAD_CAMERA,), rng=None, earlier=()):
+def perceive_scene(scene, q, settings=None, cameras=(HEAD_CAMERA,), rng=None, earlier=(), focus=None):
     """What ``cameras`` see of ``scene``'s cuboids with the arm at ``q``: a
     :class:`~nicol_drake.perception.Perceived` (renderers are kept for the last few scenes).
 
     ``earlier``: arm configurations at which the same cameras took earlier frames of the same
     scene (it has not changed since), fused with the frame at ``q``: e.g. ``(LOOK,)``, a frame
-    with the arm out of the head camera's view, so what the arm hides at ``q`` is known."""
+    with the arm out of the head camera's view, so what the arm hides at ``q`` is known.
+    ``focus``: the configurations around whose arm the voxels are fine (default: ``q``; pass
+    the query's start and goal)."""
     key = (Scene(scene.cuboids).to_json(), tuple(cameras))
     if key not in _renderers:
         if len(_renderers) >= 4:
@@ -168,7 +170,7 @@ def perceive_scene(scene, q, settings=None, cameras=(HEAD_CAMERA,), rng=None, ea
         obs += _renderers[key].observe(validate_q(q_then, f"earlier[{k}]", check_limits=True), rng)
     obs += _renderers[key].observe(q, rng)
     label = " + ".join(f"{c.name} camera" for c in cameras) + (f" ({len(earlier) + 1} frames)" if earlier else "")
-    return perceive_depth(obs, settings, q=q, label=label)
+    return perceive_depth(obs, settings, q=q, label=label, focus=(q,) if focus is None else focus)
 
 
 __all__ = ["perceive_scene", "add_depth_camera", "DepthRenderer", "DepthNoiseSystem", "RENDERER"]

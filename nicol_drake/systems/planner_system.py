@@ -384,8 +384,9 @@ class PlannerSystem(LeafSystem):
         scene = self._scene_input(context)
         return not (scene is planned_scene or scene == planned_scene)
 
-    def _perceived_scene(self, context, scene, q):
-        """The scene planned in: ``scene`` plus the obstacles of the connected point clouds."""
+    def _perceived_scene(self, context, scene, q, goal=None):
+        """The scene planned in: ``scene`` plus the obstacles of the connected point clouds (fine
+        voxels around the arm at ``q`` and at ``goal``)."""
         clouds = [(k, port.Eval(context)) for k, port in enumerate(self.point_cloud_input_ports)
                   if port.HasValue(context)]
         base = scene if scene is not None else Scene()
@@ -404,8 +405,9 @@ class PlannerSystem(LeafSystem):
             raise InputError("point_cloud: unknown='occupied' needs the camera the cloud comes from "
                              "(PlannerSystem(cameras=...)); or use PerceptionSettings(unknown='free')")
         label = " + ".join(f"{c.name} camera" for c in self._cameras[: len(clouds)]) or "point cloud"
-        perceived = perceive_points(np.vstack(xyz), self._perception, q=np.clip(q, ARM_LOWER, ARM_UPPER),
-                                    observations=observations, label=label)
+        q = np.clip(q, ARM_LOWER, ARM_UPPER)
+        perceived = perceive_points(np.vstack(xyz), self._perception, q=q, observations=observations, label=label,
+                                    focus=(q,) if goal is None else (q, goal))
         return base.with_points(*perceived.sets), perceived.describe()
 
     def _attempt(self, context, *, index: int, trigger: str) -> ExecutionPlan:
@@ -415,7 +417,7 @@ class PlannerSystem(LeafSystem):
         q_start = np.clip(x[:NUM_JOINTS], ARM_LOWER, ARM_UPPER)
         goal = validate_q(self.goal_input_port.Eval(context), "goal")
         scene_input = self._scene_input(context)
-        scene, obstacles = self._perceived_scene(context, scene_input, x[:NUM_JOINTS])
+        scene, obstacles = self._perceived_scene(context, scene_input, x[:NUM_JOINTS], goal)
         for checker in {id(c): c for c in (self._checker, self._timing_checker)}.values():
             if not (scene is checker.scene or scene == checker.scene):
                 checker.set_scene(scene)
