@@ -205,11 +205,13 @@ SECTIONS = (
             (Step("python experiments/bench_perception.py --scenes 32 --queries 4 --modes cuboids,occupied,look,free "
                   "--out {work}/perception.jsonl"),
              Step("python experiments/bench_perception.py --scenes 32 --queries 4 --modes cuboids,occupied,look "
-                  f"--cameras '{REAR_RIGHT}' --out {{work}}/perception_rear_right.jsonl")),
-            time="about 40 min per step on one core (512 queries; resumable: a second process on the same --out "
-                 "with --first-scene 16 halves a step)",
+                  f"--cameras '{REAR_RIGHT}' --out {{work}}/perception_rear_right.jsonl"),
+             Step("python experiments/bench_perception_ends.py --scenes 6")),
+            time="about 40 min per planning step on one core (512 queries; resumable: a second process on the same "
+                 "--out with --first-scene 16 halves a step), 2 min for the ends",
             note="Every returned plan re-checked against the true cuboids by Drake alone. The second step adds "
-                 "an external camera behind NICOL's right side, low, looking forward under the shoulder."),
+                 "an external camera behind NICOL's right side, low, looking forward under the shoulder; the "
+                 "third says which query ends the perceived balls leave free, per camera set and ball size."),
     # -- need a dataset -------------------------------------------------------------------
     Section("shootout", "The default planners, all 300 test queries, one planner after another (OMPL seeded)",
             (Step("bash experiments/retreat_shootout.sh 13 {work}/shootout", None),

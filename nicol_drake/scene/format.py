@@ -95,6 +95,14 @@ class Cuboid:
 
         return RigidTransform(RollPitchYaw(*self.rpy), np.array(self.translation))
 
+    def mirrored(self) -> "Cuboid":
+        """This cuboid reflected through the world's x-z plane (``y -> -y``): centre (x, -y, z),
+        rotation ``M R M`` (M the reflection; a box is its own mirror image about its centre),
+        which is rpy (-roll, pitch, -yaw)."""
+        x, y, z = self.translation
+        roll, pitch, yaw = self.rpy
+        return Cuboid(self.name, self.size, (x, -y, z), (-roll, pitch, -yaw))
+
     def corners(self) -> np.ndarray:
         """(8, 3) corner points in the world frame."""
         half = np.array(self.size) / 2
@@ -157,6 +165,14 @@ class Scene:
     def with_points(self, *points: PointSet) -> "Scene":
         """This scene with ``points`` added."""
         return Scene(self.cuboids, self.points + tuple(points))
+
+    def mirrored(self) -> "Scene":
+        """This scene reflected through the world's x-z plane (``y -> -y``): each cuboid
+        (:meth:`Cuboid.mirrored`) and each point set (same radius), for planning NICOL's left
+        arm as its right (:mod:`nicol_drake.robot.mirror`)."""
+        points = tuple(PointSet(p.xyz * np.array([1.0, -1.0, 1.0]), p.radius, label=f"{p.label} (mirrored)")
+                       for p in self.points)
+        return Scene(tuple(c.mirrored() for c in self.cuboids), points)
 
     def describe(self) -> str:
         """What the obstacles are, in words ("3 cuboids", "2 cuboids and 20,000 points (cloud.ply)")."""
