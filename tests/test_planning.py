@@ -505,3 +505,35 @@ def test_hybrid_corner_rounds_setting(tiny_model, wall_query):
     for bad in (-1, 1.5, True, "4"):
         with pytest.raises(ConfigError, match="corner_rounds"):
             PlannerSpec.from_dict({"name": "hybrid", "corner_rounds": bad})
+
+
+def test_time_budget_stops_a_failing_query_between_rounds_and_says_so(tiny_model):
+    """``time_budget``: past it no new round, attempt or repair starts; the failure says so. The
+    (fake) network never leaves the start, so every round fails; with a budget spent at once,
+    one round of one attempt runs where three of three ran without."""
+    import copy
+
+    from nicol_drake.planning.diffusion import DiffusionPlanner, DiffusionSettings
+
+    checker = CollisionChecker()
+    a, b = HOME.copy(), HOME.copy()
+    b[3] += 0.4
+    model = copy.copy(tiny_model)
+    calls = []
+
+    def sample(start, goal, *args, **k):
+        calls.append(1)
+        return torch.as_tensor(start).float()[:, None].repeat(1, 16, 1)
+
+    model.sample = sample
+    settings = DiffusionSettings(batch_size=4, max_rounds=3, student=None, retreat=0.0, attempts=3, traced=False)
+    res = DiffusionPlanner(model, checker, settings).plan(a, b)
+    assert res.status == "no_plan_found" and res.statistics["attempts"] == 3 and len(calls) == 9
+    assert "time budget" not in res.reason and "reached the goal" in res.reason
+    calls.clear()
+    res = DiffusionPlanner(model, checker, replace(settings, time_budget=1e-9)).plan(a, b)
+    assert res.status == "no_plan_found" and res.statistics["attempts"] == 1 and len(calls) == 1
+    assert res.statistics["rounds"] == 1 and res.reason.startswith("stopped at its 1e-09 s time budget")
+    for bad in (0, -1.0, float("nan"), "1", 1e9):
+        with pytest.raises(ConfigError, match="time_budget"):
+            DiffusionSettings(time_budget=bad)

@@ -13,6 +13,7 @@ reaches the goal is returned.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import asdict, dataclass, replace
 
@@ -82,6 +83,9 @@ class DiffusionSettings:
     retreat_first: a query with a covered end is planned between the retreats first, and as it
     is only when that fails, with either ``retreat_where``: the network alone finds its way out
     of a shelf's compartment in few queries.
+    time_budget: seconds a query may take (``None``: no limit). Past it the planner starts no
+    new round, attempt, retreat or repair and returns ``no_plan_found`` saying so (a round under
+    way finishes): failing costs little, and a hybrid's backup starts early.
     attempts: how many times at most a query is planned: while it finds no plan
     (``no_plan_found``), the whole query again (retreats and repair included) with noise of its
     own: attempt ``k`` draws from :func:`query_seed` (``seed``, start, goal, ``k``), so the first
@@ -128,8 +132,11 @@ class DiffusionSettings:
     retreat_first: bool = True
     first_batch: int | None = None
     attempts: int = 3
+    time_budget: float | None = None
 
     def __post_init__(self):
+        number("time_budget", self.time_budget, low=0, low_open=True, high=3600.0, none_ok=True, numpy=False,
+               unit="(s)")
         for name in ("traced", "check_student", "retreat_first"):
             boolean(name, getattr(self, name), numpy=False)
         if self.selection not in SELECTIONS:
@@ -208,7 +215,8 @@ def _merged(before: PlanResult, after: PlanResult, planner) -> PlanResult:
         after.times, after.candidates = times, candidates
         return after
     return PlanResult(status=after.status, planner=planner.name, times=times, statistics=dict(before.statistics),
-                      clearance_floor=planner.checker.clearance_floor, candidates=candidates)
+                      clearance_floor=planner.checker.clearance_floor, candidates=candidates,
+                      reason=after.reason or before.reason)
 
 
 def _dedupe(points: np.ndarray, tol: float = 1e-6) -> np.ndarray:
@@ -236,6 +244,7 @@ class DiffusionPlanner:
         self._repair_cost = None
         self._repair_scene = None
         self._hand_context = None  # (plant, a context of it) for the retreat's hand_covered
+        self._deadline = math.inf  # of the query being planned (time_budget)
         self._line_tier = None  # a sphere tier for line features where the checker's is absent or padded
         self.student = None
         if self.settings.student not in (None, "auto"):  # "auto" is resolved by make_planner
@@ -341,16 +350,26 @@ class DiffusionPlanner:
         finally:
             torch.set_num_threads(previous)
 
+    def _expired(self) -> bool:
+        return time.perf_counter() > self._deadline
+
     def _attempts(self, q_start, q_goal) -> PlanResult:
         """:meth:`_plan_or_retreat` until a plan is found, up to ``attempts`` times, each attempt
-        with noise of its own."""
+        with noise of its own, within ``time_budget``."""
+        budget = self.settings.time_budget
+        self._deadline = math.inf if budget is None else time.perf_counter() + budget
         res = None
         for attempt in range(self.settings.attempts):
+            if res is not None and self._expired():
+                break
             now = self._plan_or_retreat(q_start, q_goal, attempt)
             res = now if res is None else _merged(res, now, self)
             res.statistics["attempts"] = attempt + 1
             if res.status != "no_plan_found":
                 break
+        if res.status == "no_plan_found" and self._expired():
+            res.reason = (f"stopped at its {budget:g} s time budget after {res.statistics['attempts']} attempt(s)"
+                          + (f": {res.reason}" if res.reason else ""))
         return res
 
     def _plan_or_retreat(self, q_start, q_goal, attempt: int = 0) -> PlanResult:
@@ -371,11 +390,13 @@ class DiffusionPlanner:
                 spent = time.perf_counter() - t
                 if a is not q_start or b is not q_goal:
                     res = self._between(q_start, q_goal, a, b, d, spent, attempt)
-                    return res if res.success else _merged(res, self._plan(q_start, q_goal, attempt), self)
+                    if res.success or self._expired():
+                        return res
+                    return _merged(res, self._plan(q_start, q_goal, attempt), self)
             spent = time.perf_counter() - t
         first = _charged(self._plan(q_start, q_goal, attempt), spent)
-        if first.status != "no_plan_found" or (covered and s.retreat_first):  # that retreat was tried
-            return first
+        if first.status != "no_plan_found" or (covered and s.retreat_first) or self._expired():
+            return first  # (with a covered end first, that retreat was tried)
         t = time.perf_counter()
         if s.retreat_where == "covered" and covered is None:
             covered = self._covered(q_start, q_goal)
@@ -456,7 +477,7 @@ class DiffusionPlanner:
         goal = torch.from_numpy(np.repeat(q_goal[None], B, axis=0)).float()
         rounds = 0
         failed: list[np.ndarray] = []
-        while rounds < s.max_rounds:
+        while rounds < s.max_rounds and not (rounds and self._expired()):
             active = np.flatnonzero(alive & ~reached)
             if not active.size and first < B and not (alive & reached).any():
                 alive[first:], first = True, B
@@ -513,12 +534,13 @@ class DiffusionPlanner:
         # with selection "first" only a round's first certified plan is known: no in-batch rate
         rate = len(success) / B if s.selection == "shortest" else float("nan")
         if not success.size:
+            repair_tried = bool(s.repair_steps and failed and not self._expired())
             repaired = self._repair(failed, q_start, q_goal, times)
             if repaired is not None:
                 return done("success", repaired, rate=0.0, rounds=rounds)
             return done("no_plan_found", rate=0.0, rounds=rounds,
                         reason=f"no candidate of {rounds} round(s) of {B} reached the goal certified"
-                               + (" (repair tried)" if s.repair_steps else ""))
+                               + (" (repair tried)" if repair_tried else ""))
         # every segment of a surviving candidate was certified, and it runs from q_start exactly
         # to q_goal exactly: the shortest is a certified plan as it stands
         lengths = [np.linalg.norm(np.diff(prefixes[b], axis=0), axis=1).sum() for b in success]
@@ -592,7 +614,7 @@ class DiffusionPlanner:
         """Repair the ``repair_candidates`` shortest uncertified plans (when repair is on); the
         first of them that is then certified, or None."""
         s = self.settings
-        if not s.repair_steps or not failed or self.checker.spheres is None:
+        if not s.repair_steps or not failed or self.checker.spheres is None or self._expired():
             return None
 
         t = time.perf_counter()
