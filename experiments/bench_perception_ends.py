@@ -8,7 +8,8 @@ of queries with both ends valid (per family), the median frame-to-obstacles time
 
 The settings compared: the head camera alone, with a frame at ``robot.LOOK`` fused in, and
 with a camera behind NICOL's right shoulder too; each with the balls refined near the query's
-ends (``focus_clearance``, the default), without (``0``), and with 5 mm seen voxels everywhere.
+ends (``focus_clearance``, the default), without (``0``: the unseen space is still refined next
+to the arm at the start, where it stops), and with 5 mm seen voxels everywhere.
 
     python experiments/bench_perception_ends.py --scenes 6
 """
@@ -28,8 +29,8 @@ from common import md_table, pin_threads, quiet_drake  # noqa: E402
 
 REAR_RIGHT = {"name": "rear_right", "eye": [-0.25, -0.6, 1.0], "target": [0.6, -0.4, 0.95]}
 VIEWS = {"head": (False, False), "head + look": (True, False), "head + look + rear_right": (True, True)}
-BALLS = {"refined near the ends": {}, "1 cm everywhere": {"focus_clearance": 0.0},
-         "5 mm everywhere": {"focus_clearance": 0.0, "voxel": 0.005}}
+BALLS = {"refined near the ends": {}, "1 cm, refined only next to the arm": {"focus_clearance": 0.0},
+         "5 mm, refined only next to the arm": {"focus_clearance": 0.0, "voxel": 0.005}}
 
 
 def main(argv=None) -> int:

@@ -7,9 +7,10 @@ scene:
   cuboids:
     - {name: wall, size: [0.2, 0.06, 0.3], translation: [0.6, -0.3, 0.95], rpy: [0.0, 0.0, 0.0]}
 # a side grasp at (0.53, -0.77, 1.09) m, on the other side of the wall: the straight line to the
-# goal runs through it. (From home, stretched over the table, the arm hides the way down from the
-# camera, and what it hides counts as unseen space: no plan.)
-start: [1.423, 0.212, -0.654, 0.038, -0.109, 0.039, -0.128, 0.552]
+# goal runs through it. The arm starts at robot.LOOK, swung back out of the camera's view, so the
+# camera sees the table whole (over the table, the arm would hide the way down, and what it hides
+# counts as unseen space).
+start: [1.5, -0.6, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 goal: [1.197, 0.544, 0.214, -0.109, -0.158, -0.107, -0.286, -0.626]
 planner:
   name: rrtconnect
@@ -27,7 +28,7 @@ timing:
   max_deviation: 0.02
   deviation_step: 0.01
   max_tries: 4
-duration: 6.0
+duration: 10.0
 time_step: 0.001
 planner_period: 0.01
 sample_period: 0.01

@@ -399,24 +399,27 @@ def test_focus_frees_a_grasp_a_few_millimetres_from_a_board():
 
 def test_focus_divides_only_unseen_voxels_and_only_near_the_arm(renderer_of):
     from nicol_drake.perception import perceive_depth
-    from nicol_drake.perception.cloud import _arm_arrays, _near
+    from nicol_drake.perception.cloud import _arm_arrays, _near, _shadow_masks, _unseen
 
     box = Cuboid("box", (0.3, 0.3, 0.4), (0.6, -0.25, 1.0))
     obs = renderer_of(Scene((box,))).observe(HOME)
     s = PerceptionSettings()
-    plain = perceive_depth(obs, s, q=HOME)
     focused = perceive_depth(obs, s, q=HOME, focus=(HOME, GRASP))
-    unseen = lambda p: [x for x in p.sets if "unseen" in x.label]
-    (parents,), levels = unseen(plain), unseen(focused)
+    levels = [x for x in focused.sets if "unseen" in x.label]
     assert [x.label.split("(")[-1] for x in levels] == [
         "unseen space)", "unseen space, 10 mm near the ends)", "unseen space, 5 mm near the ends)"]
     h = s.unknown_voxel
     lo = np.array(s.workspace_lower) + [0, 0, 0.8 + s.table_margin - s.workspace_lower[2]]
-    key = lambda c: {tuple(k) for k in np.floor((c - lo) / h + 1e-9).astype(int)}
-    for finer in levels[1:]:
-        assert len(finer.xyz) > 50 and key(finer.xyz) <= key(parents.xyz)  # inside an unseen coarse voxel
-    gone = key(parents.xyz) - key(levels[0].xyz)
-    centres = (np.array(sorted(gone)) + 0.5) * h + lo
-    # divided only where the coarse ball came within focus_clearance of the arm at the focus
-    assert _near(centres, h * np.sqrt(3) / 2 + s.focus_clearance + 1e-9, _arm_arrays([HOME, GRASP])).all()
+    parent = lambda c: (np.floor((c - lo) / h + 1e-9) + 0.5) * h + lo
+    masks = _shadow_masks(obs, s, HOME, None)
+    for finer in levels[1:]:  # inside a coarse voxel that is unseen itself, near the arm at the focus
+        assert len(finer.xyz) > 50
+        assert _unseen(np.unique(parent(finer.xyz), axis=0), obs, masks, s, h * np.sqrt(3) / 2).all()
+        reach = h * np.sqrt(3) / 2 + s.focus_clearance + h * np.sqrt(3) + 1e-9
+        assert _near(finer.xyz, reach, _arm_arrays([HOME, GRASP])).all()
+    # the coarse voxels kept stay focus_clearance away from the arm at the focus
     assert not _near(levels[0].xyz, h * np.sqrt(3) / 2 + s.focus_clearance - 1e-9, _arm_arrays([HOME, GRASP])).any()
+    # next to the arm at q the unseen space stops self_margin and a fine voxel short of it
+    finest = levels[-1]
+    assert not _near(finest.xyz, s.self_margin + finest.radius - 1e-9, _arm_arrays([HOME])).any()
+    assert _near(finest.xyz, s.self_margin + finest.radius + 0.01, _arm_arrays([HOME])).any()

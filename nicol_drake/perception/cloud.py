@@ -13,12 +13,17 @@
    a grid of ``unknown_voxel`` m over the workspace above the table that lies behind an observed
    surface (its depth in a camera beyond the depth seen at its pixel, by up to
    ``unknown_depth``: by default all the way) and that no camera sees in front of a surface is
-   an obstacle too (a ball
-   containing the voxel), so the unseen back of a box cannot be hit; voxels at NICOL's body (its
-   own shadow) are left out, and with ``self_shadow="free"`` so is all that NICOL's body hides
-   (behind its pixels; by default that counts as unseen space too). A pixel without a depth takes the nearest depth within
+   an obstacle too (a ball containing the voxel), so the unseen back of a box cannot be hit;
+   the voxels next to NICOL's body are left out (``self_margin``), and with
+   ``self_shadow="free"`` so is all that NICOL's body hides (behind its pixels; by default that
+   counts as unseen space too). A pixel without a depth takes the nearest depth within
    :data:`DROPOUT_REACH` pixels (a hole inside an observed region: the unknown starts sooner,
    conservative). ``"free"``: only what was seen.
+6. **Finer near the arm** (``focus_clearance``): the balls that come near the arm at the
+   ``focus`` configurations (a query's start and goal) are made of finer voxels -- the seen
+   points' of ``focus_voxel``, the unseen space an octree down to ``focus_unknown_voxel``, each
+   child kept where it is unseen itself -- and so is the unseen space next to the arm at its
+   current configuration, where it stops.
 
 Steps 1-4 run in one compiled pass over the pixels (:func:`perceive_depth`) or the points
 (:func:`perceive_points`); step 5 in one over the grid's voxels per camera.
@@ -59,8 +64,10 @@ class PerceptionSettings:
         self_margin: points this close to NICOL's body (m) are the robot. NICOL's rendered
             points lie within 1 mm of its outer spheres; an obstacle nearer than the margin to
             the arm at the configuration seen is lost, so keep it to the depth noise. The unseen
-            space stops this far (and a voxel) from the arm: a checker padding above it makes the
-            arm's start collide with its own surroundings (plan from a camera without padding).
+            space stops this far (and a fine voxel's half-diagonal) from the arm at its current
+            configuration, and this far and a coarse voxel's from NICOL's fixed body: a checker
+            padding above it makes the arm's start collide with its own surroundings (plan from a
+            camera without padding).
         unknown: ``"occupied"`` or ``"free"`` (what the cameras do not see).
         unknown_depth: how far behind an observed surface unseen space counts as obstacle (m;
             the default: all of it, to the camera's far plane, inside the workspace).
@@ -359,36 +366,44 @@ def _splits(n: int) -> list:
 
 def _unknown(observations, settings: PerceptionSettings, q=None, robot_masks=None, focus=None):
     """``[(centres (M, 3), edge), ...]``: the voxels of unseen space that count as obstacle,
-    coarsest first; near the ``focus`` geometry (:func:`_arm_arrays`) divided into finer ones
-    (``focus_clearance``)."""
+    coarsest first; near the ``focus`` geometry (:func:`_arm_arrays`, ``focus_clearance``) and
+    next to the arm at ``q`` divided into finer ones."""
     h = settings.unknown_voxel
     lo, dims = _grid(settings, h, above_table=True)
     centres = _grid_centres(tuple(lo), tuple(dims), h)
     slack = h * math.sqrt(3) / 2  # a voxel partly in front of a surface is not "seen free"
     masks = _shadow_masks(observations, settings, q, robot_masks)
     out = centres[_unseen(centres, observations, masks, settings, slack)]
-    # The unseen space stops short of NICOL's body (the arm at q included): what the body
-    # hides next to itself is its own shadow (where a link near the shoulder moves at the
-    # start); the finer voxels below stop as far from it, inside the coarse ones kept here.
-    away = settings.self_margin + slack
-    out = out[_away(out, q, away)]
-    levels = []
-    if focus is not None and len(out):
-        # An octree refined near the arm: a voxel whose ball comes within focus_clearance of
-        # the arm at the focus is divided, level by level, into the children that are unseen
-        # themselves (what a camera saw in front of a surface is cut away); the others stay.
-        eps = settings.focus_clearance
-        edge = h
-        for n in _splits(max(1, round(h / settings.focus_unknown_voxel))):
-            split = _near(out, edge * math.sqrt(3) / 2 + eps, focus)
-            levels.append((out[~split], edge))
-            edge /= n
-            offsets = (np.stack(np.meshgrid(*[np.arange(n)] * 3, indexing="ij"), -1).reshape(-1, 3) + 0.5) * edge \
-                - edge * n / 2
-            kids = (out[split][:, None, :] + offsets[None]).reshape(-1, 3)
-            out = kids[_unseen(kids, observations, masks, settings, edge * math.sqrt(3) / 2)]
-    levels.append((out, h if not levels else edge))
-    return [(c if k == 0 else c[_away(c, q, away)], e) for k, (c, e) in enumerate(levels)]
+    # The unseen space stops a coarse voxel short of NICOL's fixed body (what it hides next to
+    # itself is its own shadow) and self_margin plus a voxel's half-diagonal short of the arm
+    # at q, so the arm's start stays free. Near the arm the voxels are refined (below), so the
+    # gap left next to it is a fine voxel's, not a coarse one's: a box the arm hides from every
+    # camera a centimetre from it still blocks.
+    out = out[_away(out, None, settings.self_margin + slack)]
+    arm = None if q is None else _arm_arrays([q])
+    near_arm = (lambda c, half: _near(c, settings.self_margin + half, arm)) if arm is not None else \
+        (lambda c, half: np.zeros(len(c), bool))
+    eps = settings.focus_clearance
+    levels, edge = [], h
+    for n in _splits(max(1, round(h / settings.focus_unknown_voxel))):
+        if not len(out):
+            break
+        # An octree: a voxel whose ball comes within focus_clearance of the arm at the focus,
+        # or within self_margin of the arm at q, is divided, level by level, into the children
+        # that are unseen themselves (what a camera saw in front of a surface is cut away).
+        half = edge * math.sqrt(3) / 2
+        split = near_arm(out, half)
+        if focus is not None and eps > 0:
+            split |= _near(out, half + eps, focus)
+        levels.append((out[~split], edge))
+        edge /= n
+        offsets = (np.stack(np.meshgrid(*[np.arange(n)] * 3, indexing="ij"), -1).reshape(-1, 3) + 0.5) * edge \
+            - edge * n / 2
+        kids = (out[split][:, None, :] + offsets[None]).reshape(-1, 3)
+        kids = kids[_away(kids, None, settings.self_margin + slack)]
+        out = kids[_unseen(kids, observations, masks, settings, edge * math.sqrt(3) / 2)]
+    levels.append((out[~near_arm(out, edge * math.sqrt(3) / 2)], edge))
+    return levels
 
 
 def unknown_voxels(observations, settings: PerceptionSettings, q=None, robot_masks=None) -> np.ndarray:
