@@ -201,11 +201,15 @@ SECTIONS = (
             note="Every plan and every timed trajectory re-checked against the true cuboids by Drake alone. "
                  "The rows of this run were written by two processes in 33 min (5,000 queries each, beside "
                  "other benchmarks); the fragment's own time is the summary's, the rows being there."),
+    Section("time_budget", "The network planner alone with a time budget: what it costs, what it saves",
+            (Step("python experiments/bench_time_budget.py --scenes 3 --queries 4 --budgets none,0.3,0.5,1.0"),),
+            time="about 3 min, run it quiet (the budget is wall-clock)",
+            note="Side grasps (trained) and random configurations (not: they fail), the budgets interleaved."),
     Section("perception", "Planning from cameras against the true cuboids, with the ground truth",
             (Step("python experiments/bench_perception.py --scenes 32 --queries 4 --modes cuboids,occupied,look,free "
                   "--out {work}/perception.jsonl"),
              Step("python experiments/bench_perception.py --scenes 32 --queries 4 --modes cuboids,occupied,look "
-                  f"--cameras '{REAR_RIGHT}' --out {{work}}/perception_rear_right.jsonl"),
+                  "--cameras '" + REAR_RIGHT.replace("{", "{{").replace("}", "}}") + "' --out {work}/perception_rear_right.jsonl"),
              Step("python experiments/bench_perception_ends.py --scenes 6")),
             time="about 40 min per planning step on one core (512 queries; resumable: a second process on the same "
                  "--out with --first-scene 16 halves a step), 2 min for the ends",
