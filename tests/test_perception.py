@@ -423,3 +423,13 @@ def test_focus_divides_only_unseen_voxels_and_only_near_the_arm(renderer_of):
     finest = levels[-1]
     assert not _near(finest.xyz, s.self_margin + finest.radius - 1e-9, _arm_arrays([HOME])).any()
     assert _near(finest.xyz, s.self_margin + finest.radius + 0.01, _arm_arrays([HOME])).any()
+
+
+def test_focus_with_no_frames_or_points_perceives_nothing():
+    from nicol_drake.perception import perceive_depth
+
+    for p in (perceive_depth([], PerceptionSettings(), q=HOME, focus=(HOME, GRASP)),
+              perceive_points(np.zeros((0, 3)), PerceptionSettings(), q=HOME, focus=(HOME, GRASP))):
+        assert p.sets == () and "no obstacles" in p.describe()
+    with pytest.raises(InputError, match=r"focus\[1\]"):
+        perceive_points(np.zeros((0, 3)), PerceptionSettings(), q=HOME, focus=(HOME, [0.0] * 7))

@@ -435,8 +435,8 @@ def _focus_reach(settings: PerceptionSettings) -> float:
     return float(settings.focus_clearance + settings.voxel * math.sqrt(3))
 
 
-def _fine_centres(points: np.ndarray, lo: np.ndarray, voxel: float) -> np.ndarray:
-    if not len(points):
+def _fine_centres(points, lo: np.ndarray, voxel: float) -> np.ndarray:
+    if points is None or not len(points):
         return np.zeros((0, 3))
     keys = np.unique(np.floor((points - lo) / voxel).astype(np.int64), axis=0)
     return (keys + 0.5) * voxel + lo
