@@ -618,6 +618,7 @@ class TwoSceneDataset(torch.utils.data.Dataset):
         return {"start": self.start, "goal": self.goal, "target": self.targets[k], "point_cloud": self.clouds[k]}
 
 
+@pytest.mark.slow  # 600 training steps: about 30 s
 def test_voxel_model_learns_what_the_scene_says(tmp_path):
     data = TwoSceneDataset()
     config = tiny_config(use_point_cloud=True, scene_encoder="voxel", freeze_encoder=False, down_dims=(32, 64),

@@ -111,7 +111,10 @@ def test_depth_points_lie_on_the_scene_and_reproject_to_the_image(renderer_of):
 def arm_distance(xyz, q) -> np.ndarray:
     """Distance of points to the right arm's outer spheres at q."""
     _, c, r = SphereModel.load().world_spheres(q, "outer")
-    return (np.linalg.norm(xyz[:, None] - c[None], axis=2) - r).min(axis=1)
+    best = np.full(len(xyz), np.inf)
+    for centre, radius in zip(c, r):  # sphere by sphere: an (N, S, 3) array of every pair is GBs
+        np.minimum(best, np.linalg.norm(xyz - centre, axis=1) - radius, out=best)
+    return best
 
 
 def test_self_filter_removes_the_arm_and_keeps_a_box_beside_the_hand(renderer_of):
