@@ -170,7 +170,7 @@ def collect_points(xyz, lo, voxel, dims, table_z, table_lo, table_hi, margin, ft
         x, y, w = xyz[n, 0], xyz[n, 1], xyz[n, 2]
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(w)):
             continue
-        i, j, k, where = _cell(x, y, w, lo, voxel, dims, table_z, table_lo, table_hi)
+        where = _cell(x, y, w, lo, voxel, dims, table_z, table_lo, table_hi)[3]
         if where == 2 and _near_body(x, y, w, margin, ftype, fR, fp, fprm, fr, sc, sr, gc, gr, gstart):
             out[n] = True
     return out
