@@ -271,9 +271,10 @@ def _fixed_cells(lo: tuple, dims: tuple, voxel: float, margin: float) -> np.ndar
     return cells
 
 
-def _arm_cells(lo, dims, voxel: float, qs, margin: float) -> np.ndarray:
-    """bool grid: the voxels a point within ``margin`` of the arm at any of ``qs`` may lie in."""
-    cells = np.zeros(tuple(int(d) for d in dims), bool)
+def _arm_cells(lo, dims, voxel: float, qs, margin: float, cells: np.ndarray | None = None) -> np.ndarray:
+    """bool grid (``cells``, marked in place, or a new one): the voxels a point within ``margin``
+    of the arm at any of ``qs`` may lie in (one box per moving body, around its outer spheres)."""
+    cells = np.zeros(tuple(int(d) for d in dims), bool) if cells is None else cells
     for q in qs:
         b, c, r = SphereModel.load().world_spheres(q, "outer")
         boxes = [((c[b == k] - r[b == k, None]).min(0) - margin, (c[b == k] + r[b == k, None]).max(0) + margin)
@@ -286,12 +287,7 @@ def _body_cells(lo, dims, voxel: float, q, margin: float) -> np.ndarray:
     """bool grid: the voxels a point within ``margin`` of NICOL's body may lie in (each fixed
     primitive's and each of the arm's outer spheres' bounding box, grown by the margin)."""
     cells = _fixed_cells(tuple(lo), tuple(int(d) for d in dims), float(voxel), float(margin)).copy()
-    if q is not None:  # one box per moving body, around its spheres
-        b, c, r = SphereModel.load().world_spheres(q, "outer")
-        boxes = [((c[b == k] - r[b == k, None]).min(0) - margin, (c[b == k] + r[b == k, None]).max(0) + margin)
-                 for k in np.unique(b)]
-        _rasterise(cells, boxes, lo, dims, voxel)
-    return cells
+    return cells if q is None else _arm_cells(lo, dims, voxel, [q], margin, cells)
 
 
 def _away(xyz: np.ndarray, q, margin: float) -> np.ndarray:

@@ -534,7 +534,7 @@ class DiffusionPlanner:
         # with selection "first" only a round's first certified plan is known: no in-batch rate
         rate = len(success) / B if s.selection == "shortest" else float("nan")
         if not success.size:
-            repair_tried = bool(s.repair_steps and failed and not self._expired())
+            repair_tried = self._can_repair(failed)
             repaired = self._repair(failed, q_start, q_goal, times)
             if repaired is not None:
                 return done("success", repaired, rate=0.0, rounds=rounds)
@@ -610,11 +610,17 @@ class DiffusionPlanner:
             ok[rest] = self.checker.check_paths([segments[k] for k in rest])
         return ok
 
+    def _can_repair(self, failed) -> bool:
+        """Whether :meth:`_repair` runs on these uncertified plans (repair on, a sphere tier,
+        time left in the budget)."""
+        return bool(self.settings.repair_steps and failed and self.checker.spheres is not None
+                    and not self._expired())
+
     def _repair(self, failed, q_start, q_goal, times):
         """Repair the ``repair_candidates`` shortest uncertified plans (when repair is on); the
         first of them that is then certified, or None."""
         s = self.settings
-        if not s.repair_steps or not failed or self.checker.spheres is None or self._expired():
+        if not self._can_repair(failed):
             return None
 
         t = time.perf_counter()
